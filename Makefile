@@ -1,0 +1,55 @@
+# knotfix — designs knot-tying fixtures. `make help` lists the targets.
+SHELL := bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DELETE_ON_ERROR:
+MAKEFLAGS += --warn-undefined-variables --no-builtin-rules
+.DEFAULT_GOAL := help
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+KNOTS := $(sort $(basename $(notdir $(filter-out knots/defaults.yaml,$(wildcard knots/*.yaml)))))
+
+# The venv is made on first use and re-made when the pins change.
+$(STAMP): pyproject.toml constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -c constraints.txt -e '.[test]'
+	touch $@
+
+.PHONY: help
+help: ## list the targets
+	@grep -E '^[a-zA-Z/%_.<>-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 18
+
+.PHONY: venv
+venv: $(STAMP) ## create .venv and install the project
+
+# The pipeline's own cache decides what to recompute, so the target always runs.
+build/%: $(STAMP) FORCE ## build/<knot>: design the fixtures of knots/<knot>.yaml
+	$(PY) -m pipeline build $*
+
+.PHONY: all
+all: $(addprefix build/,$(KNOTS)) ## build every knot in knots/ (use -j2 for parallel)
+
+.PHONY: test
+test: $(STAMP) ## run the test suite
+	$(PY) -m pytest
+
+.PHONY: bench
+bench: $(STAMP) ## run the benchmarks (speed targets live here, not in tests)
+	$(PY) bench/run.py
+
+.PHONY: golden
+golden: $(STAMP) ## regenerate tests/golden/ (commit with a message saying what changed)
+	$(PY) -m pipeline golden
+
+.PHONY: clean
+clean: ## remove build/ (outputs and cache)
+	rm -rf build
+
+.PHONY: distclean
+distclean: clean ## remove build/ and .venv/
+	rm -rf $(VENV)
+
+.PHONY: FORCE
+FORCE:
