@@ -1,0 +1,269 @@
+"""Artifacts: the frozen values that flow between stages.
+
+Each stage returns one of these; they are pickled into the cache and shown as JSON
+by ``knotfix show``. They hold plain tuples and read-only numpy arrays only, so
+they are picklable, hashable in content, and cheap to fingerprint. Lengths in mm,
+in the diagram frame: x right, y up, looking down on the fixture (z up).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+def to_jsonable(value: Any) -> Any:
+    """Plain JSON-able form of an artifact (dataclasses, tuples, numpy arrays)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        out = {}
+        for f in dataclasses.fields(value):
+            if f.metadata.get("json") is False:
+                continue
+            out[f.name] = to_jsonable(getattr(value, f.name))
+        return out
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if hasattr(value, "tolist"):  # numpy array or scalar, without importing numpy
+        return to_jsonable(value.tolist())
+    return value
+
+
+# --------------------------------------------------------------------------- input
+
+
+@dataclass(frozen=True)
+class Visit:
+    """One visit of a Gauss code: ``4+`` is label 4, this strand over.
+
+    Attributes
+    ----------
+    label : int
+    over : bool
+        True for ``+`` (this pass is the over-strand).
+    hand : int
+        +1 (``r``, right-handed / positive crossing), -1 (``l``), 0 when not given.
+    """
+
+    label: int
+    over: bool
+    hand: int = 0
+
+    @property
+    def token(self) -> str:
+        return f"{self.label}{'+' if self.over else '-'}"
+
+
+@dataclass(frozen=True)
+class StrandSpec:
+    """A traced strand: centreline in px (image frame, y down) and its code."""
+
+    id: str
+    points_px: tuple  # ((x, y), ...) px
+    gauss: tuple  # (Visit, ...)
+
+
+@dataclass(frozen=True)
+class LengthConstraint:
+    """Length along the string between two crossing visits, mm (thesis §4.3)."""
+
+    from_visit: str
+    to_visit: str
+    length_mm: float
+    index: int  # position in the file's constraints list (for error messages)
+
+
+@dataclass(frozen=True)
+class StationaryConstraint:
+    """Rods at these crossings' cells must not move."""
+
+    labels: tuple
+    index: int
+
+
+@dataclass(frozen=True)
+class KnotSpec:
+    """A validated knot file, defaults and ``extends:`` applied.
+
+    ``marks`` maps key paths to 1-based lines for error messages; it is left out of
+    the fingerprint (a comment added to the file changes no result). The parameter
+    groups (``material``, ``fixture``, ``printer``, ``tolerance``) are split off by the
+    runner into artifacts of their own (:meth:`drawing`), so that a stage's cache key
+    holds exactly the groups it declares.
+    """
+
+    name: str
+    title: str
+    derivation: str
+    file: str
+    mm_per_px: float
+    photo: str | None
+    strands: tuple
+    constraints: tuple
+    material: dict
+    fixture: dict
+    printer: dict
+    tolerance: Any  # params.Tolerance
+    extends: str | None = None
+    marks: dict = field(default_factory=dict, compare=False, metadata={"json": False})
+
+    PARAM_GROUPS = ("material", "fixture", "printer", "tolerance")
+
+    def drawing(self) -> "KnotSpec":
+        """This spec without its parameter groups (the ``knot`` artifact)."""
+        return dataclasses.replace(self, material=None, fixture=None, printer=None, tolerance=None)
+
+    def line_of(self, path) -> int | None:
+        """Line of the deepest known prefix of ``path``."""
+        path = tuple(path)
+        while path:
+            if path in self.marks:
+                return self.marks[path]
+            path = path[:-1]
+        return None
+
+
+# ------------------------------------------------------------------------- diagram
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A crossing of the drawing.
+
+    Attributes
+    ----------
+    label : int
+        The Gauss-code label.
+    position : (2,) float, mm
+    over_strand, under_strand : int
+        Strand indices of the over and under pass.
+    over_s, under_s : float, mm
+        Arc length along those strands where the crossing lies.
+    handedness : int
+        +1 right-handed (positive: cross(d_over, d_under) > 0 in the y-up frame), -1 left.
+    angle_deg : float
+        The acute angle between the two passes.
+    """
+
+    label: int
+    position: tuple
+    over_strand: int
+    under_strand: int
+    over_s: float
+    under_s: float
+    handedness: int
+    angle_deg: float
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A bounded face of the drawing.
+
+    Attributes
+    ----------
+    index : int
+        1-based, ordered by the position of the inscribed-circle centre (top to bottom, left to right).
+    boundary : (n, 2) float, mm
+        Closed ring (first point repeated), counter-clockwise.
+    area_mm2 : float
+    crossings : tuple of int
+        Labels of the crossings on the boundary, in ring order.
+    inscribed_centre : (2,) float, mm
+    inscribed_radius_mm : float
+        Radius of the largest inscribed circle (distance to the string centreline).
+    """
+
+    index: int
+    boundary: Any
+    area_mm2: float
+    crossings: tuple
+    inscribed_centre: tuple
+    inscribed_radius_mm: float
+
+
+@dataclass(frozen=True)
+class CPath:
+    """A stretch of one strand between consecutive crossing visits (thesis §6.1).
+
+    ``start``/``end`` are visit tokens or ``"end"`` for the open ends.
+    """
+
+    strand: int
+    start: str
+    end: str
+    s_start: float
+    s_end: float
+
+    @property
+    def length_mm(self) -> float:
+        return self.s_end - self.s_start
+
+
+@dataclass(frozen=True)
+class KnotUnit:
+    """A knot unit: a stretch of one strand's code in which every label appears twice.
+
+    ``first``/``last`` are indices into that strand's visits; ``atomic`` when it
+    contains no smaller unit; ``parent`` is the index of the smallest unit that
+    strictly contains it, or -1.
+    """
+
+    strand: int
+    first: int
+    last: int
+    labels: tuple
+    atomic: bool
+    parent: int
+
+
+@dataclass(frozen=True)
+class Strand:
+    """A strand in mm with its visits in order."""
+
+    id: str
+    points: Any  # (n, 2) float, mm, y up
+    length_mm: float
+    visits: tuple  # (token, ...) in order along the strand
+    visit_s: tuple  # arc length of each visit, mm
+
+
+@dataclass(frozen=True)
+class Diagram:
+    """Stage ``diagram``: the knot's planar diagram in mm (thesis §3, §6.1)."""
+
+    name: str
+    mm_per_px: float
+    strands: tuple
+    crossings: tuple  # ordered by label
+    cells: tuple
+    cpaths: tuple
+    units: tuple
+    bridges: tuple  # indices into cpaths
+    components: int  # connected components of the drawing
+
+    @property
+    def crossing_count(self) -> int:
+        return len(self.crossings)
+
+    def crossing(self, label: int) -> Crossing:
+        for c in self.crossings:
+            if c.label == label:
+                return c
+        raise KeyError(label)
+
+    def signed_code(self):
+        """Per strand: ((label, over, handedness), ...) — the certificate later stages keep."""
+        hand = {c.label: c.handedness for c in self.crossings}
+        out = []
+        for strand in self.strands:
+            code = []
+            for token in strand.visits:
+                label, over = int(token[:-1]), token[-1] == "+"
+                code.append((label, over, hand[label]))
+            out.append(tuple(code))
+        return tuple(out)

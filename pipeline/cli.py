@@ -1,0 +1,174 @@
+"""The ``knotfix`` command line (also ``python -m pipeline``).
+
+Commands: ``build``, ``check``, ``list``, ``show``, ``golden``. A user error prints a
+short message (file, line, what, fix) and exits with status 2, no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pipeline.errors import EXIT_USER_ERROR, KnotError
+
+
+def _parser() -> argparse.ArgumentParser:
+    from pipeline.dag import STAGES
+
+    stage_lines = "\n".join(f"  {s.name:<10} {s.doc}" for s in STAGES)
+    p = argparse.ArgumentParser(
+        prog="knotfix", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Design fixtures that tie a knot with no sensing (after W. Wang, 2016).",
+        epilog=f"stages:\n{stage_lines}\n\nexit status: 0 ok, 2 bad input (the message says where and how to fix)")
+    p.add_argument("--knots-dir", default="knots", help="the knot library (default: knots)")
+    p.add_argument("--build-dir", default="build", help="outputs and cache (default: build)")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    b = sub.add_parser("build", help="design the fixtures of one or more knots into build/<name>/",
+                       description="Build knots/<name>.yaml into build/<name>/ through the cached stages.")
+    b.add_argument("names", nargs="+", metavar="NAME", help="knot names (knots/<name>.yaml)")
+    b.add_argument("--jobs", "-j", type=int, default=1, help="build this many knots in parallel (processes)")
+    b.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
+
+    c = sub.add_parser("check", help="validate a knot file; print crossings, cells and knot units",
+                       description="Validate a knot file (nothing is written) and print its diagram summary.")
+    c.add_argument("file", help="knots/<name>.yaml or a knot name")
+
+    sub.add_parser("list", help="the knot library with crossing counts and fixture variants",
+                   description="List knots/*.yaml with crossing counts and fixture variants.")
+
+    s = sub.add_parser("show", help="print a stage's artifact as JSON",
+                       description="Compute (or read from the cache) one artifact and print it as JSON.")
+    s.add_argument("name", help="knot name")
+    s.add_argument("stage", help="an artifact: knot, material, fixture, printer, tolerance, or a stage name")
+
+    sub.add_parser("golden", help="rewrite tests/golden/ from fresh builds (make golden)",
+                   description="Rebuild every knot and write its output hashes to tests/golden/.")
+    return p
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"build": cmd_build, "check": cmd_check, "list": cmd_list, "show": cmd_show,
+                "golden": cmd_golden}[args.command](args)
+    except KnotError as exc:
+        print(exc.render(), file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+def _workspace(args):
+    from pipeline.runner import Workspace
+
+    return Workspace(".", args.knots_dir, args.build_dir)
+
+
+def cmd_build(args) -> int:
+    import time
+
+    from pipeline.runner import BuildJob, executor_for
+
+    start = time.perf_counter()
+    job = BuildJob(".", args.knots_dir, args.build_dir, args.force)
+    results = executor_for(max(1, args.jobs)).map(job, args.names)
+    failed = 0
+    for name, error in results:
+        if error:
+            failed += 1
+            print(error, file=sys.stderr)
+        else:
+            print(f"[{name}] done: {Path(args.build_dir) / name}/", file=sys.stderr)
+    print(f"{len(results) - failed} built, {failed} failed in {time.perf_counter() - start:.2f} s", file=sys.stderr)
+    return EXIT_USER_ERROR if failed else 0
+
+
+def cmd_check(args) -> int:
+    from pipeline.diagram import diagram
+    from pipeline.loader import load_knot
+
+    spec = load_knot(args.file, args.knots_dir)
+    from pipeline.runner import _locate
+
+    try:
+        d = diagram(spec.drawing(), spec.tolerance)
+    except KnotError as exc:
+        raise _locate(exc, spec) from None
+    print(f"{spec.file}: {spec.title}")
+    print(f"  strands: {len(d.strands)} ({', '.join(f'{s.id} {s.length_mm:.1f} mm' for s in d.strands)})")
+    print(f"  crossings: {len(d.crossings)}  (k - s + 1 = {len(d.crossings) - len(d.strands) + 1} bounded cells "
+          f"expected)")
+    for c in d.crossings:
+        over = d.strands[c.over_strand].id
+        under = d.strands[c.under_strand].id
+        print(f"    {c.label:>3}  at ({c.position[0]:8.2f}, {c.position[1]:8.2f}) mm  over {over}, under {under}, "
+              f"{'right' if c.handedness > 0 else 'left'}-handed, {c.angle_deg:5.1f}°")
+    print(f"  cells: {len(d.cells)}")
+    for cell in d.cells:
+        print(f"    C{cell.index:<3} area {cell.area_mm2:9.1f} mm²  inscribed r {cell.inscribed_radius_mm:6.2f} mm  "
+              f"crossings {' '.join(map(str, cell.crossings))}")
+    atomic = [u for u in d.units if u.atomic]
+    print(f"  knot units: {len(d.units)} ({len(atomic)} atomic)")
+    for u in d.units:
+        strand = d.strands[u.strand]
+        print(f"    {'atomic' if u.atomic else 'enclosing':<9} strand {strand.id}: "
+              f"{strand.visits[u.first]} … {strand.visits[u.last]}  labels {' '.join(map(str, u.labels))}")
+    print(f"  bridges: {len(d.bridges)}" + "".join(
+        f"\n    {d.cpaths[i].start} → {d.cpaths[i].end}  {d.cpaths[i].length_mm:.1f} mm" for i in d.bridges))
+    fx = spec.fixture
+    print(f"  fixture: arrangement {fx.get('arrangement')}, tightening {fx.get('tightening')}")
+    return 0
+
+
+def cmd_list(args) -> int:
+    from pipeline.loader import load_knot
+
+    knots = sorted(p for p in Path(args.knots_dir).glob("*.yaml") if p.name != "defaults.yaml")
+    print(f"{'name':<22} {'crossings':>9}  {'strands':>7}  {'arrangement':<12} {'tightening':<10} title")
+    for path in knots:
+        try:
+            spec = load_knot(path.stem, args.knots_dir)
+        except KnotError as exc:
+            print(f"{path.stem:<22} {'-':>9}  {'-':>7}  invalid: {exc.what}")
+            continue
+        k = sum(len(s.gauss) for s in spec.strands) // 2
+        print(f"{spec.name:<22} {k:>9}  {len(spec.strands):>7}  {spec.fixture.get('arrangement', '-'):<12} "
+              f"{spec.fixture.get('tightening', '-'):<10} {spec.title}")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from pipeline.artifacts import to_jsonable
+    from pipeline.dag import ROOTS, STAGE_BY_NAME
+    from pipeline.loader import load_knot
+    from pipeline.runner import roots_of, run_stages
+
+    spec = load_knot(args.name, args.knots_dir)
+    if args.stage in ROOTS:
+        value = roots_of(spec)[args.stage]
+    elif args.stage in STAGE_BY_NAME:
+        value = run_stages(spec, _workspace(args), args.stage, keep=(args.stage,)).values[args.stage]
+    else:
+        raise KnotError(f"no artifact named {args.stage!r}",
+                        fix="choose one of: " + ", ".join(ROOTS + tuple(STAGE_BY_NAME)))
+    if args.stage == "files":
+        value = {rel: {"size": len(data)} for rel, data in sorted(value.items())}
+    json.dump(to_jsonable(value), sys.stdout, indent=1, sort_keys=True)
+    print()
+    return 0
+
+
+def cmd_golden(args) -> int:
+    from pipeline.golden import write_golden
+
+    for line in write_golden(_workspace(args), Path("tests/golden")):
+        print(line, file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

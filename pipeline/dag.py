@@ -1,0 +1,268 @@
+"""The stage table, cache keys and the content-addressed cache (DESIGN §2, §4).
+
+The table :data:`STAGES` *is* the pipeline: each row names the artifact a stage
+returns, the function that computes it (imported lazily, so a fully cached build
+imports none of the heavy libraries), and the artifacts it takes. Root artifacts
+come from the knot file: ``knot`` (drawing, codes, constraints) and one artifact
+per parameter group (``material``, ``fixture``, ``printer``, ``tolerance``).
+
+A stage's key hashes: its name; its code version — the source of its module *and
+of every pipeline module that module imports, transitively*, docstrings stripped
+(so editing a helper re-runs the stages that use it); its inputs' fingerprints; and
+the versions of the libraries results depend on. A result's fingerprint is the
+sha256 of its pickled bytes, so a stage re-run that returns the same value leaves
+every downstream key unchanged (early cut-off).
+
+Entries are written atomically (temp file + rename; payload first, then the
+``.meta`` file that commits it), so an interrupted or concurrent build never
+leaves a half entry that looks whole; a payload whose hash disagrees with its
+meta is treated as missing and rebuilt.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import json
+import os
+import pickle
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+PICKLE_PROTOCOL = 5
+CACHE_FORMAT = 1
+PACKAGE_DIR = Path(__file__).resolve().parent
+# Libraries whose versions can change a stage's result or bytes.
+KEY_LIBRARIES = ("numpy", "scipy", "shapely", "networkx", "PyYAML", "Jinja2", "manifold3d", "trimesh")
+ROOTS = ("knot", "material", "fixture", "printer", "tolerance")
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One row of the stage table.
+
+    Attributes
+    ----------
+    name : str
+        The artifact the stage returns (also the ``knotfix show`` name).
+    func : str
+        ``"module:function"``; called with the inputs as keyword arguments.
+    inputs : tuple of str
+        Artifact names: roots or earlier stages.
+    doc : str
+        One line for ``knotfix --help`` and the README.
+    """
+
+    name: str
+    func: str
+    inputs: tuple
+    doc: str
+
+    @property
+    def module(self) -> str:
+        return self.func.split(":")[0]
+
+    def load(self):
+        import importlib
+
+        module, name = self.func.split(":")
+        return getattr(importlib.import_module(module), name)
+
+
+STAGES = (
+    Stage("diagram", "pipeline.diagram:diagram", ("knot", "tolerance"),
+          "crossings, cells, knot units and bridges of the traced drawing (thesis §3, §6.1)"),
+    Stage("files", "pipeline.export:files", ("knot", "material", "diagram"),
+          "every output file of build/<name>/ as bytes: previews, manifest"),
+)
+STAGE_BY_NAME = {s.name: s for s in STAGES}
+
+
+def upstream(name: str) -> list:
+    """Stages needed for artifact ``name``, in table order (which is topological)."""
+    need, order = {name}, []
+    for stage in reversed(STAGES):
+        if stage.name in need:
+            order.append(stage)
+            need.update(i for i in stage.inputs if i not in ROOTS)
+    return list(reversed(order))
+
+
+# ------------------------------------------------------------------ fingerprints
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def canonical_json(value) -> bytes:
+    from pipeline.artifacts import to_jsonable
+
+    return json.dumps(to_jsonable(value), sort_keys=True, separators=(",", ":"), allow_nan=False).encode()
+
+
+def root_fingerprint(value) -> str:
+    """Fingerprint of a root artifact: hash of its canonical JSON (no pickle quirks)."""
+    return sha256(canonical_json(value))
+
+
+def library_versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": f"{sys.version_info.major}.{sys.version_info.minor}"}
+    for lib in KEY_LIBRARIES:
+        try:
+            out[lib] = version(lib)
+        except PackageNotFoundError:
+            out[lib] = "absent"
+    return out
+
+
+def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+def _module_file(module: str) -> Path | None:
+    parts = module.split(".")
+    if parts[0] != "pipeline":
+        return None
+    base = PACKAGE_DIR.joinpath(*parts[1:])
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.exists():
+            return candidate
+    return None
+
+
+def _pipeline_imports(tree: ast.AST, module: str) -> set:
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith("pipeline"))
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative import
+                base = module.split(".")[: -node.level]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod.startswith("pipeline"):
+                found.add(mod)
+                found.update(f"{mod}.{a.name}" for a in node.names)  # `from pipeline.geom import planar`
+    return {m for m in found if _module_file(m) is not None}
+
+
+class CodeVersions:
+    """Hash of a module's code and the pipeline modules it imports, transitively."""
+
+    def __init__(self):
+        self._own: dict = {}
+        self._deps: dict = {}
+
+    def _read(self, module: str):
+        if module not in self._own:
+            path = _module_file(module)
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            deps = _pipeline_imports(tree, module)
+            self._own[module] = sha256(ast.dump(_strip_docstrings(tree)).encode())
+            self._deps[module] = deps
+        return self._own[module], self._deps[module]
+
+    def closure(self, module: str) -> list:
+        seen, todo = set(), [module]
+        while todo:
+            m = todo.pop()
+            if m in seen:
+                continue
+            seen.add(m)
+            todo.extend(self._read(m)[1])
+        return sorted(seen)
+
+    def version(self, module: str) -> str:
+        return sha256("\n".join(f"{m}:{self._read(m)[0]}" for m in self.closure(module)).encode())
+
+
+def stage_key(stage: Stage, input_fingerprints: dict, code: CodeVersions, libs: dict) -> str:
+    """The content address of a stage's result (see the module docstring)."""
+    record = {
+        "format": CACHE_FORMAT,
+        "stage": stage.name,
+        "func": stage.func,
+        "code": code.version(stage.module),
+        "inputs": {name: input_fingerprints[name] for name in stage.inputs},
+        "libraries": libs,
+    }
+    return sha256(json.dumps(record, sort_keys=True).encode())
+
+
+# ------------------------------------------------------------------------- cache
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temp file in the same folder and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+class Cache:
+    """Content-addressed store of stage results under ``root`` (``build/.cache``)."""
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+
+    def _paths(self, stage: str, key: str):
+        base = self.root / stage / key[:2]
+        return base / f"{key}.pkl", base / f"{key}.meta"
+
+    def meta(self, stage: str, key: str) -> dict | None:
+        """The committed entry's meta, or None when missing or unreadable."""
+        payload, meta = self._paths(stage, key)
+        try:
+            info = json.loads(meta.read_text())
+            if info.get("key") != key or payload.stat().st_size != info.get("size"):
+                return None
+            return info
+        except (OSError, ValueError):
+            return None
+
+    def load(self, stage: str, key: str):
+        """The stored value, or raise KeyError when missing or corrupt."""
+        info = self.meta(stage, key)
+        if info is None:
+            raise KeyError(key)
+        payload, _ = self._paths(stage, key)
+        data = payload.read_bytes()
+        if sha256(data) != info["sha256"]:
+            raise KeyError(key)
+        try:
+            return pickle.loads(data)
+        except Exception as exc:  # a payload from an incompatible build
+            raise KeyError(key) from exc
+
+    def store(self, stage: str, key: str, value) -> str:
+        """Store ``value``; return its fingerprint (sha256 of the pickled bytes)."""
+        data = pickle.dumps(value, protocol=PICKLE_PROTOCOL)
+        digest = sha256(data)
+        payload, meta = self._paths(stage, key)
+        atomic_write(payload, data)
+        atomic_write(meta, json.dumps({"key": key, "stage": stage, "sha256": digest, "size": len(data),
+                                       "fingerprint": digest}, sort_keys=True).encode())
+        return digest

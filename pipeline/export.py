@@ -1,0 +1,49 @@
+"""Stage ``files``: every output file of ``build/<name>/`` as bytes.
+
+Pure: it returns ``{relative path: bytes}`` and the runner publishes the folder
+atomically. The manifest lists every other file with its sha256 and size
+(DESIGN §4). Later stages add STLs, 3MF plates, the PDF sheet and their previews.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+from pipeline import __version__
+from pipeline.previews import diagram_svg
+
+
+def files(knot, material, diagram) -> dict:
+    """Output files for one knot.
+
+    Parameters
+    ----------
+    knot : KnotSpec
+    material : dict
+        ``string_diameter_mm`` goes to the manifest's top level.
+    diagram : Diagram
+
+    Returns
+    -------
+    dict of str → bytes
+    """
+    out = {"previews/diagram.svg": diagram_svg(diagram, knot.title)}
+    out["manifest.json"] = manifest_bytes(knot, material, diagram, out)
+    return out
+
+
+def manifest_bytes(knot, material, diagram, outputs: dict) -> bytes:
+    manifest = {
+        "name": knot.name,
+        "title": knot.title,
+        "generator": f"knotfix {__version__}",
+        "units": "mm",
+        "string_diameter_mm": material["string_diameter_mm"],
+        "crossings": len(diagram.crossings),
+        "cells": len(diagram.cells),
+        "files": {rel: {"sha256": hashlib.sha256(data).hexdigest(), "size": len(data)}
+                  for rel, data in sorted(outputs.items())},
+        "parts": [],
+    }
+    return (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode()

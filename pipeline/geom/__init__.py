@@ -1,0 +1,1 @@
+"""Pure geometry helpers (no I/O, no state): polylines, planar arrangements, the taut string."""

@@ -1,0 +1,89 @@
+"""Polylines: arc length, sub-curves, resampling. Pure numpy.
+
+A polyline is ``points : (n, 2) float`` (mm unless stated), n ≥ 2, open.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def as_points(points) -> np.ndarray:
+    """``points`` as a C-contiguous (n, 2) float64 array (a copy)."""
+    pts = np.array(points, dtype=np.float64, copy=True)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must be (n, 2), got shape {pts.shape}")
+    return pts
+
+
+def frozen(array) -> np.ndarray:
+    """A read-only float64 copy (artifacts are immutable)."""
+    out = np.array(array, dtype=np.float64, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def segment_lengths(points) -> np.ndarray:
+    """(n - 1,) float: length of each segment."""
+    pts = np.asarray(points, dtype=np.float64)
+    return np.hypot(*(pts[1:] - pts[:-1]).T)
+
+
+def cumulative_length(points) -> np.ndarray:
+    """(n,) float: arc length at each vertex, starting at 0."""
+    return np.concatenate(([0.0], np.cumsum(segment_lengths(points))))
+
+
+def polyline_length(points) -> float:
+    """Total length of the polyline."""
+    return float(segment_lengths(points).sum())
+
+
+def point_at(points, cum, s: float) -> np.ndarray:
+    """(2,) float: the point at arc length ``s`` (clamped to the ends)."""
+    pts = np.asarray(points, dtype=np.float64)
+    s = float(np.clip(s, 0.0, cum[-1]))
+    i = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(pts) - 2))
+    seg = cum[i + 1] - cum[i]
+    t = 0.0 if seg <= 0 else (s - cum[i]) / seg
+    return pts[i] + t * (pts[i + 1] - pts[i])
+
+
+def sub_polyline(points, cum, s0: float, s1: float) -> np.ndarray:
+    """(k, 2) float: the part of the polyline between arc lengths ``s0 < s1``."""
+    pts = np.asarray(points, dtype=np.float64)
+    s0, s1 = max(0.0, s0), min(float(cum[-1]), s1)
+    if s1 <= s0:
+        return np.empty((0, 2))
+    inner = pts[(cum > s0) & (cum < s1)]
+    return np.vstack([point_at(pts, cum, s0), inner, point_at(pts, cum, s1)])
+
+
+def cut_intervals(points, cum, gaps) -> list:
+    """The polyline with arc-length intervals removed.
+
+    Parameters
+    ----------
+    gaps : iterable of (s0, s1)
+        Intervals to leave out (e.g. around under-crossings for a drawing).
+
+    Returns
+    -------
+    list of (k, 2) float arrays, in order along the curve.
+    """
+    pieces, start = [], 0.0
+    for s0, s1 in sorted(gaps):
+        if s0 > start:
+            pieces.append(sub_polyline(points, cum, start, s0))
+        start = max(start, s1)
+    if start < cum[-1]:
+        pieces.append(sub_polyline(points, cum, start, float(cum[-1])))
+    return [p for p in pieces if len(p) >= 2]
+
+
+def direction_at(points, cum, s: float) -> np.ndarray:
+    """(2,) float unit tangent of the segment containing arc length ``s``."""
+    pts = np.asarray(points, dtype=np.float64)
+    i = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(pts) - 2))
+    d = pts[i + 1] - pts[i]
+    return d / np.hypot(*d)

@@ -1,0 +1,258 @@
+"""Run the stage table for knots: cache look-ups, progress, atomic publishing.
+
+This is where the pipeline's I/O lives (with the loader and the CLI): stages stay
+pure. One build of one knot:
+
+1. load the knot file (PyYAML only) and split it into root artifacts;
+2. walk the stage table; a stage whose key is in the cache is *not loaded* unless a
+   later stage that misses needs it, so a fully cached build imports no heavy library;
+3. publish ``build/<name>/`` atomically: files are written to a staging folder, then,
+   under a per-knot lock, the old folder is moved aside, the staging folder renamed
+   in and the old one deleted. A failed build leaves the old folder as it was.
+
+Several knots build in parallel through an :class:`Executor` (in-process or a
+process pool); stages are pure and their inputs picklable, so a distributed
+executor can slot in later.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+import sys
+import time
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pipeline import dag
+from pipeline.errors import KnotError
+
+
+@dataclass
+class StageRun:
+    stage: str
+    seconds: float
+    cached: bool
+
+
+@dataclass
+class BuildResult:
+    name: str
+    out_dir: Path
+    runs: list = field(default_factory=list)
+    published: bool = False
+    values: dict = field(default_factory=dict, repr=False)
+
+
+class Workspace:
+    """Where a build reads knots and writes outputs (``knots/`` and ``build/`` by default)."""
+
+    def __init__(self, root: Path | str = ".", knots_dir=None, build_dir=None):
+        self.root = Path(root)
+        self.knots_dir = Path(knots_dir) if knots_dir else self.root / "knots"
+        self.build_dir = Path(build_dir) if build_dir else self.root / "build"
+        self.cache = dag.Cache(self.build_dir / ".cache")
+
+    def out_dir(self, name: str) -> Path:
+        return self.build_dir / name
+
+
+def stderr_progress(name: str, run: StageRun) -> None:
+    state = "cached" if run.cached else f"{run.seconds:7.3f} s"
+    print(f"[{name}] {run.stage:<12} {state}", file=sys.stderr, flush=True)
+
+
+@contextmanager
+def knot_lock(ws: Workspace, name: str):
+    """Exclusive per-knot lock (flock): builds of one knot run one after the other."""
+    lock_dir = ws.build_dir / ".locks"
+    lock_dir.mkdir(parents=True, exist_ok=True)
+    with open(lock_dir / f"{name}.lock", "a+") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+
+
+def roots_of(spec) -> dict:
+    """Root artifacts of a loaded knot (see :data:`pipeline.dag.ROOTS`)."""
+    return {"knot": spec.drawing(), "material": spec.material, "fixture": spec.fixture,
+            "printer": spec.printer, "tolerance": spec.tolerance}
+
+
+def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, keep=()) -> BuildResult:
+    """Compute artifact ``target`` for a loaded knot through the cache.
+
+    Parameters
+    ----------
+    keep : iterable of str
+        Artifacts to return loaded in ``BuildResult.values`` (e.g. for ``knotfix show``).
+    """
+    code, libs = dag.CodeVersions(), dag.library_versions()
+    roots = roots_of(spec)
+    fingerprints = {name: dag.root_fingerprint(value) for name, value in roots.items()}
+    values = dict(roots)
+    keys: dict = {}
+    result = BuildResult(spec.name, ws.out_dir(spec.name))
+    stages = dag.upstream(target)
+    needed = set(keep) | {target}
+
+    def value_of(name):
+        if name not in values:
+            stage = dag.STAGE_BY_NAME[name]
+            try:
+                values[name] = ws.cache.load(stage.name, keys[name])
+            except KeyError:  # vanished or corrupt since the look-up: recompute
+                values[name] = compute(stage)
+        return values[name]
+
+    def compute(stage):
+        kwargs = {name: value_of(name) for name in stage.inputs}
+        try:
+            return stage.load()(**kwargs)
+        except KnotError as exc:
+            raise _locate(exc, spec) from None
+
+    for stage in stages:
+        keys[stage.name] = dag.stage_key(stage, fingerprints, code, libs)
+        start = time.perf_counter()
+        meta = None if force else ws.cache.meta(stage.name, keys[stage.name])
+        if meta is not None:
+            fingerprints[stage.name] = meta["fingerprint"]
+            run = StageRun(stage.name, time.perf_counter() - start, True)
+        else:
+            value = compute(stage)
+            values[stage.name] = value
+            fingerprints[stage.name] = ws.cache.store(stage.name, keys[stage.name], value)
+            run = StageRun(stage.name, time.perf_counter() - start, False)
+        result.runs.append(run)
+        if progress:
+            progress(spec.name, run)
+    for name in needed:
+        result.values[name] = value_of(name) if name not in dag.ROOTS else values[name]
+    result.values["_keys"] = dict(keys)
+    return result
+
+
+def _locate(exc: KnotError, spec) -> KnotError:
+    """Fill in the file and line of an error a stage raised with a key path."""
+    import re
+
+    line = exc.line
+    if line is None and exc.where:
+        path = [m.group(1) or int(m.group(2)) for m in re.finditer(r"([A-Za-z_]+)|\[(\d+)\]", exc.where)]
+        line = spec.line_of(path)
+    return exc.located(spec.file, line)
+
+
+def build_knot(name: str, ws: Workspace, *, force=False, progress=stderr_progress) -> BuildResult:
+    """Build ``knots/<name>.yaml`` into ``build/<name>/`` (see the module docstring)."""
+    from pipeline.loader import load_knot
+
+    spec = load_knot(name, ws.knots_dir)
+    ws.build_dir.mkdir(parents=True, exist_ok=True)
+    with knot_lock(ws, spec.name):
+        result = run_stages(spec, ws, "files", force=force, progress=progress)
+        files_key = result.values["_keys"]["files"]
+        if force or not _is_published(ws, spec.name, files_key):
+            files = result.values.get("files")
+            if files is None:
+                files = ws.cache.load("files", files_key)
+            publish(ws, spec.name, files, files_key)
+            result.published = True
+    return result
+
+
+def _record_path(ws: Workspace, name: str) -> Path:
+    return ws.build_dir / ".cache" / "published" / f"{name}.json"
+
+
+def _is_published(ws: Workspace, name: str, files_key: str) -> bool:
+    """True when build/<name>/ holds exactly the files of ``files_key``, unmodified."""
+    try:
+        record = json.loads(_record_path(ws, name).read_text())
+    except (OSError, ValueError):
+        return False
+    if record.get("key") != files_key:
+        return False
+    out = ws.out_dir(name)
+    for rel, (digest, size) in record["files"].items():
+        path = out / rel
+        try:
+            if path.stat().st_size != size or dag.sha256(path.read_bytes()) != digest:
+                return False
+        except OSError:
+            return False
+    return True
+
+
+def publish(ws: Workspace, name: str, files: dict, files_key: str) -> None:
+    """Write ``files`` (relative path → bytes) as build/<name>/, atomically. Caller holds the lock."""
+    staging_root = ws.build_dir / ".staging"
+    staging_root.mkdir(parents=True, exist_ok=True)
+    for stale in staging_root.glob(f"{name}.*"):  # left by a killed build of this knot
+        shutil.rmtree(stale, ignore_errors=True)
+    staging = staging_root / f"{name}.{os.getpid()}.{uuid.uuid4().hex[:8]}"
+    for rel, data in sorted(files.items()):
+        path = staging / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+    out = ws.out_dir(name)
+    trash = staging_root / f"{name}.old.{os.getpid()}.{uuid.uuid4().hex[:8]}"
+    if out.exists():
+        os.rename(out, trash)
+    os.rename(staging, out)
+    shutil.rmtree(trash, ignore_errors=True)
+    record = {"key": files_key, "files": {rel: [dag.sha256(d), len(d)] for rel, d in sorted(files.items())}}
+    dag.atomic_write(_record_path(ws, name), json.dumps(record, sort_keys=True).encode())
+
+
+# --------------------------------------------------------------------- executors
+
+
+class InProcessExecutor:
+    """Runs jobs one after another in this process."""
+
+    def map(self, fn, items):
+        return [fn(item) for item in items]
+
+
+class ProcessPoolExecutor:
+    """Runs jobs in ``jobs`` worker processes (stages are pure and picklable)."""
+
+    def __init__(self, jobs: int):
+        self.jobs = jobs
+
+    def map(self, fn, items):
+        import concurrent.futures as cf
+        import multiprocessing as mp
+
+        with cf.ProcessPoolExecutor(max_workers=self.jobs, mp_context=mp.get_context("spawn")) as pool:
+            return list(pool.map(fn, items))
+
+
+def executor_for(jobs: int):
+    return ProcessPoolExecutor(jobs) if jobs > 1 else InProcessExecutor()
+
+
+@dataclass(frozen=True)
+class BuildJob:
+    """A picklable build request for an executor: returns (name, error text or None)."""
+
+    root: str
+    knots_dir: str
+    build_dir: str
+    force: bool = False
+
+    def __call__(self, name: str):
+        ws = Workspace(self.root, self.knots_dir, self.build_dir)
+        try:
+            build_knot(name, ws, force=self.force)
+            return name, None
+        except KnotError as exc:
+            return name, exc.render()

@@ -1,0 +1,204 @@
+"""The knot-file schema: every key, its type, unit and range, in one table.
+
+The loader walks a parsed YAML tree against :data:`KNOT_SCHEMA`. A key's unit is in
+its name (``_mm``, ``_deg``, ``_px``); the README's format section is written from
+this table. Each check raises :class:`~pipeline.errors.KnotError` naming the key
+path; the loader adds the file and line.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+from pipeline.errors import KnotError
+from pipeline.params import Tolerance
+
+NAME_RE = re.compile(r"^[a-z0-9][a-z0-9-]*$")
+STRAND_ID_RE = re.compile(r"^[a-z0-9]+$")
+# One visit of a Gauss code: label, over (+) or under (-), optional handedness
+# r (right-handed, positive crossing) or l (left-handed, negative crossing).
+VISIT_RE = re.compile(r"^([1-9][0-9]*)([+-])([rl]?)$")
+
+
+def path_text(path) -> str:
+    """``("strands", 0, "points")`` → ``strands[0].points``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _type_name(value) -> str:
+    if value is None:
+        return "nothing (null)"
+    return {bool: "a boolean", int: "a number", float: "a number", str: "a string",
+            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+
+
+@dataclass(frozen=True)
+class Num:
+    """A finite number in [lo, hi] (an absurd value is an error, not a clamp)."""
+
+    lo: float
+    hi: float
+    unit: str = ""
+    integer: bool = False
+
+    def check(self, value, path):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise KnotError(f"expected a number{self._unit()}, got {_type_name(value)}",
+                            where=path_text(path), fix=f"write a plain number{self._unit()}, e.g. {self._example()}")
+        if not math.isfinite(value):
+            raise KnotError(f"{value} is not a finite number", where=path_text(path),
+                            fix=f"give a real value between {self.lo} and {self.hi}{self._unit()}")
+        if self.integer and int(value) != value:
+            raise KnotError(f"expected a whole number, got {value}", where=path_text(path))
+        if not (self.lo <= value <= self.hi):
+            raise KnotError(f"{value}{self._unit()} is outside the sensible range [{self.lo}, {self.hi}]",
+                            where=path_text(path), fix="check the unit (the key name says it) and the value")
+        return float(value) if not self.integer else int(value)
+
+    def _unit(self):
+        return f" in {self.unit}" if self.unit else ""
+
+    def _example(self):
+        return repr(self.lo if self.lo > 0 else (self.lo + self.hi) / 2)
+
+
+@dataclass(frozen=True)
+class Str:
+    pattern: re.Pattern | None = None
+    hint: str = ""
+    choices: tuple = ()
+
+    def check(self, value, path):
+        if not isinstance(value, str):
+            raise KnotError(f"expected a string, got {_type_name(value)}", where=path_text(path),
+                            fix=self.hint or "quote the value")
+        if self.choices and value not in self.choices:
+            raise KnotError(f"{value!r} is not one of {', '.join(self.choices)}", where=path_text(path),
+                            fix=f"use one of: {', '.join(self.choices)}")
+        if self.pattern is not None and not self.pattern.match(value):
+            raise KnotError(f"{value!r} is not allowed here", where=path_text(path), fix=self.hint)
+        return value
+
+
+@dataclass(frozen=True)
+class ListOf:
+    item: object
+    min_len: int = 0
+    max_len: int = 10**6
+    exact_len: int | None = None
+
+    def check(self, value, path):
+        if not isinstance(value, list):
+            raise KnotError(f"expected a list, got {_type_name(value)}", where=path_text(path),
+                            fix="write a YAML list: [a, b, ...] or one '- item' per line")
+        if self.exact_len is not None and len(value) != self.exact_len:
+            raise KnotError(f"expected {self.exact_len} entries, got {len(value)}", where=path_text(path))
+        if len(value) < self.min_len:
+            raise KnotError(f"expected at least {self.min_len} entries, got {len(value)}", where=path_text(path))
+        if len(value) > self.max_len:
+            raise KnotError(f"expected at most {self.max_len} entries, got {len(value)}", where=path_text(path))
+        return [self.item.check(v, path + (i,)) for i, v in enumerate(value)]
+
+
+@dataclass(frozen=True)
+class Map:
+    """A mapping with known keys; unknown keys are errors (with a suggestion)."""
+
+    keys: dict
+    required: tuple = ()
+    doc: dict = field(default_factory=dict)
+
+    def check(self, value, path):
+        if not isinstance(value, dict):
+            raise KnotError(f"expected a mapping (key: value), got {_type_name(value)}", where=path_text(path))
+        for key in value:
+            if key not in self.keys:
+                raise KnotError(f"unknown key {key!r}", where=path_text(path + (key,)),
+                                fix=_suggest(key, self.keys))
+        for key in self.required:
+            if key not in value:
+                raise KnotError(f"missing required key {key!r}", where=path_text(path),
+                                fix=f"add '{key}:' here")
+        return {k: self.keys[k].check(v, path + (k,)) for k, v in value.items()}
+
+
+@dataclass(frozen=True)
+class OneOf:
+    """A mapping that must match exactly one of several shapes, told apart by a key."""
+
+    shapes: dict  # discriminating key -> Map
+
+    def check(self, value, path):
+        if not isinstance(value, dict):
+            raise KnotError(f"expected a mapping, got {_type_name(value)}", where=path_text(path))
+        for key, shape in self.shapes.items():
+            if key in value:
+                return shape.check(value, path)
+        raise KnotError("cannot tell what kind of entry this is", where=path_text(path),
+                        fix="an entry has one of the keys: " + ", ".join(self.shapes))
+
+
+def _suggest(key, known) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(str(key), list(known), n=1)
+    base = "known keys here: " + ", ".join(sorted(known))
+    return (f"did you mean {close[0]!r}? " if close else "") + base
+
+
+PX = Num(-1e6, 1e6, "px")
+POINT = ListOf(PX, exact_len=2)
+VISIT = Str(VISIT_RE, hint="a crossing visit like \"4+\" (label, then + over or - under)")
+
+STRAND = Map(
+    {"id": Str(STRAND_ID_RE, hint="strand ids are lower-case letters/digits, e.g. a"),
+     "points": ListOf(POINT, min_len=2, max_len=100_000),
+     "gauss": Str(hint='write the code as a string: "1+ 2- 3+ 1- 2+ 3-"')},
+    required=("id", "points", "gauss"))
+
+CONSTRAINT = OneOf({
+    "length_mm": Map({"from": VISIT, "to": VISIT, "length_mm": Num(1.0, 10_000.0, "mm")},
+                     required=("from", "to", "length_mm")),
+    "stationary": Map({"stationary": ListOf(Str(re.compile(r"^[1-9][0-9]*$"),
+                                                hint="name crossings by label, e.g. \"5\""), min_len=1)},
+                      required=("stationary",)),
+})
+
+TOLERANCE = Map({name: Num(0.0, 90.0 if name.endswith("_deg") else 50.0,
+                           "degrees" if name.endswith("_deg") else "mm")
+                 for name in Tolerance.field_names()})
+
+KNOT_SCHEMA = Map(
+    {
+        "name": Str(NAME_RE, hint="lower-case letters, digits and '-', equal to the file name"),
+        "title": Str(),
+        "derivation": Str(hint="say where the Gauss code comes from and how it was read"),
+        "extends": Str(NAME_RE, hint="the name of another knot in knots/"),
+        "source": Map({"photo": Str(hint="a path inside knots/, e.g. photos/overhand.jpg"),
+                       "mm_per_px": Num(1e-4, 10.0, "mm per px")}, required=("mm_per_px",)),
+        "strands": ListOf(STRAND, min_len=1, max_len=64),
+        "constraints": ListOf(CONSTRAINT),
+        "material": Map({"string_diameter_mm": Num(0.5, 20.0, "mm")}),
+        "fixture": Map({
+            "arrangement": Str(choices=("auto", "four-piece", "six-piece", "spool")),
+            "tightening": Str(choices=("none", "sliders", "tilted")),
+            "tight": Str(choices=("traced", "reduce")),
+            "channel_mm": Num(2.0, 30.0, "mm"),
+            "rod_diameter_mm": Num(1.0, 30.0, "mm"),
+        }),
+        "printer": Map({"bed_mm": ListOf(Num(20.0, 2000.0, "mm"), exact_len=3)}),
+        "tolerance": TOLERANCE,
+    },
+    required=("name", "title", "derivation", "source", "strands"),
+)
+
+# Keys the defaults file may set (a subset of the knot schema).
+DEFAULTS_SCHEMA = Map({k: KNOT_SCHEMA.keys[k] for k in ("material", "fixture", "printer", "tolerance")})
