@@ -1,0 +1,38 @@
+"""Shared fixtures: a private workspace (knots/ copy + build/) per test."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+KNOTS = REPO / "knots"
+LIBRARY = sorted(p.stem for p in KNOTS.glob("*.yaml") if p.name != "defaults.yaml")
+
+
+def copy_knots(target: Path, names=None) -> Path:
+    """Copy defaults.yaml and the named knots (all when None) into ``target``."""
+    target.mkdir(parents=True, exist_ok=True)
+    shutil.copy(KNOTS / "defaults.yaml", target / "defaults.yaml")
+    for name in names or LIBRARY:
+        shutil.copy(KNOTS / f"{name}.yaml", target / f"{name}.yaml")
+    return target
+
+
+@pytest.fixture
+def workspace(tmp_path):
+    """A Workspace over a copy of the knot library, building into tmp."""
+    from pipeline.runner import Workspace
+
+    copy_knots(tmp_path / "knots")
+    return Workspace(tmp_path, tmp_path / "knots", tmp_path / "build")
+
+
+def run_cli(*args, cwd=REPO, env=None):
+    """Run ``python -m pipeline ARGS`` in a fresh process; return CompletedProcess."""
+    return subprocess.run([sys.executable, "-m", "pipeline", *map(str, args)], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=600)
