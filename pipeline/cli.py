@@ -24,27 +24,31 @@ def _parser() -> argparse.ArgumentParser:
         epilog=f"stages:\n{stage_lines}\n\nexit status: 0 ok, 2 bad input (the message says where and how to fix)")
     p.add_argument("--knots-dir", default="knots", help="the knot library (default: knots)")
     p.add_argument("--build-dir", default="build", help="outputs and cache (default: build)")
+    # The same options after the command name (knotfix build x --build-dir y) as well.
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--knots-dir", default=argparse.SUPPRESS, help="the knot library (default: knots)")
+    common.add_argument("--build-dir", default=argparse.SUPPRESS, help="outputs and cache (default: build)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    b = sub.add_parser("build", help="design the fixtures of one or more knots into build/<name>/",
+    b = sub.add_parser("build", parents=[common], help="design the fixtures of one or more knots into build/<name>/",
                        description="Build knots/<name>.yaml into build/<name>/ through the cached stages.")
     b.add_argument("names", nargs="+", metavar="NAME", help="knot names (knots/<name>.yaml)")
     b.add_argument("--jobs", "-j", type=int, default=1, help="build this many knots in parallel (processes)")
     b.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
 
-    c = sub.add_parser("check", help="validate a knot file; print crossings, cells and knot units",
+    c = sub.add_parser("check", parents=[common], help="validate a knot file; print crossings, cells and knot units",
                        description="Validate a knot file (nothing is written) and print its diagram summary.")
     c.add_argument("file", help="knots/<name>.yaml or a knot name")
 
-    sub.add_parser("list", help="the knot library with crossing counts and fixture variants",
+    sub.add_parser("list", parents=[common], help="the knot library with crossing counts and fixture variants",
                    description="List knots/*.yaml with crossing counts and fixture variants.")
 
-    s = sub.add_parser("show", help="print a stage's artifact as JSON",
+    s = sub.add_parser("show", parents=[common], help="print a stage's artifact as JSON",
                        description="Compute (or read from the cache) one artifact and print it as JSON.")
     s.add_argument("name", help="knot name")
     s.add_argument("stage", help="an artifact: knot, material, fixture, printer, tolerance, or a stage name")
 
-    sub.add_parser("golden", help="rewrite tests/golden/ from fresh builds (make golden)",
+    sub.add_parser("golden", parents=[common], help="rewrite tests/golden/ from fresh builds (make golden)",
                    description="Rebuild every knot and write its output hashes to tests/golden/.")
     return p
 

@@ -130,18 +130,18 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
-def _module_file(module: str) -> Path | None:
+def _module_file(module: str, package_dir: Path = PACKAGE_DIR) -> Path | None:
     parts = module.split(".")
     if parts[0] != "pipeline":
         return None
-    base = PACKAGE_DIR.joinpath(*parts[1:])
+    base = package_dir.joinpath(*parts[1:])
     for candidate in (base.with_suffix(".py"), base / "__init__.py"):
         if candidate.exists():
             return candidate
     return None
 
 
-def _pipeline_imports(tree: ast.AST, module: str) -> set:
+def _pipeline_imports(tree: ast.AST, module: str, package_dir: Path) -> set:
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -155,22 +155,35 @@ def _pipeline_imports(tree: ast.AST, module: str) -> set:
             if mod.startswith("pipeline"):
                 found.add(mod)
                 found.update(f"{mod}.{a.name}" for a in node.names)  # `from pipeline.geom import planar`
-    return {m for m in found if _module_file(m) is not None}
+    return {m for m in found if _module_file(m, package_dir) is not None}
+
+
+def _data_files(tree: ast.AST) -> tuple:
+    """Literal ``DATA_FILES = ("templates/x.j2", ...)`` of a module: files (relative to the
+    repository root) that are part of its code version, like templates and fonts."""
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "DATA_FILES" for t in node.targets):
+            return tuple(ast.literal_eval(node.value))
+    return ()
 
 
 class CodeVersions:
-    """Hash of a module's code and the pipeline modules it imports, transitively."""
+    """Hash of a module's code, the pipeline modules it imports (transitively) and
+    the data files they declare in ``DATA_FILES``."""
 
-    def __init__(self):
+    def __init__(self, package_dir: Path = PACKAGE_DIR):
+        self.package_dir = Path(package_dir)
         self._own: dict = {}
         self._deps: dict = {}
 
     def _read(self, module: str):
         if module not in self._own:
-            path = _module_file(module)
+            path = _module_file(module, self.package_dir)
             tree = ast.parse(path.read_text(encoding="utf-8"))
-            deps = _pipeline_imports(tree, module)
-            self._own[module] = sha256(ast.dump(_strip_docstrings(tree)).encode())
+            deps = _pipeline_imports(tree, module, self.package_dir)
+            data = b"".join(sha256((self.package_dir.parent / rel).read_bytes()).encode()
+                            for rel in _data_files(tree))
+            self._own[module] = sha256(ast.dump(_strip_docstrings(tree)).encode() + data)
             self._deps[module] = deps
         return self._own[module], self._deps[module]
 

@@ -107,8 +107,9 @@ def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, 
             stage = dag.STAGE_BY_NAME[name]
             try:
                 values[name] = ws.cache.load(stage.name, keys[name])
-            except KeyError:  # vanished or corrupt since the look-up: recompute
+            except KeyError:  # vanished or corrupt since the look-up: recompute and repair
                 values[name] = compute(stage)
+                ws.cache.store(stage.name, keys[name], values[name])
         return values[name]
 
     def compute(stage):

@@ -10,6 +10,7 @@ from pathlib import Path
 from xml.sax.saxutils import escape
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+DATA_FILES = ("templates/svg_frame.svg.j2",)  # part of this module's code version (pipeline.dag)
 PALETTE = ("#fde2c8", "#d5ecd4", "#d6e4f5", "#f4d6e6", "#efeac4", "#dcd6f2", "#cfeeee", "#f2dcd2")
 STRAND_COLOURS = ("#1f3b73", "#9b2d20", "#2e6b30", "#6b2e6b")
 
