@@ -31,6 +31,7 @@ from pipeline.artifacts import Cell, CPath, Crossing, Diagram, KnotSpec, KnotUni
 from pipeline.errors import KnotError
 from pipeline.geom import planar
 from pipeline.geom.polyline import cumulative_length, frozen
+from pipeline.geom.topology import plane_crossings
 from pipeline.params import Tolerance
 
 # Inscribed circles are found to this fraction of the cell's size (shapely tolerance).
@@ -60,12 +61,10 @@ def diagram(knot: KnotSpec, tolerance: Tolerance) -> Diagram:
     px = _PxFormatter(scale)
     polylines = [_strand_mm(knot, i, tol) for i in range(len(knot.strands))]
     _check_extent(polylines, knot)
-    table = planar.segment_table(polylines)
-    hits = planar.decide_pairs(table, planar.candidate_pairs(table),
-                               vertex_gap=tol.vertex_gap_mm, eps=tol.geom_eps_mm)
-    crossings_raw = _crossings_from_hits(hits, table, knot, tol, px)
+    pc = plane_crossings(polylines, vertex_gap=tol.vertex_gap_mm, eps=tol.geom_eps_mm)
+    crossings_raw = _crossings_from_hits(pc.hits, pc.table, knot, tol, px)
     cums = [cumulative_length(p) for p in polylines]
-    passes = _passes(crossings_raw, table, cums)
+    passes = pc.passes  # indexes crossings_raw: every hit is a proper crossing once checked
     labels = _match_code(knot, passes, crossings_raw, px)
     crossings = _crossings(knot, crossings_raw, passes, labels, polylines, cums, px)
     strands = _strands(knot, polylines, cums, passes, labels)
@@ -154,20 +153,6 @@ def _crossings_from_hits(hits, table, knot: KnotSpec, tol: Tolerance, px) -> lis
         raise KnotError(f"three or more strands pass through one point at {px(h.point)}",
                         where="strands", fix="move one strand so each crossing has exactly two passes")
     return crossings
-
-
-def _passes(crossings, table, cums) -> list:
-    """Per strand: sorted list of (s, crossing index, direction (2,))."""
-    out = [[] for _ in cums]
-    for c, h in enumerate(crossings):
-        for seg, t in ((h.i, h.t), (h.j, h.u)):
-            k, i = int(table.strand[seg]), int(table.index[seg])
-            s = cums[k][i] + t * (cums[k][i + 1] - cums[k][i])
-            d = table.ends[seg] - table.starts[seg]
-            out[k].append((float(s), c, d / np.hypot(*d)))
-    for lst in out:
-        lst.sort(key=lambda e: e[0])
-    return out
 
 
 def _match_code(knot: KnotSpec, passes, crossings, px) -> dict:
