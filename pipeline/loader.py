@@ -44,16 +44,18 @@ def parse_yaml(text: str, file: str):
         node = loader.get_single_node()
         if node is None:
             raise KnotError("the file is empty", file=file,
-                            fix="start from another file in knots/ or run `knotfix new`")
+                            fix="start from a copy of another file in knots/")
         marks: dict = {}
         value = _construct(loader, node, (), marks, file)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
         what = (exc.problem or "not valid YAML").strip()
+        fix = "fix the YAML syntax at this line"
         if "could not determine a constructor" in str(exc):
             what = "this YAML tag is not allowed (knot files are safe-loaded: plain maps, lists, numbers, strings)"
-        raise KnotError(what, file=file, line=line, fix="fix the YAML syntax at this line") from None
+            fix = "remove the tag"
+        raise KnotError(what, file=file, line=line, fix=fix) from None
     except yaml.YAMLError as exc:
         raise KnotError(f"not valid YAML: {exc}", file=file) from None
     finally:
@@ -61,8 +63,23 @@ def parse_yaml(text: str, file: str):
     return value, marks
 
 
-def _construct(loader, node, path, marks, file):
+PLAIN_TAGS = {yaml.MappingNode: "tag:yaml.org,2002:map", yaml.SequenceNode: "tag:yaml.org,2002:seq"}
+
+
+MAX_NODES = 1_000_000  # a traced knot has ~10^4 values; YAML aliases could expand without bound
+
+
+def _construct(loader, node, path, marks, file, budget=None):
+    budget = budget if budget is not None else [MAX_NODES]
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise KnotError(f"the file expands to more than {MAX_NODES} values (YAML aliases?)", file=file,
+                        line=node.start_mark.line + 1, fix="write the values out; do not nest aliases")
     marks.setdefault(path, node.start_mark.line + 1)
+    if type(node) in PLAIN_TAGS and node.tag != PLAIN_TAGS[type(node)]:  # e.g. !!python/object/apply on a list
+        raise KnotError(f"this YAML tag is not allowed: {node.tag} (knot files are safe-loaded: plain maps, lists, "
+                        "numbers, strings)", file=file, line=node.start_mark.line + 1, where=path_text(path),
+                        fix="remove the tag")
     if isinstance(node, yaml.MappingNode):
         out = {}
         for key_node, value_node in node.value:
@@ -74,10 +91,10 @@ def _construct(loader, node, path, marks, file):
                 raise KnotError(f"key {key!r} appears twice", file=file, line=key_node.start_mark.line + 1,
                                 where=path_text(path), fix="keep one of the two entries")
             marks[path + (key,)] = key_node.start_mark.line + 1
-            out[key] = _construct(loader, value_node, path + (key,), marks, file)
+            out[key] = _construct(loader, value_node, path + (key,), marks, file, budget)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_construct(loader, item, path + (i,), marks, file) for i, item in enumerate(node.value)]
+        return [_construct(loader, item, path + (i,), marks, file, budget) for i, item in enumerate(node.value)]
     value = loader.construct_object(node, deep=True)
     if isinstance(value, (bytes, bytearray)) or type(value).__name__ in ("date", "datetime"):
         raise KnotError(f"unexpected value {node.value!r}", file=file, line=node.start_mark.line + 1,
@@ -101,7 +118,8 @@ def read_yaml_file(path: Path):
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise KnotError(f"not UTF-8 text (byte {exc.start})", file=shown, fix="save the file as UTF-8") from None
+        raise KnotError(f"not UTF-8 text (byte {exc.start})", file=shown, line=data.count(b"\n", 0, exc.start) + 1,
+                        fix="save the file as UTF-8") from None
     return parse_yaml(text, shown)
 
 
@@ -144,7 +162,7 @@ def load_knot(name_or_path: str, knots_dir: Path | str = "knots") -> KnotSpec:
     """
     knots_dir = Path(knots_dir)
     path = knot_path(name_or_path, knots_dir)
-    raw, marks, chain = _load_with_extends(path, knots_dir, ())
+    raw, marks, origins = _load_with_extends(path, knots_dir, ())
     shown = display_path(path)
     defaults_path = knots_dir / DEFAULTS_FILE
     defaults = {}
@@ -161,7 +179,10 @@ def load_knot(name_or_path: str, knots_dir: Path | str = "knots") -> KnotSpec:
         checked = KNOT_SCHEMA.check(merged, ())
         spec = _spec_from(checked, shown, path, knots_dir, marks)
     except KnotError as exc:
-        raise exc.located(shown, _line(marks, exc)) from None
+        file, line = shown, None
+        if exc.line is None and exc.where:  # a key inherited through 'extends:' is shown in the file it is in
+            file, line = _best_mark(origins, exc.where) or (shown, None)
+        raise exc.located(file, line) from None
     if spec.name != path.stem:
         raise KnotError(f"name {spec.name!r} differs from the file name {path.stem!r}", file=shown,
                         line=marks.get(("name",)), where="name",
@@ -173,12 +194,30 @@ def _line(marks, exc: KnotError):
     """Best line for an error whose ``where`` is a key path text."""
     if exc.line is not None or not exc.where:
         return exc.line
+    return _best_mark(marks, exc.where)
+
+
+def _best_mark(marks, where: str):
+    """The mark of the deepest key path that the path text ``where`` lies under (or None)."""
     best = None
-    for path, line in marks.items():
-        if path and exc.where.startswith(path_text(path)):
+    for path, mark in marks.items():
+        text = path_text(path)  # a whole-component prefix: fixture.tight is not a prefix of fixture.tightening
+        if path and (where == text or where.startswith((text + ".", text + "["))):
             if best is None or len(path) > len(best[0]):
-                best = (path, line)
+                best = (path, mark)
     return best[1] if best else None
+
+
+def _overridden(child: dict, path: tuple) -> bool:
+    """True when ``child`` replaces the value at ``path`` (deep_merge merges mappings only)."""
+    node = child
+    for key in path:
+        if not isinstance(node, dict) or key not in node:
+            return False
+        node = node[key]
+        if not isinstance(node, dict):
+            return True
+    return True
 
 
 def _load_with_extends(path: Path, knots_dir: Path, seen: tuple):
@@ -188,14 +227,18 @@ def _load_with_extends(path: Path, knots_dir: Path, seen: tuple):
         raise KnotError("the knot file lies outside the knot library", file=shown,
                         fix=f"keep knot files in {display_path(knots_dir)}/")
     raw, marks = read_yaml_file(path)
+    origins = {p: (shown, line) for p, line in marks.items()}  # key path -> (file, line) after merging
     if not isinstance(raw, dict):
-        raise KnotError("a knot file is a mapping of keys (name:, strands:, ...)", file=shown, line=1)
+        raise KnotError("a knot file is a mapping of keys (name:, strands:, ...)", file=shown,
+                        line=marks.get((), 1), fix="write one 'key: value' per line at the top level, as in "
+                                                   "knots/overhand.yaml")
     parent = raw.get("extends")
     if parent is None:
-        return raw, marks, seen + (path.stem,)
+        return raw, marks, origins
     if not isinstance(parent, str) or not NAME_RE.match(parent):
         raise KnotError("'extends' names another knot, e.g. 'extends: double-coin'", file=shown,
-                        line=marks.get(("extends",)), where="extends")
+                        line=marks.get(("extends",)), where="extends",
+                        fix="write the name of a knot in the library (its file name without .yaml)")
     if parent in seen + (path.stem,):
         raise KnotError("'extends' makes a cycle: " + " → ".join(seen + (path.stem, parent)), file=shown,
                         line=marks.get(("extends",)), where="extends", fix="remove one of the 'extends:' keys")
@@ -204,9 +247,11 @@ def _load_with_extends(path: Path, knots_dir: Path, seen: tuple):
         raise KnotError(f"'extends' names {parent!r}, but {display_path(parent_path)} does not exist",
                         file=shown, line=marks.get(("extends",)), where="extends",
                         fix="check the name with `knotfix list`")
-    base, _, chain = _load_with_extends(parent_path, knots_dir, seen + (path.stem,))
+    base, _, base_origins = _load_with_extends(parent_path, knots_dir, seen + (path.stem,))
     base = {k: v for k, v in base.items() if k not in ("name", "extends")}
-    return deep_merge(base, raw), marks, chain
+    inherited = {p: o for p, o in base_origins.items()
+                 if p and p[0] not in ("name", "extends") and not _overridden(raw, p)}
+    return deep_merge(base, raw), marks, {**inherited, **origins}
 
 
 def _inside(path: Path, folder: Path) -> bool:
@@ -261,7 +306,8 @@ def _spec_from(d: dict, shown: str, path: Path, knots_dir: Path, marks: dict) ->
     ids = set()
     for i, s in enumerate(d["strands"]):
         if s["id"] in ids:
-            raise KnotError(f"strand id {s['id']!r} is used twice", where=path_text(("strands", i, "id")))
+            raise KnotError(f"strand id {s['id']!r} is used twice", where=path_text(("strands", i, "id")),
+                            fix="give each strand its own id")
         ids.add(s["id"])
         pts = tuple((float(x), float(y)) for x, y in s["points"])
         strands.append(StrandSpec(s["id"], pts, parse_gauss(s["gauss"], ("strands", i, "gauss"))))
@@ -279,13 +325,14 @@ def _spec_from(d: dict, shown: str, path: Path, knots_dir: Path, marks: dict) ->
                                     fix="name a visit that appears in a code, e.g. \"4+\"")
             if c["from"] == c["to"]:
                 raise KnotError("a length constraint needs two different visits",
-                                where=path_text(("constraints", i)))
+                                where=path_text(("constraints", i)), fix="name two different visits in from: and to:")
             constraints.append(LengthConstraint(c["from"], c["to"], c["length_mm"], i))
         else:
             for label in c["stationary"]:
                 if int(label) not in labels:
                     raise KnotError(f"crossing {label} is not in the Gauss code",
-                                    where=path_text(("constraints", i, "stationary")))
+                                    where=path_text(("constraints", i, "stationary")),
+                                    fix="name crossings by a label that appears in a strand's code, e.g. \"1\"")
             constraints.append(StationaryConstraint(tuple(int(x) for x in c["stationary"]), i))
     source = d["source"]
     photo = source.get("photo")

@@ -100,11 +100,14 @@ class ListOf:
             raise KnotError(f"expected a list, got {_type_name(value)}", where=path_text(path),
                             fix="write a YAML list: [a, b, ...] or one '- item' per line")
         if self.exact_len is not None and len(value) != self.exact_len:
-            raise KnotError(f"expected {self.exact_len} entries, got {len(value)}", where=path_text(path))
+            raise KnotError(f"expected {self.exact_len} entries, got {len(value)}", where=path_text(path),
+                            fix=f"give exactly {self.exact_len} entries here")
         if len(value) < self.min_len:
-            raise KnotError(f"expected at least {self.min_len} entries, got {len(value)}", where=path_text(path))
+            raise KnotError(f"expected at least {self.min_len} entries, got {len(value)}", where=path_text(path),
+                            fix=f"give at least {self.min_len} entries here")
         if len(value) > self.max_len:
-            raise KnotError(f"expected at most {self.max_len} entries, got {len(value)}", where=path_text(path))
+            raise KnotError(f"expected at most {self.max_len} entries, got {len(value)}", where=path_text(path),
+                            fix=f"give at most {self.max_len} entries here")
         return [self.item.check(v, path + (i,)) for i, v in enumerate(value)]
 
 
@@ -156,7 +159,7 @@ def _suggest(key, known) -> str:
 
 PX = Num(-1e6, 1e6, "px")
 POINT = ListOf(PX, exact_len=2)
-VISIT = Str(VISIT_RE, hint="a crossing visit like \"4+\" (label, then + over or - under)")
+VISIT = Str(re.compile(r"^[1-9][0-9]*[+-]$"), hint="a crossing visit like \"4+\" (label, then + over or - under)")
 
 STRAND = Map(
     {"id": Str(STRAND_ID_RE, hint="strand ids are lower-case letters/digits, e.g. a"),

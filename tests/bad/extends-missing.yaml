@@ -1,0 +1,12 @@
+# expect: 'extends' names 'no-such-knot'
+# expect: does not exist
+# line: 4
+extends: no-such-knot
+name: extends-missing
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"

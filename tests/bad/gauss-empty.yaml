@@ -1,0 +1,10 @@
+# expect: the Gauss code is empty
+# line: 10
+name: gauss-empty
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "  "

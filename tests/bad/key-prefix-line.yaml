@@ -1,0 +1,15 @@
+# expect: fixture.tightening
+# expect: 'bogus' is not one of none, sliders, tilted
+# line: 15
+name: key-prefix-line
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"
+fixture:
+  tight: traced
+  arrangement: auto
+  tightening: bogus

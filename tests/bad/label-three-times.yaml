@@ -1,0 +1,11 @@
+# expect: label 1 appears 3 time(s)
+# line: 11
+name: label-three-times
+title: Bad input case
+derivation: coarse overhand (trefoil) tracing, 3 right-handed crossings (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[82, 218], [109, 160], [132, 102], [180, 61], [242, 52], [279, 97], [251, 152], [195, 180],
+             [132, 181], [74, 156], [41, 103], [72, 54], [134, 59], [184, 97], [210, 154], [234, 213]]
+    gauss: "1+ 2- 3+ 1- 2+ 3- 1+"

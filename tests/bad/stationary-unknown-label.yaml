@@ -1,0 +1,12 @@
+# expect: crossing 7 is not in the Gauss code
+# line: 12
+name: stationary-unknown-label
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"
+constraints:
+  - stationary: ["1", "7"]

@@ -1,0 +1,14 @@
+# expect: unknown key 'channel_mn'
+# expect: did you mean 'channel_mm'?
+# line: 14
+name: unknown-nested-key
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"
+fixture:
+  arrangement: auto
+  channel_mn: 7.5

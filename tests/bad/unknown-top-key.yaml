@@ -1,0 +1,12 @@
+# expect: unknown key 'titel'
+# expect: did you mean 'title'?
+# line: 4
+titel: Typo for title
+name: unknown-top-key
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"

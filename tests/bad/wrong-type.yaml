@@ -1,0 +1,12 @@
+# expect: expected a number in mm, got a string
+# line: 12
+name: wrong-type
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100], [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"
+fixture:
+  channel_mm: 7.5mm

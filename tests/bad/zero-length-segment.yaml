@@ -1,0 +1,12 @@
+# expect: points 2 and 3 of strand 'a' coincide (a zero-length segment)
+# line: 11
+name: zero-length-segment
+title: Bad input case
+derivation: a one-crossing loop (bad-input test case)
+source: {mm_per_px: 0.3}
+strands:
+  - id: a
+    points: [[100, 300], [300, 100],
+             [350, 200],
+             [350, 200], [300, 300], [100, 100]]
+    gauss: "1+ 1-"
