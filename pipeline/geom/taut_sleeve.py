@@ -1,0 +1,410 @@
+"""Point-obstacle combinatorics for :mod:`pipeline.geom.taut`.
+
+Three pieces, all exact in their decisions (every branch is taken on the sign
+of an orientation determinant that is certified or recomputed in rationals):
+
+* :func:`orient` / :func:`orient_many` -- the orientation predicate with
+  Shewchuk's static float filter (``|det| > CCW_ERRBOUND * (|l| + |r|)``,
+  Shewchuk 1997, "Adaptive precision floating-point arithmetic and fast robust
+  geometric predicates") and an exact :class:`fractions.Fraction` fallback.
+* :func:`homotopy_word` -- the reduced word of a path in the free group on the
+  punctures, read from crossings with upward rays.  Cost O(n*m) for ``n``
+  vertices and ``m`` punctures (vectorised), plus O(w) free reduction.
+* :func:`point_geodesic` -- the shortest path homotopic to a polyline in the
+  plane minus finitely many points: walk the polyline through a Delaunay
+  triangulation of the points (plus a far frame), freely reduce the crossed
+  edges to a *sleeve* (a triangulated disc immersed in the plane, i.e. the
+  relevant part of the universal cover), and run the funnel algorithm of
+  Lee & Preparata (1984, "Euclidean shortest paths in the presence of
+  rectilinear barriers", Networks 14) on it, as in Hershberger & Snoeyink
+  (1994, "Computing minimum length paths of a given homotopy class", CGTA 4).
+  Cost O(E) for the walk (E = triangle edges crossed by the polyline, at most
+  O(n*m), typically O(n + m)), O(K) for the funnel over the K-triangle sleeve.
+  The funnel only uses local orientation tests between consecutive chain
+  edges, so it is correct on immersed sleeves, which is what makes windings
+  (a sleeve that fans around one point more than 2 pi) work.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+from scipy.spatial import Delaunay
+
+__all__ = ["CCW_ERRBOUND", "orient", "orient_many", "homotopy_word", "free_reduce", "point_geodesic"]
+
+#: Shewchuk's ccwerrboundA: if |det| exceeds this times (|l| + |r|) the float
+#: sign of ``l - r`` is the exact sign of the orientation determinant.
+CCW_ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
+
+_P_ID, _Q_ID = -1, -2  # vertex ids of the path's endpoints in the funnel
+
+
+def _orient_exact(ax, ay, bx, by, cx, cy) -> float:
+    """Exact sign (-1.0, 0.0, 1.0) of the orientation determinant (rationals)."""
+    fax, fay = Fraction(ax), Fraction(ay)
+    det = (Fraction(bx) - fax) * (Fraction(cy) - fay) - (Fraction(by) - fay) * (Fraction(cx) - fax)
+    return float((det > 0) - (det < 0))
+
+
+def orient(ax, ay, bx, by, cx, cy) -> float:
+    """Orientation of the triangle (a, b, c), with a certified sign.
+
+    Parameters
+    ----------
+    ax, ay, bx, by, cx, cy : float
+        Coordinates, mm.
+
+    Returns
+    -------
+    float
+        Positive if c lies left of the directed line a->b (ccw turn), negative
+        if right, 0.0 if collinear.  The magnitude is twice the signed area
+        when the float filter certifies it, else +-1.0 / 0.0 from the exact
+        rational evaluation; only the sign is meaningful to callers.
+    """
+    l = (bx - ax) * (cy - ay)
+    r = (by - ay) * (cx - ax)
+    det = l - r
+    if abs(det) > CCW_ERRBOUND * (abs(l) + abs(r)):
+        return det
+    return _orient_exact(ax, ay, bx, by, cx, cy)
+
+
+def orient_many(a, b, c) -> np.ndarray:
+    """Vectorised :func:`orient` over broadcast ``(..., 2)`` float arrays (mm).
+
+    Returns a float array of the broadcast shape whose signs are exact;
+    uncertified entries (rare) are redone one by one in rationals.
+    """
+    a, b, c = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float), np.asarray(c, float))
+    l = (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+    r = (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+    det = l - r
+    unsure = ~(np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
+    if unsure.any():
+        det = det.copy()
+        for idx in zip(*np.nonzero(unsure)):
+            det[idx] = _orient_exact(*a[idx], *b[idx], *c[idx])
+    return det
+
+
+def free_reduce(letters) -> tuple:
+    """Freely reduce a word of ``(generator, +-1)`` letters (cancel x x^-1). O(len)."""
+    out: list = []
+    for g, e in letters:
+        if out and out[-1][0] == g and out[-1][1] == -e:
+            out.pop()
+        else:
+            out.append((g, e))
+    return tuple(out)
+
+
+def homotopy_word(points, centres) -> tuple[tuple[int, int], ...]:
+    """Reduced word of a polyline in the free group on the punctures ``centres``.
+
+    Each puncture ``i`` owns the upward ray ``x = cx_i, y > cy_i``; a crossing
+    adds the letter ``(i, +1)`` when the path crosses it left -> right and
+    ``(i, -1)`` right -> left; adjacent inverse letters are cancelled.
+
+    Ties are broken by symbolic perturbation: the plane is sheared by an
+    infinitesimal ``x' = x + eps * y``, i.e. a point is *right* of puncture c
+    iff ``(x, y) > (cx, cy)`` lexicographically.  This makes every ray a
+    half-open set (a vertex exactly on a ray counts as right of it), and makes
+    rays of punctures with equal ``x`` disjoint parallel half-lines, so the
+    complement of the rays stays simply connected and the word is a complete
+    invariant: equal words <=> homotopic with the same fixed endpoints.
+    Several rays crossed by one segment are ordered along the segment by the
+    same lexicographic order (exact, no intersection parameters computed).
+
+    Parameters
+    ----------
+    points : (n, 2) float, mm
+        Polyline vertices; must not pass through a puncture.
+    centres : (m, 2) float, mm
+        Punctures.
+
+    Returns
+    -------
+    tuple of (int, int)
+        ``((index, +-1), ...)``, freely reduced.
+
+    Raises
+    ------
+    ValueError
+        If a segment passes exactly through a puncture (the word is undefined).
+
+    Notes
+    -----
+    Cost O(n*m) time and memory (vectorised), plus O(w log w) to order the w
+    raw crossings.
+    """
+    V = np.asarray(points, dtype=float).reshape(-1, 2)
+    C = np.asarray(centres, dtype=float).reshape(-1, 2)
+    if len(C) == 0 or len(V) < 2:
+        return ()
+    vx, vy = V[:, 0][:, None], V[:, 1][:, None]
+    cx, cy = C[:, 0][None, :], C[:, 1][None, :]
+    right = (vx > cx) | ((vx == cx) & (vy > cy))  # (n, m) bool
+    seg, cen = np.nonzero(right[1:] != right[:-1])
+    if len(seg) == 0:
+        return ()
+    going_right = right[seg + 1, cen]
+    o = orient_many(V[seg], V[seg + 1], C[cen])
+    if np.any(o == 0):
+        raise ValueError("path passes exactly through a disc centre; its homotopy class is undefined")
+    # The segment meets the (sheared) vertical through c above c iff c is right
+    # of it when moving +x, left of it when moving -x.
+    above = np.where(going_right, o < 0, o > 0)
+    seg, cen, going_right = seg[above], cen[above], going_right[above]
+    rank = np.empty(len(C), dtype=np.int64)
+    rank[np.lexsort((C[:, 1], C[:, 0]))] = np.arange(len(C))
+    key = np.where(going_right, rank[cen], -rank[cen])
+    order = np.lexsort((key, seg))
+    letters = ((int(cen[i]), 1 if going_right[i] else -1) for i in order)
+    return free_reduce(letters)
+
+
+# --------------------------------------------------------------------------- #
+# Triangulation, walk, sleeve                                                  #
+# --------------------------------------------------------------------------- #
+
+
+def _mesh(centres: np.ndarray, points: np.ndarray):
+    """Delaunay triangulation of the centres plus a far square frame.
+
+    Returns ``(X, simplices, neighbours)`` (nested lists) with simplices made ccw (their
+    neighbour columns permuted alike), X the list of vertex coordinates.  The
+    frame keeps every polyline point strictly inside the hull; its corners
+    are ids ``m .. m+3``.  Falls back to joggled input ("QJ") if Qhull leaves a
+    point out or produces a flat triangle (cocircular/collinear input), and
+    checks orientation of every triangle exactly on the *original* coordinates.
+    """
+    allpts = np.vstack([points, centres]) if len(centres) else points
+    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
+    mid = 0.5 * (lo + hi)
+    half = 0.5 * float(np.max(hi - lo)) + 1.0
+    corners = mid + 8.0 * half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    pts = np.vstack([centres, corners]) if len(centres) else corners
+    for opts in (None, "QJ"):
+        tri = Delaunay(pts, qhull_options=opts)
+        if len(getattr(tri, "coplanar", ())):
+            continue
+        simp = tri.simplices.astype(np.int64)
+        neigh = tri.neighbors.astype(np.int64)
+        o = orient_many(pts[simp[:, 0]], pts[simp[:, 1]], pts[simp[:, 2]])
+        if np.any(o == 0):
+            continue
+        flip = o < 0
+        simp[flip] = simp[flip][:, [0, 2, 1]]
+        neigh[flip] = neigh[flip][:, [0, 2, 1]]
+        return pts.tolist(), simp.tolist(), neigh.tolist()
+    raise RuntimeError("could not triangulate the disc centres robustly")
+
+
+def _inside_closed(X, tri_v, p) -> bool:
+    a, b, c = (X[v] for v in tri_v)
+    return (orient(*a, *b, *p) >= 0 and orient(*b, *c, *p) >= 0 and orient(*c, *a, *p) >= 0)
+
+
+def _locate(X, S, p) -> int:
+    """Index of a triangle whose closure contains p (float prefilter, exact check).
+
+    Vectorised over all triangles (O(T)); cheaper than Qhull's point location,
+    whose first call pays a large one-off set-up cost.
+    """
+    V = np.asarray(X)[np.asarray(S)]  # (T, 3, 2)
+    q = np.asarray(p, dtype=float)
+    e0, e1 = V, np.roll(V, -1, axis=1)
+    o = (e1[..., 0] - e0[..., 0]) * (q[1] - e0[..., 1]) - (e1[..., 1] - e0[..., 1]) * (q[0] - e0[..., 0])
+    order = np.argsort(-o.min(axis=1), kind="stable")  # most clearly inside first
+    for t in order.tolist():
+        if _inside_closed(X, S[t], p):
+            return t
+    raise RuntimeError(f"point {tuple(p)} not inside the triangulation frame")
+
+
+def _sleeve(X, S, N, points) -> list[int]:
+    """Freely reduced sequence of triangles the polyline passes through.
+
+    Straight-line walk (visibility walk along each segment, exact predicates).
+    A segment leaving triangle t through edge j is pushed as the neighbour;
+    stepping straight back across the edge just crossed pops it instead, which
+    is free reduction of the edge-crossing word.
+    """
+    pts = [tuple(p) for p in points.tolist()]
+    t = _locate(X, S, pts[0])
+    stack = [t]
+    cap = 4 * len(S) + 16
+    for a, b in zip(pts[:-1], pts[1:]):
+        for _ in range(cap):
+            v = S[t]
+            x0, x1, x2 = X[v[0]], X[v[1]], X[v[2]]
+            o = (orient(*x1, *x2, *b), orient(*x2, *x0, *b), orient(*x0, *x1, *b))
+            out = [j for j in range(3) if o[j] < 0]
+            if not out:
+                break  # b is in the closed triangle: the half-open rule keeps it here
+            if len(out) == 1:
+                j = out[0]
+            else:
+                # Beyond two edges: they share vertex k; the ray passes on one side of it.
+                k = 3 - out[0] - out[1]
+                s = orient(*a, *b, *X[v[k]])
+                if s == 0:
+                    raise ValueError("polyline passes exactly through a disc centre")
+                j = (k + 1) % 3 if s > 0 else (k + 2) % 3
+            nt = N[t][j]
+            if nt < 0:
+                raise RuntimeError("walk left the triangulation frame")
+            if len(stack) >= 2 and stack[-2] == nt:
+                stack.pop()
+            else:
+                stack.append(nt)
+            t = nt
+        else:
+            raise RuntimeError("triangulation walk did not terminate")
+    return stack
+
+
+def _portals(S, N, sleeve) -> list:
+    """Portal i (1..K) = (left, right) vertex ids of the edge between sleeve[i-1], sleeve[i]."""
+    portals = [None]
+    for t0, t1 in zip(sleeve[:-1], sleeve[1:]):
+        j = N[t0].index(t1)
+        v = S[t0]
+        # Leaving a ccw triangle through the edge opposite v[j]: v[j+1] is on the right.
+        portals.append((v[(j + 2) % 3], v[(j + 1) % 3]))
+    return portals
+
+
+def _funnel(xy, portals, n_portals):
+    """Funnel algorithm (deque form) on the sleeve's portals.
+
+    Chains hold ``(vertex id, portal index where it was added)``; the apex is
+    ``left[0] == right[0]``.  Collinear vertices are kept as (zero-turn) bends,
+    so the side on which the class passes them is never lost.
+
+    Returns ``[(vid, portal_index, sigma)]`` from P to Q; sigma = +1 for a
+    vertex on the left of the path (ccw bend), -1 on the right.
+    """
+    path = [(_P_ID, 0, 0)]
+    left = [(_P_ID, 0)]
+    right = [(_P_ID, 0)]
+
+    def o3(u, v, w):
+        return orient(*xy(u), *xy(v), *xy(w))
+
+    def add_left(v, i):
+        nonlocal left, right
+        while len(left) >= 2 and o3(left[-2][0], left[-1][0], v) < 0:
+            left.pop()
+        if len(left) == 1:
+            k = 0  # the apex walks along the right chain while v is not strictly left of it
+            while k + 1 < len(right) and o3(right[k][0], right[k + 1][0], v) <= 0:
+                k += 1
+                path.append((right[k][0], right[k][1], -1))
+            if k:
+                right = right[k:]
+            left = [right[0]]
+        left.append((v, i))
+
+    def add_right(v, i):
+        nonlocal left, right
+        while len(right) >= 2 and o3(right[-2][0], right[-1][0], v) > 0:
+            right.pop()
+        if len(right) == 1:
+            k = 0
+            while k + 1 < len(left) and o3(left[k][0], left[k + 1][0], v) >= 0:
+                k += 1
+                path.append((left[k][0], left[k][1], 1))
+            if k:
+                left = left[k:]
+            right = [left[0]]
+        right.append((v, i))
+
+    for i in range(1, n_portals + 1):
+        l, r = portals[i]
+        if l != left[-1][0]:
+            add_left(l, i)
+        if r != right[-1][0]:
+            add_right(r, i)
+    add_left(_Q_ID, n_portals + 1)
+    path.extend((vid, idx, 1) for vid, idx in left[1:-1])
+    path.append((_Q_ID, n_portals + 1, 0))
+    return path
+
+
+def _angle(ax, ay, bx, by) -> float:
+    """Signed angle (rad, in (-pi, pi]) rotating vector a onto vector b."""
+    return math.atan2(ax * by - ay * bx, ax * bx + ay * by)
+
+
+def point_geodesic(points, centres):
+    """Shortest path homotopic to ``points`` in the plane minus ``centres``.
+
+    Parameters
+    ----------
+    points : (n, 2) float, mm
+        Polyline; must avoid the centres (endpoints fixed).
+    centres : (m, 2) float, mm
+        Point obstacles.
+
+    Returns
+    -------
+    list of (int, int, float)
+        The bends in path order, ``(centre index, sigma, theta)``: sigma = +1
+        when the path passes with the centre on its left (turns left / ccw),
+        -1 on its right; theta is the signed total turning angle (rad) at the
+        bend, including whole extra turns when the path winds around it
+        (|theta| may exceed 2 pi; theta = 0 for a collinear pass-through, whose
+        sigma still records the side required by the homotopy class).
+
+    Notes
+    -----
+    The turning is measured through the fan of sleeve triangles around the
+    bend vertex: the direction from the vertex rotates from "towards the
+    previous bend" to "towards the next bend" through that fan by Phi
+    (|Phi| >= pi), each step within one triangle's corner (< pi, so atan2 is
+    unambiguous), and theta = Phi - sigma*pi.
+    """
+    P = np.asarray(points, dtype=float)
+    C = np.asarray(centres, dtype=float).reshape(-1, 2)
+    m = len(C)
+    X, S, N = _mesh(C, P)
+    sleeve = _sleeve(X, S, N, P)
+    portals = _portals(S, N, sleeve)
+    p0, q0 = tuple(P[0].tolist()), tuple(P[-1].tolist())
+
+    def xy(vid):
+        if vid == _P_ID:
+            return p0
+        if vid == _Q_ID:
+            return q0
+        return X[vid]
+
+    path = _funnel(xy, portals, len(sleeve) - 1)
+    tris = [set(S[t]) for t in sleeve]
+    bends = []
+    for q in range(1, len(path) - 1):
+        c, i, sigma = path[q]
+        if c >= m:
+            raise RuntimeError("point geodesic bent around the triangulation frame")
+        e = i - 1
+        while e > 0 and c in tris[e - 1]:
+            e -= 1
+        f = i
+        while f + 1 < len(tris) and c in tris[f + 1]:
+            f += 1
+        cx, cy = X[c]
+        dirs = [xy(path[q - 1][0])]
+        for j in range(e + 1, f + 1):
+            lj, rj = portals[j]
+            dirs.append(X[rj] if lj == c else X[lj])
+        dirs.append(xy(path[q + 1][0]))
+        phi = 0.0
+        for (ax, ay), (bx, by) in zip(dirs[:-1], dirs[1:]):
+            phi += _angle(ax - cx, ay - cy, bx - cx, by - cy)
+        bends.append((c, sigma, phi - sigma * math.pi))
+    return bends
