@@ -78,6 +78,8 @@ class Hit:
 def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, eps: float) -> list:
     """Classify candidate pairs; adjacent segments of one polyline only as fold-backs.
 
+    Vectorised over the pairs; only (rare) parallel pairs take a Python loop.
+
     Parameters
     ----------
     vertex_gap : float
@@ -90,6 +92,7 @@ def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, e
     -------
     list of Hit, sorted by (i, j).
     """
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     p0, p1 = table.starts[pairs[:, 0]], table.ends[pairs[:, 0]]
     q0, q1 = table.starts[pairs[:, 1]], table.ends[pairs[:, 1]]
     r, s = p1 - p0, q1 - q0
@@ -99,33 +102,35 @@ def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, e
     adjacent = (table.strand[pairs[:, 0]] == table.strand[pairs[:, 1]]) & (
         table.index[pairs[:, 1]] - table.index[pairs[:, 0]] == 1)
     sin = np.abs(denom) / np.maximum(lr * ls, 1e-300)
+    parallel = sin * np.minimum(lr, ls) <= eps
     hits = []
-    for n in range(len(pairs)):
-        i, j = int(pairs[n, 0]), int(pairs[n, 1])
-        if sin[n] * min(lr[n], ls[n]) <= eps:  # parallel within eps over the shorter length
-            dist = abs(qp[n, 0] * r[n, 1] - qp[n, 1] * r[n, 0]) / lr[n]
-            if dist > eps:
-                continue
-            a0 = 0.0
-            b0 = float(qp[n] @ r[n]) / lr[n]
-            b1 = float((q1[n] - p0[n]) @ r[n]) / lr[n]
-            lo, hi = max(a0, min(b0, b1)), min(lr[n], max(b0, b1))
-            if hi - lo > eps:
-                hits.append(Hit("overlap", i, j, lo / lr[n], 0.0, tuple(p0[n] + r[n] * lo / lr[n]), 0.0))
-            elif hi - lo > -eps and not adjacent[n]:
-                hits.append(Hit("touch", i, j, lo / lr[n], 0.0, tuple(p0[n] + r[n] * lo / lr[n]), 0.0))
+    for n in np.flatnonzero(parallel):
+        dist = abs(qp[n, 0] * r[n, 1] - qp[n, 1] * r[n, 0]) / lr[n]
+        if dist > eps:
             continue
-        if adjacent[n]:
-            continue  # they share a vertex and are not collinear: no other common point
-        t = (qp[n, 0] * s[n, 1] - qp[n, 1] * s[n, 0]) / denom[n]
-        u = (qp[n, 0] * r[n, 1] - qp[n, 1] * r[n, 0]) / denom[n]
-        tm, um = t * lr[n], u * ls[n]
-        if not (-eps <= tm <= lr[n] + eps and -eps <= um <= ls[n] + eps):
-            continue
-        point = tuple(p0[n] + t * r[n])
-        angle = float(np.degrees(np.arcsin(min(1.0, sin[n]))))
-        kind = "vertex" if min(tm, lr[n] - tm, um, ls[n] - um) < vertex_gap else "cross"
-        hits.append(Hit(kind, i, j, float(t), float(u), point, angle))
+        b0 = float(qp[n] @ r[n]) / lr[n]
+        b1 = float((q1[n] - p0[n]) @ r[n]) / lr[n]
+        lo, hi = max(0.0, min(b0, b1)), min(lr[n], max(b0, b1))
+        point = tuple(p0[n] + r[n] * lo / lr[n])
+        if hi - lo > eps:
+            hits.append(Hit("overlap", int(pairs[n, 0]), int(pairs[n, 1]), lo / lr[n], 0.0, point, 0.0))
+        elif hi - lo > -eps and not adjacent[n]:
+            hits.append(Hit("touch", int(pairs[n, 0]), int(pairs[n, 1]), lo / lr[n], 0.0, point, 0.0))
+    # Non-parallel pairs: adjacent ones share a vertex and meet nowhere else.
+    live = np.flatnonzero(~parallel & ~adjacent)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qp[live, 0] * s[live, 1] - qp[live, 1] * s[live, 0]) / denom[live]
+        u = (qp[live, 0] * r[live, 1] - qp[live, 1] * r[live, 0]) / denom[live]
+    tm, um = t * lr[live], u * ls[live]
+    meet = (tm >= -eps) & (tm <= lr[live] + eps) & (um >= -eps) & (um <= ls[live] + eps)
+    near = np.minimum.reduce([tm, lr[live] - tm, um, ls[live] - um]) < vertex_gap
+    angles = np.degrees(np.arcsin(np.minimum(1.0, sin[live])))
+    points = p0[live] + t[:, None] * r[live]
+    for m in np.flatnonzero(meet):
+        n = live[m]
+        hits.append(Hit("vertex" if near[m] else "cross", int(pairs[n, 0]), int(pairs[n, 1]), float(t[m]),
+                        float(u[m]), (float(points[m, 0]), float(points[m, 1])), float(angles[m])))
+    hits.sort(key=lambda h: (h.i, h.j))
     return hits
 
 
@@ -154,8 +159,8 @@ def bounded_faces(polylines) -> list:
     import shapely
     from shapely.geometry.polygon import orient
 
-    lines = shapely.multilinestrings([np.asarray(p, dtype=np.float64) for p in polylines])
-    noded = shapely.union_all(shapely.get_parts(lines))
+    lines = [shapely.linestrings(np.asarray(p, dtype=np.float64)) for p in polylines]
+    noded = shapely.union_all(lines)
     faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))]
     return faces
 

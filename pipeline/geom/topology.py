@@ -66,11 +66,18 @@ def plane_crossings(polylines, *, vertex_gap: float, eps: float) -> PlaneCrossin
 
 @dataclass(frozen=True)
 class CodeCheck:
-    """Result of :func:`check_signed_code`: ``ok`` and, if not, the first reason."""
+    """Result of :func:`check_signed_code`: ``ok`` and, if not, the first reason.
+
+    ``visit_s`` holds, per strand, the arc length (mm) of each visit along the
+    checked curve (when ``ok``), so later stages can find stretches between visits.
+    ``positions`` maps each label to its crossing point (mm).
+    """
 
     ok: bool
     reason: str = ""
     crossings: int = 0
+    visit_s: tuple = ()
+    positions: dict = None
 
 
 def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: float = 1e-9) -> CodeCheck:
@@ -111,4 +118,7 @@ def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: fl
         got = 1 if do[0] * du[1] - do[1] * du[0] > 0 else -1
         if got != hand:
             return CodeCheck(False, f"crossing {label} changed handedness", found)
-    return CodeCheck(True, "", found)
+    crossings = pc.crossings
+    positions = {label: tuple(crossings[c].point) for label, c in crossing_of.items()}
+    visit_s = tuple(tuple(s for s, _, _ in ps) for ps in pc.passes)
+    return CodeCheck(True, "", found, visit_s, positions)

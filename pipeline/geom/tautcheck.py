@@ -1,0 +1,97 @@
+"""The cell test on taut strings: signed Gauss code and cells, robust to shared rods.
+
+Where several passes of the string lie on one rod, the exact taut curves overlap
+along the rod (both at the disc radius) and a plane-curve crossing count is
+meaningless there; physically the strings lie side by side. A configuration is
+certified when *some* ordering of the passes on each shared rod — each pass lifted
+a hair (:data:`PERTURB_MM`) further out than the one below it, a symbolic
+perturbation — has the input's signed Gauss code and k − s + 1 cells, none smaller
+than ``min_area`` (a collapsed cell).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from pipeline.geom import planar
+from pipeline.geom.topology import check_signed_code
+
+SAMPLE_MM = 0.5  # arc sampling: chord sagitta 0.5²/(8·5 mm) ≈ 0.006 mm
+PERTURB_MM = 0.05  # lift of stacked passes: ≫ the sagitta, ≪ any clearance
+MAX_PERTURBATION_ORDERS = 256  # orderings tried (2 passes on 8 shared rods)
+
+
+def certified_curves(paths, reference, expected_cells: int, min_area: float):
+    """Sampled curves that certify the taut paths, with their CodeCheck; or None.
+
+    Parameters
+    ----------
+    paths : list of TautPath
+        One per strand (:func:`pipeline.geom.taut.taut_path`).
+    reference : tuple
+        The input's signed code (:meth:`pipeline.artifacts.Diagram.signed_code`).
+    expected_cells : int
+        k − s + 1.
+    min_area : float, mm²
+
+    Returns
+    -------
+    (list of (n, 2) float, CodeCheck) or None
+        Cost: one code check per ordering tried, O(∏ passes! over shared rods) worst case.
+    """
+    shared = [lst for lst in shared_passes(paths) if len(lst) > 1]
+    orders = itertools.product(*(itertools.permutations(lst) for lst in shared))
+    for order in itertools.islice(orders, MAX_PERTURBATION_ORDERS):
+        lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
+        curves = [lifted_samples(p, SAMPLE_MM, {n: lift.get((k, n), 0.0) for n in range(len(p.pieces))})
+                  for k, p in enumerate(paths)]
+        check = check_signed_code(curves, reference)
+        if not check.ok:
+            continue
+        faces = planar.bounded_faces(curves)
+        if len(faces) == expected_cells and min(f.area for f in faces) >= min_area:
+            return curves, check
+    return None
+
+
+def shared_passes(paths) -> list:
+    """Per disc touched at all, in disc order: [(strand, arc piece index), ...]."""
+    by_disc: dict = {}
+    for k, path in enumerate(paths):
+        for c in path.contacts:
+            by_disc.setdefault(c.disc, []).append((k, c.piece))
+    return [by_disc[d] for d in sorted(by_disc)]
+
+
+def lifted_samples(path, spacing, lift) -> np.ndarray:
+    """(k, 2) polyline of a TautPath with arc ``piece`` lifted to radius + ``lift[piece]``.
+
+    The tangent segments' ends move out with their arcs, so a lifted pass stays a
+    hair outside the pass below it and crosses it cleanly where it leaves the stack.
+    """
+    pieces = path.pieces
+
+    def lifted_end(n, point):
+        if 0 <= n < len(pieces) and lift.get(n, 0.0):
+            arc = pieces[n]
+            v = np.asarray(point) - np.asarray(arc.centre)
+            return np.asarray(point) + lift[n] * v / np.hypot(*v)
+        return np.asarray(point, dtype=float)
+
+    out = []
+    for n, piece in enumerate(pieces):
+        if hasattr(piece, "sweep"):
+            r = piece.radius + lift.get(n, 0.0)
+            steps = max(2, int(math.ceil(abs(piece.sweep) * r / spacing)) + 1)
+            t = piece.start_angle + np.linspace(0.0, piece.sweep, steps)
+            out.append(np.asarray(piece.centre) + r * np.stack([np.cos(t), np.sin(t)], axis=1))
+        else:
+            a, b = lifted_end(n - 1, piece.start), lifted_end(n + 1, piece.end)
+            steps = max(2, int(math.ceil(np.hypot(*(b - a)) / spacing)) + 1)
+            out.append(a + np.linspace(0.0, 1.0, steps)[:, None] * (b - a))
+    pts = np.vstack(out)
+    keep = np.concatenate(([True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9))
+    return pts[keep]
