@@ -17,6 +17,8 @@ from typing import Any
 def to_jsonable(value: Any) -> Any:
     """Plain JSON-able form of an artifact (dataclasses, tuples, numpy arrays)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        if hasattr(value, "to_dict"):  # the type knows its JSON form (e.g. TautPath)
+            return to_jsonable(value.to_dict())
         out = {}
         for f in dataclasses.fields(value):
             if f.metadata.get("json") is False:
@@ -267,3 +269,142 @@ class Diagram:
                 code.append((label, over, hand[label]))
             out.append(tuple(code))
         return tuple(out)
+
+
+# ---------------------------------------------------------------------------- rods
+
+
+@dataclass(frozen=True)
+class Rod:
+    """A rod of the tightening fixture, standing vertically (a disc in plan).
+
+    Attributes
+    ----------
+    id : int
+        Index in :attr:`RodSet.rods`.
+    centre : (2,) float, mm
+        In the working frame (the diagram scaled by :attr:`RodSet.scale`).
+    cell : int
+        The cell it was placed in (1-based :attr:`Cell.index`).
+    origin : int
+        The cell's rod it was doubled from (its own cell index when not doubled).
+    stationary : bool
+        Holds a distance constraint or was named stationary; it stands in both configurations.
+    contacts : tuple of (strand, pass_index, wrap_rad)
+        The passes of the taut string that touch it (one after doubling).
+    """
+
+    id: int
+    centre: tuple
+    cell: int
+    origin: int
+    stationary: bool
+    contacts: tuple
+
+
+@dataclass(frozen=True)
+class RodSet:
+    """Stage ``rods``: RodPlacement, removal and doubling (thesis §4.3.3, Theorem 3).
+
+    Attributes
+    ----------
+    scale : float
+        Factor applied to the diagram (about ``scale_centre``) for the working frame.
+    min_scale : float
+        Smallest scale at which every cell holds its rod with clearance.
+    scale_centre : (2,) float, mm
+    rod_radius_mm, disc_radius_mm : float
+        The rod, and the disc the string's centreline must stay out of
+        (rod radius + string radius + clearance).
+    strands : tuple of (n, 2) float, mm
+        The traced strands in the working frame (the taut solver's input curves).
+    placed : tuple of (2,) float, mm
+        One rod per cell, at its inscribed-circle centre (cell order).
+    removed : tuple of int
+        Cells whose rod was removed (no cell collapses without it).
+    doubled : tuple of (cell, copies)
+        Cells whose rod was split (Theorem 3) so that each copy carries one pass.
+    shared : tuple of int
+        Rods still touched by several passes (a split did not fit at this scale); the
+        layout stage re-checks them at its final scale.
+    rods : tuple of Rod
+        The final set.
+    taut : tuple of TautPath
+        The taut string among the final rods, per strand.
+    traced_length_mm, taut_length_mm : tuple of float
+        Rope length per strand before and after tautening.
+    solves : int
+        Taut-string solves spent.
+    """
+
+    scale: float
+    min_scale: float
+    scale_centre: tuple
+    rod_radius_mm: float
+    disc_radius_mm: float
+    strands: tuple
+    placed: tuple
+    removed: tuple
+    doubled: tuple
+    shared: tuple
+    rods: tuple
+    taut: tuple
+    traced_length_mm: tuple
+    taut_length_mm: tuple
+    solves: int
+
+
+# --------------------------------------------------------------------------- curve
+
+
+@dataclass(frozen=True)
+class RodContact:
+    """One pass of the string on one rod (thesis §4.2: contacts and wrap angles).
+
+    ``side`` is ``ccw`` when the rod is on the string's left; ``wrap_deg`` the
+    angle wrapped; ``s_start_mm``/``s_end_mm`` where along the taut string.
+    """
+
+    rod: int
+    strand: int
+    pass_index: int
+    side: str
+    wrap_deg: float
+    s_start_mm: float
+    s_end_mm: float
+
+
+@dataclass(frozen=True)
+class TautCrossing:
+    """A crossing of the taut curves: label, position (mm) and handedness (+1 right)."""
+
+    label: int
+    position: tuple
+    handedness: int
+
+
+@dataclass(frozen=True)
+class Curve:
+    """Stage ``curve``: the taut string among the rods, with its certificates.
+
+    Attributes
+    ----------
+    paths : tuple of TautPath
+        Per strand: tangent segments and arcs (exact geometry), mm.
+    rope_length_mm : tuple of float
+        Exact length per strand.
+    input_length_mm : tuple of float
+        Length of the curve it was tautened from.
+    contacts : tuple of RodContact
+        In order along each strand.
+    crossings : tuple of TautCrossing
+    code_preserved : bool
+        The signed Gauss code (labels, over/under, handedness) equals the input's.
+    """
+
+    paths: tuple
+    rope_length_mm: tuple
+    input_length_mm: tuple
+    contacts: tuple
+    crossings: tuple
+    code_preserved: bool

@@ -74,7 +74,11 @@ class Stage:
 STAGES = (
     Stage("diagram", "pipeline.diagram:diagram", ("knot", "tolerance"),
           "crossings, cells, knot units and bridges of the traced drawing (thesis §3, §6.1)"),
-    Stage("files", "pipeline.export:files", ("knot", "material", "diagram"),
+    Stage("rods", "pipeline.rods:rods", ("diagram", "knot", "material", "fixture", "tolerance", "printer"),
+          "a rod per cell, the minimal subset that keeps every cell, doubled rods (§4.3.3, Thm 3)"),
+    Stage("curve", "pipeline.curve:curve", ("rods", "diagram", "material"),
+          "the taut string among the rods: tangent segments and arcs, contacts, rope length (§4.2)"),
+    Stage("files", "pipeline.export:files", ("knot", "material", "diagram", "rods", "curve"),
           "every output file of build/<name>/ as bytes: previews, manifest"),
 )
 STAGE_BY_NAME = {s.name: s for s in STAGES}

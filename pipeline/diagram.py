@@ -94,7 +94,8 @@ class _PxFormatter:
         self.scale = scale
 
     def __call__(self, point) -> str:
-        return f"({point[0] / self.scale:.1f}, {-point[1] / self.scale:.1f}) px"
+        x, y = point[0] / self.scale + 0.0, -point[1] / self.scale + 0.0
+        return f"({x:.1f}, {y:.1f}) px".replace("-0.0,", "0.0,").replace("-0.0)", "0.0)")
 
 
 def _strand_mm(knot: KnotSpec, i: int, tol: Tolerance) -> np.ndarray:

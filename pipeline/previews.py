@@ -44,3 +44,65 @@ def diagram_svg(diagram, title: str) -> bytes:
     caption = (f"{title} — {len(diagram.crossings)} crossings, {len(diagram.cells)} cells, "
                f"{sum(u.atomic for u in diagram.units)} atomic unit(s); mm, y up")
     return frame.render(f"{title}: diagram", caption, font * 0.9)
+
+
+def rods_svg(rodset, diagram, title: str) -> bytes:
+    """Rods kept (filled), removed (dashed), doubled copies (orange), the traced
+    string (grey) and the taut string among the kept rods (blue), in the working frame."""
+    allpts = np.vstack(list(rodset.strands) + [np.array(rodset.placed).reshape(-1, 2)])
+    lo, hi = allpts.min(axis=0) - rodset.disc_radius_mm, allpts.max(axis=0) + rodset.disc_radius_mm
+    size = float(max(hi - lo))
+    stroke = size / 200.0
+    font = size / 45.0
+    frame = Frame((lo, hi), margin=size * 0.06)
+    for strand in rodset.strands:
+        frame.polyline(strand, "#bbbbbb", stroke)
+    removed = set(rodset.removed)
+    for cell, centre in zip(diagram.cells, rodset.placed):
+        if cell.index in removed:
+            frame.circle(centre, rodset.rod_radius_mm, stroke="#999999", width=stroke, dash=f"{stroke * 2:.3f}")
+    doubled = {cell for cell, _ in rodset.doubled}
+    shared = set(rodset.shared)
+    for k, path in enumerate(rodset.taut):
+        frame.polyline(path.sample(0.5), STRAND_COLOURS[k % len(STRAND_COLOURS)], stroke * 1.6)
+    for rod in rodset.rods:
+        colour = ("#c0392b" if rod.id in shared else "#d9822b" if rod.cell in doubled
+                  else "#2e6b30" if rod.stationary else "#333333")
+        frame.circle(rod.centre, rodset.disc_radius_mm, stroke=colour, width=stroke * 0.4, dash=f"{stroke:.3f}")
+        frame.circle(rod.centre, rodset.rod_radius_mm, fill=colour)
+        frame.text(rod.centre, str(rod.id), font * 0.7, fill="#ffffff")
+    caption = (f"{title} — {len(diagram.cells)} placed, {len(rodset.rods)} kept, {len(rodset.removed)} cells emptied "
+               f"(dashed), {len(rodset.doubled)} doubled (orange), {len(shared)} shared (red), "
+               f"{sum(r.stationary for r in rodset.rods)} stationary (green); scale {rodset.scale:.2f}")
+    return frame.render(f"{title}: rods", caption, font * 0.9)
+
+
+def curve_svg(curve, rods, title: str) -> bytes:
+    """The taut string's exact pieces: segments (strand colour) and arcs (orange),
+    with each contact's wrap angle, over the loose curve (grey)."""
+    allpts = np.vstack(list(rods.strands))
+    lo, hi = allpts.min(axis=0) - rods.disc_radius_mm, allpts.max(axis=0) + rods.disc_radius_mm
+    size = float(max(hi - lo))
+    stroke = size / 200.0
+    font = size / 50.0
+    frame = Frame((lo, hi), margin=size * 0.06)
+    for strand in rods.strands:
+        frame.polyline(strand, "#cccccc", stroke)
+    for rod in rods.rods:
+        frame.circle(rod.centre, rods.rod_radius_mm, fill="#444444")
+    for k, path in enumerate(curve.paths):
+        colour = STRAND_COLOURS[k % len(STRAND_COLOURS)]
+        for piece in path.pieces:
+            if hasattr(piece, "sweep"):
+                t = piece.start_angle + np.linspace(0.0, piece.sweep, 48)
+                pts = np.asarray(piece.centre) + piece.radius * np.stack([np.cos(t), np.sin(t)], axis=1)
+                frame.polyline(pts, "#d9822b", stroke * 1.8)
+            else:
+                frame.polyline([piece.start, piece.end], colour, stroke * 1.4)
+    for c in curve.contacts:
+        rod = rods.rods[c.rod]
+        frame.text(np.asarray(rod.centre) + [0, rods.disc_radius_mm + font], f"{c.wrap_deg:.0f}°", font * 0.7,
+                   fill="#8a4d12")
+    lengths = ", ".join(f"{a:.0f} → {b:.0f} mm" for a, b in zip(curve.input_length_mm, curve.rope_length_mm))
+    caption = f"{title} — taut string: {len(curve.contacts)} contacts, rope length {lengths}"
+    return frame.render(f"{title}: curve", caption, font)

@@ -17,6 +17,13 @@ from pipeline.loader import load_knot
 from pipeline.runner import Workspace, build_knot, run_stages
 
 KNOT = "overhand"
+STAGES = [s.name for s in dag.upstream("files")]
+
+
+def states(**cached):
+    """Expected {stage: cached?}; stages not named are as ``default``."""
+    default = cached.pop("default")
+    return {name: cached.get(name, default) for name in STAGES}
 
 
 def build(ws, name=KNOT, **kw):
@@ -31,36 +38,37 @@ def edit_yaml(ws, name, text_from, text_to):
 
 
 def test_unchanged_input_recomputes_nothing(workspace):
-    assert build(workspace) == {"diagram": False, "files": False}
-    assert build(workspace) == {"diagram": True, "files": True}
+    assert build(workspace) == states(default=False)
+    assert build(workspace) == states(default=True)
 
 
 def test_param_change_reruns_only_dependents(workspace):
     build(workspace)
     path = workspace.knots_dir / f"{KNOT}.yaml"
     path.write_text(path.read_text() + "\nmaterial: {string_diameter_mm: 4.0}\n")
-    # diagram does not take `material`; files does.
-    assert build(workspace) == {"diagram": True, "files": False}
+    # diagram does not take `material`; rods, curve and files do.
+    assert build(workspace) == states(default=False, diagram=True)
 
 
 def test_same_upstream_result_skips_downstream(workspace):
     build(workspace)
     path = workspace.knots_dir / f"{KNOT}.yaml"
     path.write_text(path.read_text() + "\ntolerance: {min_wall_mm: 1.5}\n")
-    # diagram takes the tolerance object, so it re-runs; its result is the same, so files is cut off.
-    assert build(workspace) == {"diagram": False, "files": True}
+    # diagram and rods take the tolerance object, so they re-run; their results are the same,
+    # so curve and files are cut off.
+    assert build(workspace) == states(default=True, diagram=False, rods=False)
 
 
 def test_comment_changes_nothing(workspace):
     build(workspace)
     path = workspace.knots_dir / f"{KNOT}.yaml"
     path.write_text("# a comment at the top moves every line\n" + path.read_text())
-    assert build(workspace) == {"diagram": True, "files": True}
+    assert build(workspace) == states(default=True)
 
 
 def test_force_recomputes_everything(workspace):
     build(workspace)
-    assert build(workspace, force=True) == {"diagram": False, "files": False}
+    assert build(workspace, force=True) == states(default=False)
 
 
 def _fake_package(root: Path, helper_body: str) -> Path:
@@ -105,8 +113,8 @@ def test_code_change_reruns_the_stage(workspace, monkeypatch):
         return real(self, module) + ("-edited" if module == "pipeline.diagram" else "")
 
     monkeypatch.setattr(dag.CodeVersions, "version", edited)
-    # The diagram stage re-runs; its result is unchanged, so files is cut off.
-    assert build(workspace) == {"diagram": False, "files": True}
+    # The diagram stage re-runs; its result is unchanged, so everything downstream is cut off.
+    assert build(workspace) == states(default=True, diagram=False)
 
 
 def _entry_files(ws, stage):
@@ -136,7 +144,7 @@ def test_corrupt_entry_is_detected_and_rebuilt(workspace, damage):
         assert dag.sha256(payload.read_bytes()) == json.loads(meta.read_text())["sha256"]
     else:
         assert build(workspace)["diagram"] is False
-    assert build(workspace) == {"diagram": True, "files": True}
+    assert build(workspace) == states(default=True)
 
 
 def test_interrupted_write_leaves_no_entry(workspace, monkeypatch):
@@ -153,7 +161,7 @@ def test_interrupted_write_leaves_no_entry(workspace, monkeypatch):
         build(workspace)
     monkeypatch.setattr(dag, "atomic_write", real)
     assert not (workspace.build_dir / KNOT).exists()
-    assert build(workspace) == {"diagram": False, "files": False}
+    assert build(workspace) == states(default=False)
     assert (workspace.build_dir / KNOT / "manifest.json").exists()
 
 
@@ -229,7 +237,7 @@ def test_progress_lines_name_each_stage(tmp_path):
     copy_knots(tmp_path / "knots", [KNOT])
     args = ["--knots-dir", tmp_path / "knots", "--build-dir", tmp_path / "build", "build", KNOT]
     first, second = run_cli(*args), run_cli(*args)
-    for stage in ("diagram", "files"):
+    for stage in STAGES:
         assert any(stage in line and " s" in line for line in first.stderr.splitlines())
         assert any(stage in line and "cached" in line for line in second.stderr.splitlines())
 

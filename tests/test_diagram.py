@@ -76,7 +76,7 @@ def test_cells_tile_the_bounded_region(library_knot):
 
 def test_inscribed_circles_are_inscribed(library_knot):
     _, d = library_knot
-    lines = shapely.multilinestrings([s.points for s in d.strands])
+    lines = shapely.MultiLineString([s.points for s in d.strands])
     for cell in d.cells:
         centre = shapely.Point(cell.inscribed_centre)
         assert shapely.Polygon(cell.boundary).contains(centre)

@@ -1,0 +1,87 @@
+"""Stage ``curve``: the taut string among the rods, with its certificates (thesis §4.2).
+
+The solver itself is :func:`pipeline.geom.taut.taut_path` (exact tangent segments
+and arcs, the shortest curve of the input's homotopy class among the rod discs);
+:func:`taut_strings` applies it to every strand and is what the ``rods`` and
+``layout`` stages call. This stage computes the final curves from the rod set on
+its own — it does not trust the rods stage's copy — and certifies them: the
+signed Gauss code is the input's (:mod:`pipeline.geom.tautcheck`), every contact
+wraps a positive angle, every curve is no longer than the one it came from.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.artifacts import Curve, RodContact, TautCrossing
+from pipeline.errors import KnotError
+from pipeline.geom.polyline import polyline_length
+from pipeline.geom.taut import taut_path
+from pipeline.geom.tautcheck import certified_curves
+
+# A doubled copy may stand nearer the trace than a disc radius (see pipeline.rods);
+# the homotopy class is fixed relative to the rod centres, so allow that much.
+INTRUSION_FRACTION = 0.75
+
+
+def taut_strings(strands, centres, disc_radius: float) -> list:
+    """Taut paths of every strand among equal discs.
+
+    Parameters
+    ----------
+    strands : sequence of (n_i, 2) float, mm
+        The loose curves (their homotopy class relative to the rod centres is kept).
+    centres : (m, 2) float, mm
+    disc_radius : float, mm
+        Rod radius + string radius + clearance.
+
+    Returns
+    -------
+    list of TautPath
+    """
+    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
+    radii = np.full(len(centres), disc_radius)
+    return [taut_path(s, centres, radii, intrusion_tol=INTRUSION_FRACTION * disc_radius) for s in strands]
+
+
+def curve(rods, diagram, material) -> Curve:
+    """The certified taut string among the final rods.
+
+    Parameters
+    ----------
+    rods : RodSet
+    diagram : Diagram
+    material : dict
+        ``string_diameter_mm`` (a cell smaller than d² has collapsed).
+
+    Returns
+    -------
+    Curve
+
+    Raises
+    ------
+    KnotError
+        When the taut string does not keep the knot (a rods-stage bug or an
+        unworkable drawing).
+    """
+    centres = [rod.centre for rod in rods.rods]
+    paths = taut_strings(rods.strands, centres, rods.disc_radius_mm)
+    expected = len(diagram.crossings) - len(diagram.strands) + 1
+    found = certified_curves(paths, diagram.signed_code(), expected, material["string_diameter_mm"] ** 2)
+    if found is None:
+        raise KnotError("the taut string among the rods does not keep the knot's crossings and cells",
+                        where="strands", fix="trace the knot with rounder cells, or report this drawing as a bug")
+    curves, check = found
+    contacts = []
+    for k, path in enumerate(paths):
+        for c in path.contacts:
+            contacts.append(RodContact(rod=rods.rods[c.disc].id, strand=k, pass_index=c.pass_index, side=c.side,
+                                       wrap_deg=math.degrees(c.wrap), s_start_mm=c.s_start, s_end_mm=c.s_end))
+    hand = {c.label: c.handedness for c in diagram.crossings}  # the taut curve's, by the certificate
+    crossings = tuple(TautCrossing(label, tuple(map(float, check.positions[label])), hand[label])
+                      for label in sorted(check.positions))
+    return Curve(paths=tuple(paths), rope_length_mm=tuple(p.length for p in paths),
+                 input_length_mm=tuple(polyline_length(s) for s in rods.strands), contacts=tuple(contacts),
+                 crossings=crossings, code_preserved=True)

@@ -1,0 +1,307 @@
+"""Stage ``rods``: where the tightening rods stand (thesis §4.3.3 RodPlacement, Theorem 3).
+
+1. **Scale.** The rod diameter is hardware (``fixture.rod_diameter_mm``). A rod fits a
+   cell when the cell's largest inscribed circle (distance to the string centreline)
+   is at least the *disc radius* r = rod radius + string radius + clearance. The
+   working frame is the diagram scaled about its bounding-box centre by
+   max(1, min_scale), min_scale = max over cells of r / r_inscribed (the tight
+   configuration is the trace at its real size or scaled up just enough, DESIGN §2).
+2. **Placement.** One rod at the centre of every cell's inscribed circle.
+3. **Removal.** Rods the taut string does not touch go first: the taut curve stays
+   locally shortest without them, so it is unchanged. Then each touched rod, in
+   order of increasing total wrap (ties by cell), is removed when the taut curve
+   without it still passes the *cell test*: it has the input's signed Gauss code
+   (:func:`pipeline.geom.topology.check_signed_code`) and exactly k − s + 1 bounded
+   cells, none smaller in area than a string cross-section (d², a cell that small has
+   collapsed onto the string).
+4. **Doubling (Theorem 3).** A rod touched by two or more passes of the string is
+   split into one copy per pass, each moved from the rod's centre towards the midpoint
+   of its contact arc by the same distance d. Copies whose arc midpoints are Δ apart in
+   angle end 2·d·sin(Δ/2) apart; d is chosen so every pair is at least two disc radii
+   plus a clearance apart — disjoint discs, so each pass keeps clearance from the
+   other copy, and the rods themselves 2·rod radius + string + 3·clearance apart. The
+   string is re-solved and the step repeated until no rod carries two passes.
+   A copy that would cut the traced string or another rod means the cells are too
+   tight at this scale: the scale grows by 5 % and the design restarts.
+
+Every certificate is re-checked on the final set. Cost: O(n) taut solves for n
+cells (each solve: see :mod:`pipeline.geom.taut`), memoised per rod subset.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.curve import taut_strings
+from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
+from pipeline.errors import KnotError
+from pipeline.geom.polyline import frozen, polyline_length
+from pipeline.geom.tautcheck import certified_curves
+
+SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
+SCALE_STEP = 1.05  # growth when doubled copies do not fit
+MAX_DOUBLING_ROUNDS = 8
+MAX_SCALE_GROWTH = 4.0
+PERTURB_MM = 0.05  # lift of stacked passes on a shared rod: ≫ the 0.006 mm chord sagitta, ≪ clearance
+MAX_PERTURBATION_ORDERS = 64  # beyond this the drawing, not the scale, is the problem
+
+
+def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
+    """Place, thin out and double the rods (see the module docstring).
+
+    Parameters
+    ----------
+    diagram : Diagram
+    knot : KnotSpec
+        Its constraints say which rods are stationary.
+    material, fixture, printer : dict
+        ``string_diameter_mm``; ``rod_diameter_mm``; ``bed_mm``.
+    tolerance : Tolerance
+
+    Returns
+    -------
+    RodSet
+
+    Raises
+    ------
+    KnotError
+        When no scale within the print bed gives every cell its rod.
+    """
+    rod_r = fixture["rod_diameter_mm"] / 2.0
+    string_d = material["string_diameter_mm"]
+    disc_r = rod_r + string_d / 2.0 + tolerance.clearance_mm
+    min_scale = max(disc_r / cell.inscribed_radius_mm for cell in diagram.cells)
+    allpts = np.vstack([s.points for s in diagram.strands])
+    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
+    centre = (lo + hi) / 2.0
+    scale = max(1.0, min_scale) * (1.0 + SCALE_MARGIN)
+    while True:
+        _check_bed(hi - lo, scale, disc_r, printer, min_scale)
+        if scale > MAX_SCALE_GROWTH * max(1.0, min_scale):
+            raise KnotError(f"no rod layout up to scale {scale:.2f} keeps the knot: the taut string changes its "
+                            f"crossings or collapses a cell", where="strands",
+                            fix="trace the knot with clearly separated strands and rounder, more even cells")
+        design = _Design(diagram, centre, scale, rod_r, disc_r, string_d, tolerance.clearance_mm)
+        if design.run():
+            break
+        scale *= SCALE_STEP
+    stationary = _stationary_rods(design, diagram, knot)
+    final = tuple(Rod(id=i, centre=tuple(map(float, design.centres[i])), cell=design.cells[i],
+                      origin=design.origins[i], stationary=i in stationary,
+                      contacts=tuple(design.contacts_of(i)))
+                  for i in range(len(design.centres)))
+    copies = {}
+    for rod in final:
+        copies[rod.cell] = copies.get(rod.cell, 0) + 1
+    return RodSet(scale=float(scale), min_scale=float(min_scale), scale_centre=tuple(map(float, centre)),
+                  rod_radius_mm=rod_r, disc_radius_mm=disc_r, strands=tuple(frozen(s) for s in design.strands),
+                  placed=tuple(tuple(map(float, c)) for c in design.placed), removed=tuple(design.removed),
+                  doubled=tuple((cell, n) for cell, n in sorted(copies.items()) if n > 1),
+                  shared=tuple(rod.id for rod in final if len(rod.contacts) > 1), rods=final, taut=tuple(design.paths),
+                  traced_length_mm=tuple(polyline_length(s) for s in design.strands),
+                  taut_length_mm=tuple(p.length for p in design.paths), solves=design.solves)
+
+
+def _check_bed(extent, scale, disc_r, printer, min_scale):
+    bed = sorted(printer["bed_mm"][:2])
+    size = sorted((extent * scale + 2 * disc_r).tolist())
+    if size[0] > bed[0] or size[1] > bed[1]:
+        raise KnotError(f"at scale {scale:.2f} (every cell needs {min_scale:.2f} to hold a rod) the knot is "
+                        f"{size[1]:.0f} × {size[0]:.0f} mm, larger than the {bed[1]:.0f} × {bed[0]:.0f} mm bed",
+                        where="fixture.rod_diameter_mm",
+                        fix="use thinner rods (fixture.rod_diameter_mm), a larger bed (printer.bed_mm), "
+                            "or trace the knot with rounder, more even cells")
+
+
+class _Design:
+    """One attempt at a given scale; ``run()`` is False when the scale is too small."""
+
+    def __init__(self, diagram, centre, scale, rod_r, disc_r, string_d, clearance):
+        self.diagram = diagram
+        self.reference = diagram.signed_code()
+        self.expected_cells = len(diagram.crossings) - len(diagram.strands) + 1
+        self.min_area = string_d ** 2
+        self.rod_r, self.disc_r, self.clearance = rod_r, disc_r, clearance
+        self.centre, self.scale = centre, scale
+        self.strands = [(s.points - centre) * scale + centre for s in diagram.strands]
+        self.placed = [(np.asarray(c.inscribed_centre) - centre) * scale + centre for c in diagram.cells]
+        self.centres = list(self.placed)
+        self.cells = [c.index for c in diagram.cells]
+        self.origins = list(self.cells)
+        self.removed, self.doubled = [], []
+        self.solves = 0
+        self._memo: dict = {}
+        self.paths = []
+
+    # -- solving
+    def solve(self, ids) -> list:
+        """Taut paths of all strands among rods ``ids`` (contacts' discs re-indexed to rod ids)."""
+        ids = tuple(sorted(ids))
+        if ids not in self._memo:
+            self._memo[ids] = (ids, taut_strings(self.strands, [self.centres[i] for i in ids], self.disc_r))
+            self.solves += len(self.strands)
+        return self._memo[ids]
+
+    def holds(self, paths) -> bool:
+        return self.certified(paths) is not None
+
+    def certified(self, paths):
+        """Certified sampled curves and their CodeCheck, or None (:func:`certified_curves`)."""
+        return certified_curves(paths, self.reference, self.expected_cells, self.min_area)
+
+    def contacts(self, ids, paths) -> dict:
+        """rod id → [(strand, contact), ...]."""
+        out = {i: [] for i in ids}
+        for k, path in enumerate(paths):
+            for c in path.contacts:
+                out[ids[c.disc]].append((k, c))
+        return out
+
+    def shared_count(self, ids, paths) -> int:
+        return sum(len(lst) > 1 for lst in self.contacts(ids, paths).values())
+
+    def contacts_of(self, rod_id):
+        ids, paths = self._final
+        return [(k, c.pass_index, float(c.wrap)) for k, c in self.contacts(ids, paths)[rod_id]]
+
+    # -- the procedure
+    def run(self) -> bool:
+        active = list(range(len(self.centres)))
+        if not self.holds(self.solve(active)[1]):
+            return False
+        active = self.double(active)
+        ids, paths = self.solve(active)
+        touched = self.contacts(ids, paths)
+        self.removed = [self.cells[i] for i in ids if not touched[i]]
+        active = [i for i in active if touched[i]]
+        ids, paths = self.solve(active)
+        wraps = {i: sum(c.wrap for _, c in lst) for i, lst in self.contacts(ids, paths).items()}
+        for rod in sorted(active, key=lambda i: (wraps[i], self.cells[i], i)):
+            trial = [i for i in active if i != rod]
+            t_ids, t_paths = self.solve(trial)
+            # Keep a rod whose removal would pile a second pass onto another rod: that
+            # would undo a split that doubling made.
+            if self.shared_count(t_ids, t_paths) <= self.shared_count(ids, paths) and self.holds(t_paths):
+                active, ids, paths = trial, t_ids, t_paths
+                self.removed.append(self.cells[rod])
+        active = self.double(active)
+        # A cell whose every copy went is "removed"; one that keeps a copy is not.
+        kept_cells = {self.cells[i] for i in active}
+        self.removed = sorted({c for c in self.removed if c not in kept_cells})
+        self.keep_only(active)
+        self._final = self.solve(list(range(len(self.centres))))
+        self.paths = self._final[1]
+        return True
+
+    def double(self, active):
+        """Split rods touched by several passes (Theorem 3) until none is, where the
+        copies fit and the split configuration passes the cell test; a rod that cannot
+        be split at this scale stays shared (reported in ``RodSet.shared``)."""
+        refused = set()
+        for _ in range(MAX_DOUBLING_ROUNDS):
+            ids, paths = self.solve(active)
+            multi = {i: lst for i, lst in self.contacts(ids, paths).items() if len(lst) > 1 and i not in refused}
+            if not multi:
+                break
+            for rod, lst in sorted(multi.items()):
+                copies = self.split(rod, lst, paths, active)
+                trial = [i for i in active if i != rod] + (copies or [])
+                if copies is None or not self.holds(self.solve(trial)[1]):
+                    refused.add(rod)
+                    continue
+                active = trial
+                self.doubled.append((self.cells[rod], len(copies)))
+                break  # re-solve before the next split: contacts have moved
+        return active
+
+    def split(self, rod, contacts, paths, active):
+        """New rod ids for one copy per pass (Theorem 3), or None when they do not fit.
+
+        A copy must stay inside its cell, at least a quarter disc radius from the
+        traced string (so the traced curve still fixes which side of it each pass
+        goes: the taut solve is homotopy relative to the rod centres), and clear
+        of every other rod's disc.
+        """
+        import shapely
+
+        mids = []
+        for k, c in contacts:
+            arc = paths[k].pieces[c.piece]
+            if abs(arc.sweep) >= 2 * math.pi:
+                return None  # one pass wraps the whole rod: it cannot be shared out
+            mids.append(arc.start_angle + arc.sweep / 2.0)
+        need = 2 * self.disc_r + self.clearance
+        d = need / 2.0
+        for a in range(len(mids)):
+            for b in range(a + 1, len(mids)):
+                delta = abs(math.remainder(mids[a] - mids[b], 2 * math.pi))
+                if delta < 1e-3:
+                    return None
+                d = max(d, need / (2 * math.sin(delta / 2)))
+        base = np.asarray(self.centres[rod])
+        new = [base + d * np.array([math.cos(m), math.sin(m)]) for m in mids]
+        cell = shapely.Polygon(self.cell_polygon(self.cells[rod]))
+        others = [np.asarray(self.centres[i]) for i in active if i != rod]
+        for p in new:
+            if not cell.contains(shapely.Point(p)):
+                return None
+            if any(np.hypot(*(p - q)) < 2 * self.disc_r for q in others):
+                return None
+            if min(_polyline_distance(s, p) for s in self.strands) < 0.25 * self.disc_r:
+                return None
+        copies = []
+        for p in new:
+            self.centres.append(p)
+            self.cells.append(self.cells[rod])
+            self.origins.append(self.origins[rod])
+            copies.append(len(self.centres) - 1)
+        return copies
+
+    def cell_polygon(self, index):
+        cell = self.diagram.cells[index - 1]
+        return (np.asarray(cell.boundary) - self.centre) * self.scale + self.centre
+
+    def keep_only(self, ids):
+        """Renumber so the final rods are 0..n-1 in a stable order."""
+        order = sorted(ids, key=lambda i: (self.cells[i], i))
+        self.centres = [self.centres[i] for i in order]
+        self.cells = [self.cells[i] for i in order]
+        self.origins = [self.origins[i] for i in order]
+        self._memo.clear()
+
+
+def _polyline_distance(points, p) -> float:
+    a, b = points[:-1], points[1:]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
+
+
+def _stationary_rods(design, diagram, knot) -> set:
+    """Rods touched between the two visits of a length constraint, and rods in the
+    cells around crossings the file names stationary."""
+    ids, paths = design._final
+    _, check = design.certified(paths)
+    out = set()
+    contacts = design.contacts(ids, paths)
+    for con in knot.constraints:
+        if isinstance(con, LengthConstraint):
+            k, s0, s1 = _stretch(diagram, check, con)
+            for rod, lst in contacts.items():
+                if any(kk == k and c.s_end > s0 and c.s_start < s1 for kk, c in lst):
+                    out.add(rod)
+        elif isinstance(con, StationaryConstraint):
+            cells = {c.index for c in diagram.cells if set(c.crossings) & set(con.labels)}
+            out.update(i for i in ids if design.cells[i] in cells)
+    return out
+
+
+def _stretch(diagram, check, con):
+    for k, strand in enumerate(diagram.strands):
+        if con.from_visit in strand.visits and con.to_visit in strand.visits:
+            s = [check.visit_s[k][strand.visits.index(v)] for v in (con.from_visit, con.to_visit)]
+            return k, min(s), max(s)
+    raise KnotError(f"constraint {con.from_visit} → {con.to_visit} joins two different strands",
+                    where=f"constraints[{con.index}]", fix="a length along the string needs both visits on one strand")

@@ -1,0 +1,134 @@
+"""Stage ``rods``: RodPlacement certificates on every library knot, and closed forms."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from conftest import KNOTS, LIBRARY
+from pipeline.curve import taut_strings
+from pipeline.diagram import diagram
+from pipeline.geom.tautcheck import certified_curves
+from pipeline.loader import load_knot
+from pipeline.rods import rods
+
+
+def _build(name):
+    spec = load_knot(name, KNOTS)
+    d = diagram(spec.drawing(), spec.tolerance)
+    return spec, d, rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+
+
+@pytest.fixture(scope="module", params=LIBRARY)
+def built(request):
+    return _build(request.param)
+
+
+def _cell_polygon(rs, cell):
+    c = np.asarray(rs.scale_centre)
+    return shapely.Polygon((np.asarray(cell.boundary) - c) * rs.scale + c)
+
+
+def test_scale_is_the_smallest_that_fits_every_cell(built):
+    spec, d, rs = built
+    disc = spec.fixture["rod_diameter_mm"] / 2 + spec.material["string_diameter_mm"] / 2 + spec.tolerance.clearance_mm
+    assert math.isclose(rs.disc_radius_mm, disc)
+    assert math.isclose(rs.min_scale, max(disc / c.inscribed_radius_mm for c in d.cells))
+    assert rs.scale >= max(1.0, rs.min_scale)
+    for cell in d.cells:
+        assert cell.inscribed_radius_mm * rs.scale >= disc
+
+
+def test_one_rod_placed_per_cell_at_its_inscribed_centre(built):
+    _, d, rs = built
+    assert len(rs.placed) == len(d.cells)
+    for cell, centre in zip(d.cells, rs.placed):
+        lines = shapely.MultiLineString([s for s in rs.strands])
+        assert lines.distance(shapely.Point(centre)) >= rs.disc_radius_mm * (1 - 1e-9)
+        assert _cell_polygon(rs, cell).contains(shapely.Point(centre))
+
+
+def test_rods_stand_in_their_cells_and_discs_are_disjoint(built):
+    _, d, rs = built
+    for rod in rs.rods:
+        assert _cell_polygon(rs, d.cells[rod.cell - 1]).contains(shapely.Point(rod.centre))
+    for a, b in itertools.combinations(rs.rods, 2):
+        assert math.dist(a.centre, b.centre) >= 2 * rs.disc_radius_mm - 1e-9
+
+
+def test_doubled_copies_are_far_enough_apart(built):
+    spec, _, rs = built
+    need = 2 * rs.rod_radius_mm + spec.tolerance.clearance_mm
+    for cell, n in rs.doubled:
+        copies = [r for r in rs.rods if r.cell == cell]
+        assert len(copies) == n >= 2
+        for a, b in itertools.combinations(copies, 2):
+            assert math.dist(a.centre, b.centre) >= need
+
+
+def test_every_rod_is_touched_and_unshared_rods_carry_one_pass(built):
+    _, _, rs = built
+    for rod in rs.rods:
+        assert rod.contacts, f"rod {rod.id} is not touched: it should have been removed"
+        if rod.id not in rs.shared:
+            assert len(rod.contacts) == 1
+
+
+def test_taut_curve_keeps_the_code_and_every_cell(built):
+    spec, d, rs = built
+    expected = len(d.crossings) - len(d.strands) + 1
+    paths = taut_strings(rs.strands, [r.centre for r in rs.rods], rs.disc_radius_mm)
+    assert certified_curves(paths, d.signed_code(), expected, spec.material["string_diameter_mm"] ** 2)
+    for p, q in zip(paths, rs.taut):
+        assert math.isclose(p.length, q.length, rel_tol=1e-12)
+
+
+def test_taut_string_is_shorter_than_the_trace(built):
+    _, _, rs = built
+    for traced, taut in zip(rs.traced_length_mm, rs.taut_length_mm):
+        assert taut < traced
+
+
+def test_removal_is_accounted_for(built):
+    _, d, rs = built
+    kept_cells = {r.cell for r in rs.rods}
+    assert kept_cells | set(rs.removed) == {c.index for c in d.cells}
+    assert not kept_cells & set(rs.removed)
+
+
+@pytest.mark.parametrize("name", [n for n in ("overhand", "figure-eight", "square-knot") if n in LIBRARY])
+def test_no_kept_rod_is_superfluous(name):
+    """Minimality: removing any one kept rod breaks the cell test or piles passes on a rod."""
+    spec, d, rs = _build(name)
+    expected = len(d.crossings) - len(d.strands) + 1
+    base_shared = len(rs.shared)
+    for rod in rs.rods:
+        rest = [r.centre for r in rs.rods if r.id != rod.id]
+        paths = taut_strings(rs.strands, rest, rs.disc_radius_mm)
+        shared = sum(n > 1 for n in np.bincount([c.disc for p in paths for c in p.contacts], minlength=len(rest)))
+        ok = certified_curves(paths, d.signed_code(), expected, spec.material["string_diameter_mm"] ** 2)
+        assert ok is None or shared > base_shared, f"rod {rod.id} of {name} could go"
+
+
+def test_length_constraints_make_rods_stationary():
+    if "sounding-line" not in LIBRARY:
+        pytest.skip("no sounding line")
+    _, _, rs = _build("sounding-line")
+    assert any(r.stationary for r in rs.rods)
+
+
+def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_the_bed():
+    spec = load_knot("overhand", KNOTS)
+    d = diagram(spec.drawing(), spec.tolerance)
+    thin = rods(d, spec.drawing(), spec.material, {**spec.fixture, "rod_diameter_mm": 2.0}, spec.tolerance,
+                spec.printer)
+    assert thin.scale == pytest.approx(1.001)
+    from pipeline.errors import KnotError
+
+    with pytest.raises(KnotError, match="larger than the"):
+        rods(d, spec.drawing(), spec.material, {**spec.fixture, "rod_diameter_mm": 30.0}, spec.tolerance,
+             {"bed_mm": (100.0, 100.0, 100.0)})
