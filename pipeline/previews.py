@@ -70,10 +70,12 @@ def rods_svg(rodset, diagram, title: str) -> bytes:
                   else "#2e6b30" if rod.stationary else "#333333")
         frame.circle(rod.centre, rodset.disc_radius_mm, stroke=colour, width=stroke * 0.4, dash=f"{stroke:.3f}")
         frame.circle(rod.centre, rodset.rod_radius_mm, fill=colour)
+        if rod.stationary:
+            frame.circle(rod.centre, rodset.rod_radius_mm * 1.25, stroke="#2e6b30", width=stroke * 1.2)
         frame.text(rod.centre, str(rod.id), font * 0.7, fill="#ffffff")
     caption = (f"{title} — {len(diagram.cells)} placed, {len(rodset.rods)} kept, {len(rodset.removed)} cells emptied "
                f"(dashed), {len(rodset.doubled)} doubled (orange), {len(shared)} shared (red), "
-               f"{sum(r.stationary for r in rodset.rods)} stationary (green); scale {rodset.scale:.2f}")
+               f"{sum(r.stationary for r in rodset.rods)} stationary (green ring); scale {rodset.scale:.2f}")
     return frame.render(f"{title}: rods", caption, font * 0.9)
 
 

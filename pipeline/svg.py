@@ -57,12 +57,20 @@ class Frame:
                           f'text-anchor="{anchor}" font-weight="{weight}" fill="{fill}">{escape(text)}</text>')
 
     def render(self, title: str, caption: str, font: float) -> bytes:
+        """The page; the caption wraps to the page width (≈ 0.55 font-size per character)."""
+        import textwrap
+
         import jinja2
 
+        per_line = max(20, int((self.width - 2 * self.margin) / (0.55 * font)))
+        lines = textwrap.wrap(caption, per_line) or [""]
+        extra = (len(lines) - 1) * font * 1.3
+        height = self.height + extra
+        first_y = height - self.margin * 0.35 - extra
         env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=False,
                                  keep_trailing_newline=True)
         page = env.get_template("svg_frame.svg.j2").render(
-            width=num(self.width), height=num(self.height), margin=num(self.margin),
-            caption_y=num(self.height - self.margin * 0.35), title=escape(title),
-            body="\n".join(self.items), caption=escape(caption), font=num(font))
+            width=num(self.width), height=num(height), margin=num(self.margin), title=escape(title),
+            body="\n".join(self.items), font=num(font),
+            caption_lines=[{"y": num(first_y + i * font * 1.3), "text": escape(t)} for i, t in enumerate(lines)])
         return page.encode("utf-8")
