@@ -11,17 +11,22 @@ from pipeline.geom.polyline import cumulative_length, cut_intervals, point_at
 from pipeline.svg import PALETTE, STRAND_COLOURS, Frame
 
 
+def _frame(point_sets, pad: float, margin: float):
+    """A Frame around all the points, padded by ``pad`` mm, margin a fraction of its size."""
+    allpts = np.vstack([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in point_sets])
+    lo, hi = allpts.min(axis=0) - pad, allpts.max(axis=0) + pad
+    size = float(max(hi - lo))
+    return Frame((lo, hi), margin=size * margin), size
+
+
 def diagram_svg(diagram, title: str) -> bytes:
     """The knot diagram: strands with the under-pass gapped at every crossing,
     crossing labels, cells shaded and numbered (with their inscribed circles dashed).
     """
-    allpts = np.vstack([s.points for s in diagram.strands])
-    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
-    size = float(max(hi - lo))
+    frame, size = _frame([s.points for s in diagram.strands], 0.0, 0.08)
     stroke = size / 140.0
     gap = 3.5 * stroke
     font = size / 45.0
-    frame = Frame((lo, hi), margin=size * 0.08)
     for cell in diagram.cells:
         frame.polyline(cell.boundary, "none", 0.0, closed=True, fill=PALETTE[(cell.index - 1) % len(PALETTE)])
         frame.circle(cell.inscribed_centre, cell.inscribed_radius_mm, stroke="#888888", width=stroke * 0.3,
@@ -49,12 +54,9 @@ def diagram_svg(diagram, title: str) -> bytes:
 def rods_svg(rodset, diagram, title: str) -> bytes:
     """Rods kept (filled), removed (dashed), doubled copies (orange), the traced
     string (grey) and the taut string among the kept rods (blue), in the working frame."""
-    allpts = np.vstack(list(rodset.strands) + [np.array(rodset.placed).reshape(-1, 2)])
-    lo, hi = allpts.min(axis=0) - rodset.disc_radius_mm, allpts.max(axis=0) + rodset.disc_radius_mm
-    size = float(max(hi - lo))
+    frame, size = _frame(list(rodset.strands) + [rodset.placed], rodset.disc_radius_mm, 0.06)
     stroke = size / 200.0
     font = size / 45.0
-    frame = Frame((lo, hi), margin=size * 0.06)
     for strand in rodset.strands:
         frame.polyline(strand, "#bbbbbb", stroke)
     removed = set(rodset.removed)
@@ -82,12 +84,9 @@ def rods_svg(rodset, diagram, title: str) -> bytes:
 def curve_svg(curve, rods, title: str) -> bytes:
     """The taut string's exact pieces: segments (strand colour) and arcs (orange),
     with each contact's wrap angle, over the loose curve (grey)."""
-    allpts = np.vstack(list(rods.strands))
-    lo, hi = allpts.min(axis=0) - rods.disc_radius_mm, allpts.max(axis=0) + rods.disc_radius_mm
-    size = float(max(hi - lo))
+    frame, size = _frame(rods.strands, rods.disc_radius_mm, 0.06)
     stroke = size / 200.0
     font = size / 50.0
-    frame = Frame((lo, hi), margin=size * 0.06)
     for strand in rods.strands:
         frame.polyline(strand, "#cccccc", stroke)
     for rod in rods.rods:
