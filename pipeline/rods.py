@@ -21,8 +21,11 @@
    plus a clearance apart — disjoint discs, so each pass keeps clearance from the
    other copy, and the rods themselves 2·rod radius + string + 3·clearance apart. The
    string is re-solved and the step repeated until no rod carries two passes.
-   A copy that would cut the traced string or another rod means the cells are too
-   tight at this scale: the scale grows by 5 % and the design restarts.
+   A copy that would come nearer the traced string than a quarter disc radius, or cut
+   another rod, does not fit at this scale: that rod stays shared (``RodSet.shared``), for the
+   layout stage to split where its loose layout gives room. (Growing the scale until
+   every split fits was tried: it doubled the figure-eight's size and still left
+   passes stacked on one side of a rod, which cross on it and cannot be split.)
 
 Every certificate is re-checked on the final set. Cost: O(n) taut solves for n
 cells (each solve: see :mod:`pipeline.geom.taut`), memoised per rod subset.
@@ -37,13 +40,14 @@ import numpy as np
 from pipeline.curve import taut_strings
 from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
 from pipeline.errors import KnotError
-from pipeline.geom.polyline import frozen, polyline_length
+from pipeline.geom.polyline import frozen, polyline_distance, polyline_length
 from pipeline.geom.tautcheck import certified_curves
 
 SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
 SCALE_STEP = 1.05  # growth when doubled copies do not fit
 MAX_DOUBLING_ROUNDS = 8
-MAX_SCALE_GROWTH = 4.0
+MAX_SCALE_GROWTH = 4.0  # beyond this the drawing, not the scale, is the problem
+COPY_TRACE_GAP = 0.25  # a copy keeps this many disc radii from the trace
 PERTURB_MM = 0.05  # lift of stacked passes on a shared rod: ≫ the 0.006 mm chord sagitta, ≪ clearance
 MAX_PERTURBATION_ORDERS = 64  # beyond this the drawing, not the scale, is the problem
 
@@ -187,6 +191,7 @@ class _Design:
                 active, ids, paths = trial, t_ids, t_paths
                 self.removed.append(self.cells[rod])
         active = self.double(active)
+        active = self.restore_lone_copies(active)
         # A cell whose every copy went is "removed"; one that keeps a copy is not.
         kept_cells = {self.cells[i] for i in active}
         self.removed = sorted({c for c in self.removed if c not in kept_cells})
@@ -216,13 +221,36 @@ class _Design:
                 break  # re-solve before the next split: contacts have moved
         return active
 
+    def restore_lone_copies(self, active):
+        """A cell left with one copy of a split rod gets its rod back at the cell's
+        inscribed centre (its clearance from the trace), where the cell test allows."""
+        for i in sorted(active):
+            cell = self.cells[i]
+            if sum(self.cells[j] == cell for j in active) != 1:
+                continue
+            home = self.placed[cell - 1]
+            if np.allclose(self.centres[i], home):
+                continue
+            others = [np.asarray(self.centres[j]) for j in active if j != i]
+            if any(np.hypot(*(home - q)) < 2 * self.disc_r for q in others):
+                continue
+            self.centres.append(np.asarray(home))
+            self.cells.append(cell)
+            self.origins.append(self.origins[i])
+            trial = [j for j in active if j != i] + [len(self.centres) - 1]
+            ids, paths = self.solve(trial)
+            if self.shared_count(ids, paths) <= self.shared_count(*self.solve(active)) and self.holds(paths):
+                active = trial
+        return active
+
     def split(self, rod, contacts, paths, active):
         """New rod ids for one copy per pass (Theorem 3), or None when they do not fit.
 
-        A copy must stay inside its cell, at least a quarter disc radius from the
-        traced string (so the traced curve still fixes which side of it each pass
-        goes: the taut solve is homotopy relative to the rod centres), and clear
-        of every other rod's disc.
+        A copy must stay inside its cell, at least ``COPY_TRACE_GAP`` disc radii from
+        the traced string (so the trace still fixes which side of it each pass goes:
+        the taut solve is homotopy relative to the rod centres), and clear of every
+        other rod's disc. (The loose layout must then place such a copy clear of the
+        channel itself: a plain scaling of the tight layout does not.)
         """
         import shapely
 
@@ -249,7 +277,7 @@ class _Design:
                 return None
             if any(np.hypot(*(p - q)) < 2 * self.disc_r for q in others):
                 return None
-            if min(_polyline_distance(s, p) for s in self.strands) < 0.25 * self.disc_r:
+            if min(polyline_distance(s, p) for s in self.strands) < COPY_TRACE_GAP * self.disc_r:
                 return None
         copies = []
         for p in new:
@@ -272,13 +300,6 @@ class _Design:
         self._memo.clear()
 
 
-def _polyline_distance(points, p) -> float:
-    a, b = points[:-1], points[1:]
-    ab = b - a
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
-    return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
-
-
 def _stationary_rods(design, diagram, knot) -> set:
     """Rods touched between the two visits of a length constraint, and rods in the
     cells around crossings the file names stationary."""
@@ -286,8 +307,11 @@ def _stationary_rods(design, diagram, knot) -> set:
     _, check = design.certified(paths)
     out = set()
     contacts = design.contacts(ids, paths)
+    atomic = [u for u in diagram.units if u.atomic]
     for con in knot.constraints:
         if isinstance(con, LengthConstraint):
+            if len(atomic) > 1 and not _inside_one_unit(diagram, atomic, con):
+                continue  # a spacing between knot units: the layout moves whole units for it
             k, s0, s1 = _stretch(diagram, check, con)
             for rod, lst in contacts.items():
                 if any(kk == k and c.s_end > s0 and c.s_start < s1 for kk, c in lst):
@@ -296,6 +320,14 @@ def _stationary_rods(design, diagram, knot) -> set:
             cells = {c.index for c in diagram.cells if set(c.crossings) & set(con.labels)}
             out.update(i for i in ids if design.cells[i] in cells)
     return out
+
+
+def _inside_one_unit(diagram, atomic, con) -> bool:
+    for u in atomic:
+        visits = diagram.strands[u.strand].visits[u.first:u.last + 1]
+        if con.from_visit in visits and con.to_visit in visits:
+            return True
+    return False
 
 
 def _stretch(diagram, check, con):

@@ -115,10 +115,13 @@ def test_no_kept_rod_is_superfluous(name):
 
 
 def test_length_constraints_make_rods_stationary():
-    if "sounding-line" not in LIBRARY:
-        pytest.skip("no sounding line")
-    _, _, rs = _build("sounding-line")
-    assert any(r.stationary for r in rs.rods)
+    """Bows (a constraint inside one knot unit) hold their rods still; a spacing between
+    knot units (the sounding line) is met by moving whole units, so it pins no rod."""
+    for name, expect in (("cloverleaf", True), ("sounding-line", False)):
+        if name not in LIBRARY:
+            continue
+        _, _, rs = _build(name)
+        assert any(r.stationary for r in rs.rods) is expect, name
 
 
 def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_the_bed():

@@ -87,3 +87,14 @@ def direction_at(points, cum, s: float) -> np.ndarray:
     i = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(pts) - 2))
     d = pts[i + 1] - pts[i]
     return d / np.hypot(*d)
+
+
+def polyline_distance(points, point) -> float:
+    """Distance from ``point`` (2,) to the polyline ``points`` (n, 2), mm."""
+    pts = np.asarray(points, dtype=np.float64)
+    p = np.asarray(point, dtype=np.float64)
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
