@@ -2,11 +2,15 @@
 # nested mappings merge key by key. All lengths in mm (the key says so).
 material:
   string_diameter_mm: 3.5      # the thesis' nylon/yarn cords were 3–4 mm
+  friction_mu: 0.1             # effective string-on-rod friction, rods on bearings (capstan estimate)
 fixture:
   arrangement: auto            # four-piece | six-piece | spool | auto (DESIGN §2)
   tightening: sliders          # none | sliders | tilted
   tight: traced                # traced (the photo's geometry) | reduce (ReduceRopeLength, §4.3.3)
   channel_mm: 7.5              # square channel side; §4.1 found 7–8 mm best
   rod_diameter_mm: 6.0         # bought steel rod (hardware parameter, not scaled)
+  rod_height_mm: 60.0          # free length of a rod above the base
+  slider_carriage_mm: 9.0      # slider carriage footprint: the 6.3 mm slot plus two 1.2 mm walls; carriages may not touch
+  min_tension_ratio: 0.25      # below this share of the end tension, recommend a powered rod
 printer:
   bed_mm: [250, 210, 210]      # x, y, z build volume

@@ -64,9 +64,12 @@ def strands_of(*codes: str) -> tuple:
 def test_defaults_merge_keeps_other_defaults(lib):
     write(lib, "knot", knot_text("knot", "fixture: {channel_mm: 9}"))
     spec = load_knot("knot", lib)
-    assert spec.fixture == {"arrangement": "auto", "tightening": "sliders", "tight": "traced",
-                            "channel_mm": 9.0, "rod_diameter_mm": 6.0}
-    assert spec.material == {"string_diameter_mm": 3.5}
+    import yaml
+
+    defaults = yaml.safe_load((lib / "defaults.yaml").read_text())
+    assert spec.fixture == {**defaults["fixture"], "channel_mm": 9.0}
+    assert spec.fixture["arrangement"] == "auto" and spec.fixture["rod_diameter_mm"] == 6.0
+    assert spec.material == defaults["material"]
     assert spec.printer == {"bed_mm": (250.0, 210.0, 210.0)}
 
 
