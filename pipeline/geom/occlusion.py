@@ -1,0 +1,765 @@
+"""Occlusion removal for the arrangement fixture's vertical elements.
+
+The middle pieces of the arrangement fixture are split by a vertical wall y' = f(x') (a staircase) that
+passes through the centre of every vertical element: each vertical string section and, in the six-piece
+variant, each rod standing through the block (W. Wang 2016, §4.1.2, §4.2.1 and Fig 4.14c; DESIGN.md §5
+"One workable scheme for separation").  Such a wall exists when the elements' intervals on one axis
+direction u are pairwise disjoint.  This module chooses u, slides each string section along its c-path
+(avoiding crossing neighbourhoods) and, if no direction works, stretches the layout along u by the least
+factor k ≥ 1 that makes one work.  The thesis removes occlusions by hand-guided moves (the proof of its
+Proposition 2); this is an automatic search that meets the same certificate.
+
+Method
+------
+* Window: an element's allowed centre projections u·x over its path minus the open forbidden discs, a
+  union of closed intervals.  The stretch x ↦ c + (x − c) + (k − 1)·u·(u·(x − c)) is affine and maps
+  u·x to u·c + k·(u·x − u·c), so the pieces of the path are cut by the discs once and each direction and
+  stretch only re-projects them.
+* 1-D core (:func:`schedule_on_axis`): single-machine scheduling of lengths w_i with start windows.  A
+  density test (jobs released in [r, d] need Σw ≤ d − r, on window hulls) rejects early; an
+  earliest-deadline-first sweep tries first; for equal widths it is repeated with the forbidden regions of
+  Garey, Johnson, Simons & Tarjan (SIAM J. Comput. 10(2), 1981), which makes it exact when every window
+  is one interval (plain EDF is not exact for real-valued windows, even with equal lengths); otherwise,
+  for n ≤ ``exact_limit`` (default 14, where the ≤ 91 big-M order binaries still solve in milliseconds),
+  a MILP (scipy.optimize.milp / HiGHS) decides.  Above the bound a greedy failure counts as infeasible.
+* Slack: gaps ≥ s everywhere ⇔ intervals of width w + s disjoint, so the largest slack is a bisection
+  on s over the scheduler (exact for n ≤ ``exact_limit``, to 1e-6 relative and the MILP margin),
+  finished by the exact optimum of the order it found: closed form min_{i<j} (b_j − a_i − Σ half-widths)
+  / (j − i) for one-interval windows, else bisection with a leftmost greedy (exact for a fixed order).
+* Directions: a 1° grid plus critical directions (the swap direction of every pair of window end points;
+  for two rods also their joining line, where that pair is farthest apart), at most ``max_candidates``.
+  Feasibility is monotone in k (a placement scaled about u·c stays in the scaled windows and its gaps
+  grow), so a branch and bound over directions sorted by a lower bound on k (adjacent rods, window span)
+  bisects k geometrically to 1e-3 relative.  Among the directions that reach the best k, each must beat
+  the best slack so far in one call of the quick scheduler (no MILP) before its slack is bisected; the
+  winner is then bisected with the exact one.  So k is searched exactly per direction (n ≤ 14), the slack
+  across directions heuristically (ties: smallest angle).
+
+Cost: cutting O(Σ m_i · D) for path vertices m_i and D discs; the candidate bounds O(P² + P·C) for P
+piece end points and C candidates; per tested (direction, k) O(n²) for the sweep, O(n³ ρ) for the
+forbidden regions (ρ regions), and a MILP only below the bound.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+_K_RTOL = 1e-3          # relative tolerance of the stretch bisection
+_EXACT_LIMIT = 14       # largest n handed to the MILP
+_MILP_MARGIN = 1e-6     # mm added to every MILP gap, so the re-placement in exact arithmetic succeeds
+_MILP_NODES = 50_000    # deterministic work limit; hitting it counts as infeasible (conservative)
+_GEOM_TOL = 1e-9        # mm
+
+
+@dataclass(frozen=True, eq=False)
+class Element:
+    """A vertical element (string section or rod) that needs its own interval on the axis.
+
+    Attributes
+    ----------
+    key : str
+        Unique name, e.g. ``"section 3-/4+"`` or ``"rod 5"``.
+    width_mm : float
+        Interval length needed on the axis (element width + wall + clearance), mm, > 0.
+    path : (m, 2) float, mm
+        Polyline the element may slide on; a rod (fixed) has m = 1.
+    forbidden : tuple of (cx, cy, r)
+        Discs (mm) the element's position must avoid (their interior; the boundary is allowed).
+    """
+
+    key: str
+    width_mm: float
+    path: np.ndarray
+    forbidden: tuple = ()
+
+    def __post_init__(self):
+        path = np.array(self.path, dtype=np.float64).reshape(-1, 2)
+        if len(path) == 0 or not np.all(np.isfinite(path)):
+            raise ValueError(f"{self.key}: path must be a non-empty (m, 2) array of finite mm")
+        if not (math.isfinite(self.width_mm) and self.width_mm > 0):
+            raise ValueError(f"{self.key}: width_mm must be finite and > 0")
+        discs = tuple(tuple(float(v) for v in d) for d in self.forbidden)
+        if any(len(d) != 3 or d[2] < 0 or not all(map(math.isfinite, d)) for d in discs):
+            raise ValueError(f"{self.key}: forbidden discs are (cx, cy, r) with finite r >= 0")
+        path.setflags(write=False)
+        object.__setattr__(self, "path", path)
+        object.__setattr__(self, "forbidden", discs)
+
+    @property
+    def fixed(self) -> bool:
+        """True for a rod (a single point)."""
+        return len(self.path) == 1
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where one element ended up (stretched frame).
+
+    Attributes
+    ----------
+    key : str
+    position : (x, y) mm
+        Its centre, on its stretched path and outside its stretched forbidden discs.
+    interval : (lo, hi) mm
+        Occupied interval on the axis, centre u·position.
+    window : ((lo, hi), ...) mm
+        Its allowed centre projections; ``()`` when every point of its path is forbidden.
+    """
+
+    key: str
+    position: tuple
+    interval: tuple
+    window: tuple
+
+
+@dataclass(frozen=True)
+class OcclusionPlan:
+    """Result of :func:`plan_occlusion`.
+
+    Attributes
+    ----------
+    feasible : bool
+    axis_deg : float
+        Direction of u in [0, 180) degrees.
+    stretch : float
+        k ≥ 1 (``max_stretch`` for an infeasible best attempt).
+    centre : (x, y) mm
+        Stretch centre.
+    placements : tuple of Placement, input order
+    slack_mm : float
+        Smallest gap between adjacent intervals (≥ 0 when feasible, < 0 = worst overlap of the best
+        attempt, inf for fewer than two elements).
+    block_length_mm : float
+        From the lowest interval start to the highest end.
+    order : tuple of str
+        Element keys by increasing axis coordinate.
+    """
+
+    feasible: bool
+    axis_deg: float
+    stretch: float
+    centre: tuple
+    placements: tuple
+    slack_mm: float
+    block_length_mm: float
+    order: tuple
+
+    def stretch_point(self, p) -> np.ndarray:
+        """Map points ``(2,)`` or ``(m, 2)`` mm of the unstretched layout into the stretched frame."""
+        return _stretch(np.asarray(p, dtype=np.float64), _unit(self.axis_deg), self.stretch,
+                        np.asarray(self.centre, dtype=np.float64))
+
+    def unstretch_point(self, p) -> np.ndarray:
+        """Inverse of :meth:`stretch_point`."""
+        return _stretch(np.asarray(p, dtype=np.float64), _unit(self.axis_deg), 1.0 / self.stretch,
+                        np.asarray(self.centre, dtype=np.float64))
+
+    def to_dict(self) -> dict:
+        """Plain-Python (JSON-ready) form; a non-finite slack becomes ``None``."""
+        return {
+            "feasible": self.feasible, "axis_deg": self.axis_deg, "stretch": self.stretch,
+            "centre": list(self.centre),
+            "placements": [{"key": p.key, "position": list(p.position), "interval": list(p.interval),
+                            "window": [list(w) for w in p.window]} for p in self.placements],
+            "slack_mm": self.slack_mm if math.isfinite(self.slack_mm) else None,
+            "block_length_mm": self.block_length_mm, "order": list(self.order),
+        }
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def _unit(axis_deg):
+    a = math.radians(axis_deg)
+    return np.array([math.cos(a), math.sin(a)])
+
+
+def _stretch(p, u, k, c):
+    d = p - c
+    return c + d + (k - 1.0) * np.multiply.outer(d @ u, u)
+
+
+def _allowed_pieces(element) -> np.ndarray:
+    """(P, 2, 2) mm: end points of the closed sub-segments of the path outside every open disc."""
+    path = element.path
+    segs = [(path[0], path[0])] if len(path) == 1 else list(zip(path[:-1], path[1:]))
+    out = []
+    for a, b in segs:
+        d = b - a
+        keep = [(0.0, 1.0)]
+        for cx, cy, r in element.forbidden:
+            f = a - (cx, cy)
+            qa, qb, qc = d @ d, 2.0 * (f @ d), f @ f - r * r
+            if qa == 0.0:   # a point: removed iff strictly inside
+                cut = (-np.inf, np.inf) if qc < 0 else None
+            else:
+                disc = qb * qb - 4.0 * qa * qc
+                # tangency (disc <= 0) removes nothing: the boundary is allowed
+                cut = None if disc <= 0 else ((-qb - math.sqrt(disc)) / (2 * qa),
+                                              (-qb + math.sqrt(disc)) / (2 * qa))
+            if cut is not None:
+                keep = [iv for t0, t1 in keep
+                        for iv in ((t0, min(t1, cut[0])), (max(t0, cut[1]), t1)) if iv[0] <= iv[1]]
+        for t0, t1 in keep:
+            # exact vertices at t = 0, 1 keep adjacent pieces' projections identical, so they merge
+            pa = a if t0 == 0.0 else a + t0 * d
+            pb = b if t1 == 1.0 else a + t1 * d
+            out.append((pa, pb))
+    return np.array(out, dtype=np.float64).reshape(-1, 2, 2)
+
+
+def _merge(intervals) -> np.ndarray:
+    """(m, 2): sorted union of closed intervals."""
+    iv = np.array(sorted((min(a, b), max(a, b)) for a, b in intervals), dtype=np.float64).reshape(-1, 2)
+    out = []
+    for lo, hi in iv:
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def _unit_window(pieces, u):
+    """Merged window at k = 1 of pieces ``(P, 2, 2)`` on axis u."""
+    return _merge(zip((pieces[:, 0] @ u).tolist(), (pieces[:, 1] @ u).tolist()))
+
+
+def _scale(win, uc, k):
+    return uc + k * (win - uc)
+
+
+def element_window(element, axis_deg, stretch=1.0, centre=(0, 0)) -> tuple:
+    """Allowed centre projections of one element, stretched frame.
+
+    Parameters
+    ----------
+    element : Element
+    axis_deg : float
+        Direction of u, degrees.
+    stretch : float
+        k ≥ 1 (any k > 0 works).
+    centre : (2,) float, mm
+        Stretch centre c.
+
+    Returns
+    -------
+    tuple of (lo, hi), mm
+        Sorted disjoint closed intervals; ``()`` if the whole path is forbidden.  A rod gives one
+        degenerate interval.  Cost O(m·D) for m path vertices and D discs.
+    """
+    u = _unit(axis_deg)
+    win = _scale(_unit_window(_allowed_pieces(element), u), float(np.asarray(centre, float) @ u), stretch)
+    return tuple((float(a), float(b)) for a, b in win)
+
+
+def lower_bound_block_length(elements) -> float:
+    """Sum of widths, mm: the least block length any axis direction and stretch can give."""
+    return float(sum(e.width_mm for e in elements))
+
+
+# --------------------------------------------------------------------------- 1-D scheduling
+
+
+def _earliest(starts, t, regions):
+    """First start time ≥ t inside the union ``starts`` (m, 2) and outside the open regions."""
+    for lo, hi in starts:
+        if hi < t:
+            continue
+        x = max(lo, t)
+        moved = True
+        while moved:
+            moved = False
+            for a, b in regions:
+                if a < x < b:
+                    x, moved = b, True
+        if x <= hi:
+            return x
+        t = x
+    return None
+
+
+def _edf(wins, w, regions=()):
+    """Earliest-deadline-first sweep: at the earliest possible start, start the available job whose
+    window (hull) ends first.  O(n²) window look-ups.  Returns centres (n,) or None."""
+    n = len(w)
+    starts = [win - wi / 2 for win, wi in zip(wins, w)]
+    deadline = np.array([win[-1, 1] for win in wins]) + w / 2
+    est = [None] * n
+    todo, cent, t = list(range(n)), np.empty(n), -np.inf
+    while todo:
+        for i in todo:
+            if est[i] is None or est[i] < t:   # it only changes once the sweep has passed it
+                est[i] = _earliest(starts[i], t, regions)
+                if est[i] is None:
+                    return None
+        t0 = min(est[i] for i in todo)
+        j = min((deadline[i], i) for i in todo if est[i] <= t0)[1]
+        cent[j], t = t0 + w[j] / 2, t0 + w[j]
+        todo.remove(j)
+    return cent
+
+
+def _density_ok(lo, hi, w):
+    """Jobs whose start windows lie in [r, d] need Σw ≤ d − r (hulls; a necessary condition)."""
+    r, d = lo - w / 2, hi + w / 2
+    inside = (r[None, :] >= r[:, None]).astype(float) * w[None, :]          # [a, k]: r_k >= r_a
+    need = inside @ (d[:, None] <= d[None, :]).astype(float)                # [a, b]: d_k <= d_b
+    room = d[None, :] - r[:, None]
+    return bool(np.all((need == 0) | (need <= room + 1e-12 * (1.0 + np.abs(room)))))
+
+
+def _gjst_regions(r, d, p):
+    """Forbidden start regions of Garey–Johnson–Simons–Tarjan for equal lengths p: list of open
+    intervals, or None if some set of jobs cannot fit.  O(n³ ρ) as written."""
+    regions = []
+    tol = 1e-12 * (1.0 + np.max(np.abs(d)))
+    for ri in np.unique(r)[::-1]:
+        ds = np.sort(d[r >= ri])
+        cmin = np.inf
+        for m, dj in enumerate(ds, start=1):
+            if m < len(ds) and ds[m] == dj:
+                continue   # the largest set with this deadline is the binding one
+            sigma = dj
+            for _ in range(m):   # back-schedule m jobs from dj, never starting in a region
+                sigma -= p
+                moved = True
+                while moved:
+                    moved = False
+                    for a, b in regions:
+                        if a < sigma < b:
+                            sigma, moved = a, True
+            cmin = min(cmin, sigma)
+        if cmin < ri - tol:
+            return None
+        if cmin < ri + p:
+            regions.append((cmin - p, ri))
+    return regions
+
+
+def _milp(wins, w):
+    """Exact feasibility by MILP: centre x_i, a binary per window piece, a big-M order binary per pair."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import coo_matrix
+
+    n = len(w)
+    lo = np.array([win[0, 0] for win in wins])
+    hi = np.array([win[-1, 1] for win in wins])
+    rows, cols, vals, blo, bhi = [], [], [], [], []
+    nvar = n
+
+    def row(entries, lb, ub):
+        for c, v in entries:
+            rows.append(len(blo))
+            cols.append(c)
+            vals.append(v)
+        blo.append(lb)
+        bhi.append(ub)
+
+    for i, win in enumerate(wins):
+        if len(win) > 1:
+            z = range(nvar, nvar + len(win))
+            nvar += len(win)
+            row([(i, 1.0)] + [(q, -a) for q, a in zip(z, win[:, 0])], 0.0, np.inf)
+            row([(i, 1.0)] + [(q, -b) for q, b in zip(z, win[:, 1])], -np.inf, 0.0)
+            row([(q, 1.0) for q in z], 1.0, 1.0)
+    big = float(hi.max() - lo.min() + w.max()) + 1.0
+    for i in range(n):
+        for j in range(i + 1, n):
+            g = (w[i] + w[j]) / 2 + _MILP_MARGIN
+            ij, ji = lo[i] + g <= hi[j], lo[j] + g <= hi[i]   # which orders the hulls allow
+            if not (ij or ji):
+                return None
+            if ij and ji:
+                y, nvar = nvar, nvar + 1
+                row([(j, 1.0), (i, -1.0), (y, -big)], g - big, np.inf)   # y = 1: i before j
+                row([(i, 1.0), (j, -1.0), (y, big)], g, np.inf)          # y = 0: j before i
+            else:
+                a, b = (i, j) if ij else (j, i)
+                row([(b, 1.0), (a, -1.0)], g, np.inf)
+    integ = np.r_[np.zeros(n), np.ones(nvar - n)]
+    lb = np.r_[lo, np.zeros(nvar - n)]
+    ub = np.r_[hi, np.ones(nvar - n)]
+    cons = []
+    if blo:
+        cons = [LinearConstraint(coo_matrix((vals, (rows, cols)), shape=(len(blo), nvar)), blo, bhi)]
+    res = milp(np.zeros(nvar), constraints=cons, integrality=integ, bounds=Bounds(lb, ub),
+               options={"node_limit": _MILP_NODES})
+    if res.status != 0 or res.x is None:
+        return None
+    order = np.lexsort((np.arange(n), res.x[:n]))
+    return _place_in_order(wins, w, order, 0.0)
+
+
+def _schedule(wins, w, exact_limit=_EXACT_LIMIT):
+    """Centres (n,) with pairwise disjoint intervals and each centre in its window, or None."""
+    n = len(w)
+    if n == 0:
+        return np.zeros(0)
+    if any(len(win) == 0 for win in wins):
+        return None
+    lo = np.array([win[0, 0] for win in wins])
+    hi = np.array([win[-1, 1] for win in wins])
+    if not _density_ok(lo, hi, w):
+        return None
+    cent = _edf(wins, w)
+    if cent is not None:
+        return cent
+    if np.ptp(w) <= 1e-12 * w.max():
+        p = float(w.max())
+        regions = _gjst_regions(lo - p / 2, hi + p / 2, p)   # hulls: valid for unions too
+        if regions is None:
+            return None
+        cent = _edf(wins, np.full(n, p), regions) if regions else None
+        if cent is not None or all(len(win) == 1 for win in wins):
+            return cent   # GJST: EDF with forbidden regions is exact for one-interval windows
+    return _milp(wins, w) if n <= exact_limit else None
+
+
+def _place_in_order(wins, w, order, s):
+    """Leftmost placement in a fixed order with every gap ≥ s (exact for a fixed order)."""
+    cent = np.empty(len(w))
+    end = -np.inf
+    for i in order:
+        need = end + s + w[i] / 2
+        win = wins[i]
+        k = np.searchsorted(win[:, 1], need)   # first piece that ends at or after need
+        if k == len(win):
+            return None
+        cent[i] = max(win[k, 0], need)
+        end = cent[i] + w[i] / 2
+    return cent
+
+
+def _slack_bound(lo, hi, w):
+    """Closed-form largest s for a fixed order with one-interval windows [lo, hi] (in order)."""
+    if len(w) < 2:
+        return np.inf
+    g = np.r_[0.0, np.cumsum((w[:-1] + w[1:]) / 2)]
+    i, j = np.triu_indices(len(w), 1)
+    return float(np.min((hi[j] - lo[i] - (g[j] - g[i])) / (j - i)))
+
+
+def _gaps(cent, w, order):
+    c = cent[order]
+    return (c[1:] - w[order][1:] / 2) - (c[:-1] + w[order][:-1] / 2)
+
+
+def _max_slack(wins, w, order):
+    """(slack, centres): the largest min-gap placement for a fixed order (may be negative)."""
+    order = np.asarray(order)
+    lo = np.array([win[0, 0] for win in wins])[order]
+    hi = np.array([win[-1, 1] for win in wins])[order]
+    if len(w) < 2:
+        return np.inf, _place_in_order(wins, w, order, 0.0)
+    s_hi = _slack_bound(lo, hi, w[order])
+    scale = 1.0 + float(hi.max() - lo.min() + w.sum())
+    s_lo = -scale - 1.0                        # so negative that every centre sits at its window start
+    cent = None
+    if all(len(win) == 1 for win in wins):     # exact closed form; nudge down for rounding only
+        for eps in (0.0, 1e-13, 1e-12, 1e-11, 1e-10):
+            cent = _place_in_order(wins, w, order, s_hi - eps * scale)
+            if cent is not None:
+                break
+    if cent is None:
+        if _place_in_order(wins, w, order, s_hi) is not None:
+            s_lo = s_hi
+        for _ in range(200):
+            if s_hi - s_lo <= 1e-12 * scale:
+                break
+            mid = 0.5 * (s_lo + s_hi)
+            ok = _place_in_order(wins, w, order, mid) is not None
+            s_lo, s_hi = (mid, s_hi) if ok else (s_lo, mid)
+        cent = _place_in_order(wins, w, order, s_lo)
+    return float(np.min(_gaps(cent, w, order))), cent
+
+
+def _span_slack_bound(wins, w):
+    """Largest common gap any order could reach: n intervals of width w_i + s fit in the window span
+    plus half the two widest intervals."""
+    span = max(v[-1, 1] for v in wins) - min(v[0, 0] for v in wins)
+    return (span + np.sort(w)[-2:].sum() / 2 - w.sum()) / (len(w) - 1)
+
+
+def _inflated_slack(wins, w, cent, exact_limit, floor=-np.inf):
+    """(slack, centres), improving on the order of ``cent``.
+
+    Gaps ≥ s everywhere ⇔ intervals of width w + s are disjoint, so s is bisected with the scheduler
+    (which may choose other orders) from max(own slack, ``floor``) to the span bound, then the exact
+    fixed-order optimum of the best order met is taken.  If the scheduler fails at ``floor`` the own
+    fixed-order slack is returned at once (the caller's gate).  At most ~40 schedules."""
+    n = len(w)
+    order = np.lexsort((np.arange(n), cent))
+    s0, c0 = _max_slack(wins, w, order)
+    if n < 2:
+        return s0, c0
+    s_lo, s_hi, best = s0, _span_slack_bound(wins, w), order
+    if floor > s0:
+        got = _schedule(wins, w + floor, exact_limit) if floor < s_hi else None
+        if got is None:
+            return s0, c0
+        s_lo, best = floor, np.lexsort((np.arange(n), got))
+    for _ in range(40):
+        if s_hi - s_lo <= 1e-6 * (1.0 + abs(s_hi)):
+            break
+        mid = 0.5 * (s_lo + s_hi)
+        got = _schedule(wins, w + mid, exact_limit)
+        if got is None:
+            s_hi = mid
+        else:
+            s_lo, best = mid, np.lexsort((np.arange(n), got))
+    s1, c1 = _max_slack(wins, w, best)
+    return (s1, c1) if s1 > s0 else (s0, c0)
+
+
+def schedule_on_axis(windows, widths, *, exact_limit=_EXACT_LIMIT) -> tuple:
+    """Place intervals of given lengths with centres in their windows, pairwise disjoint.
+
+    Parameters
+    ----------
+    windows : sequence of sequences of (lo, hi), mm
+        Allowed centres per element, a union of closed intervals (a point for a rod).
+    widths : (n,) float, mm
+        Interval lengths, > 0.
+    exact_limit : int
+        Largest n for which a greedy failure is settled by the MILP (see module notes).
+
+    Returns
+    -------
+    centres : (n,) float mm, or None
+        None when infeasible (certain for n ≤ exact_limit or equal widths with one-interval windows).
+    slack : float, mm
+        Largest smallest gap for the order found (inf for n < 2, -inf when infeasible).
+    """
+    w = np.asarray(widths, dtype=np.float64).reshape(-1)
+    wins = [_merge(win) for win in windows]
+    if len(wins) != len(w) or np.any(w <= 0):
+        raise ValueError("need one window per width and widths > 0")
+    cent = _schedule(wins, w, exact_limit)
+    if cent is None:
+        return None, -np.inf
+    slack, cent = _inflated_slack(wins, w, cent, exact_limit)
+    return cent, slack
+
+
+# --------------------------------------------------------------------------- direction search
+
+
+def _candidate_angles(points, owner, fixed, step, cap):
+    """Sorted candidate directions, degrees: a grid, then rod-pair, then window-end critical angles."""
+    grid = np.arange(0.0, 180.0, step)
+    if len(grid) > cap:
+        grid = grid[np.unique(np.linspace(0, len(grid) - 1, cap).round().astype(int))]
+    a, b = np.triu_indices(len(points), 1)
+    keep = owner[a] != owner[b]
+    a, b = a[keep], b[keep]
+    d = points[b] - points[a]
+    ok = np.hypot(d[:, 0], d[:, 1]) > _GEOM_TOL
+    a, b, d = a[ok], b[ok], d[ok]
+    along = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+    both = fixed[owner[a]] & fixed[owner[b]]
+    groups = [np.r_[along[both], along[both] + 90.0], along[~both] + 90.0]
+    chosen = [grid]
+    for g in groups:
+        g = np.unique(np.round(np.mod(g, 180.0), 9))
+        g = g[(g < 180.0 - 1e-9)]
+        g = np.setdiff1d(g, np.round(np.concatenate(chosen), 9))
+        room = cap - sum(len(c) for c in chosen)
+        if room <= 0:
+            break
+        if len(g) > room:   # deterministic even subsample of the sorted angles
+            g = g[np.unique(np.linspace(0, len(g) - 1, room).round().astype(int))]
+        chosen.append(g)
+    return np.unique(np.concatenate(chosen))
+
+
+def _lower_bounds(units, pieces, fixed, w):
+    """(C,) lower bound on k per direction: adjacent rods and the window span."""
+    n, C = len(w), len(units)
+    lb = np.ones(C)
+    hlo, hhi = np.full((n, C), np.inf), np.full((n, C), -np.inf)
+    for i, pc in enumerate(pieces):
+        if len(pc):
+            q = pc.reshape(-1, 2) @ units.T
+            hlo[i], hhi[i] = q.min(axis=0), q.max(axis=0)
+    if fixed.sum() >= 2:
+        q = hlo[fixed]
+        ws = w[fixed]
+        idx = np.argsort(q, axis=0, kind="stable")
+        qs, wsd = np.take_along_axis(q, idx, 0), ws[idx]
+        need, gap = (wsd[1:] + wsd[:-1]) / 2, np.diff(qs, axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(gap > 0, need / gap, np.inf)
+        lb = np.maximum(lb, ratio.max(axis=0))
+    if n >= 2 and np.all(np.isfinite(hlo)):
+        span = hhi.max(axis=0) - hlo.min(axis=0)
+        need = w.sum() - np.sort(w)[-2:].sum() / 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lb = np.maximum(lb, np.where(span > 0, need / span, np.inf if need > 0 else 1.0))
+    return lb
+
+
+def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
+                   max_candidates=2000) -> OcclusionPlan:
+    """Choose an axis, a least stretch and element positions so the vertical elements do not occlude.
+
+    Parameters
+    ----------
+    elements : sequence of Element
+        Unique keys.
+    centre : (2,) float, mm
+        Stretch centre c.
+    max_stretch : float
+        Largest k tried (≥ 1).
+    angle_step_deg : float
+        Grid step of the direction search, degrees.
+    max_candidates : int
+        Cap on the number of directions (grid + critical), deterministic subsampling.
+
+    Returns
+    -------
+    OcclusionPlan
+        Smallest k (to 1e-3 relative) over the candidate directions and, for it, the largest slack.
+        If even ``max_stretch`` fails everywhere: feasible=False, stretch=max_stretch and the
+        direction and placement (in window-midpoint order) with the least overlap.  An element whose
+        whole path is forbidden makes every direction fail; its best-attempt position ignores the
+        discs and its window is reported as ``()``.
+    """
+    elements = list(elements)
+    keys = [e.key for e in elements]
+    if len(set(keys)) != len(keys):
+        raise ValueError("element keys must be unique")
+    if not max_stretch >= 1.0:
+        raise ValueError("max_stretch must be >= 1")
+    c = np.asarray(centre, dtype=np.float64).reshape(2)
+    n = len(elements)
+    if n == 0:
+        return OcclusionPlan(True, 0.0, 1.0, tuple(map(float, c)), (), math.inf, 0.0, ())
+    w = np.array([e.width_mm for e in elements])
+    fixed = np.array([e.fixed for e in elements])
+    pieces = [_allowed_pieces(e) for e in elements]
+    # an element with no allowed point makes every direction infeasible; its whole path is kept
+    # only to show a best-attempt position
+    shown = [pc if len(pc) else _allowed_pieces(Element(e.key, e.width_mm, e.path))
+             for pc, e in zip(pieces, elements)]
+    pts = [np.unique(pc.reshape(-1, 2), axis=0) for pc in shown]
+    owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(pts)])
+    angles = _candidate_angles(np.vstack(pts), owner, fixed, angle_step_deg, max_candidates)
+    units = np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], axis=1)
+    lbs = _lower_bounds(units, pieces, fixed, w)
+
+    cache = {}
+
+    def unit_windows(ci):
+        if ci not in cache:
+            cache[ci] = [_unit_window(pc, units[ci]) if len(pc) else np.zeros((0, 2)) for pc in pieces]
+        return cache[ci]
+
+    def windows(ci, k):
+        uc = float(c @ units[ci])
+        return [_scale(win, uc, k) for win in unit_windows(ci)]
+
+    # branch and bound over directions by increasing lower bound; records: (k, ci, centres)
+    best_k, records = None, []
+    for ci in np.lexsort((np.arange(len(angles)), lbs)):
+        target = max_stretch if best_k is None else best_k
+        lo = max(1.0, float(lbs[ci]))
+        if lo > target * (1 + 1e-12):
+            break
+        cent = _schedule(windows(ci, target), w)
+        if cent is None:
+            continue
+        hi = target
+        if hi > lo * (1 + 1e-12):
+            probe = max(lo, hi / (1 + _K_RTOL))
+            got = _schedule(windows(ci, probe), w)
+            if got is not None:
+                hi, cent = probe, got
+                if probe > lo:
+                    got = _schedule(windows(ci, lo), w)
+                    if got is not None:
+                        hi, cent = lo, got
+                    else:
+                        while hi > lo * (1 + _K_RTOL):
+                            mid = math.sqrt(lo * hi)
+                            got = _schedule(windows(ci, mid), w)
+                            lo, hi, cent = (lo, mid, got) if got is not None else (mid, hi, cent)
+        best_k = hi if best_k is None else min(best_k, hi)
+        records.append((hi, int(ci), cent))
+
+    if best_k is None:
+        return _best_attempt(elements, shown, pieces, w, angles, units, c, max_stretch)
+
+    # among directions feasible at best_k, the largest slack: visit them by the hull bound of their
+    # own order; each one must first beat the best so far with the quick scheduler (one call), only
+    # then is its slack bisected; the winner is finally bisected with the exact scheduler
+    ties = []
+    for k, ci, cent in records:
+        if k == best_k:   # best_k is one of the recorded values, so equality is exact
+            wins = windows(ci, best_k)
+            order = np.lexsort((np.arange(n), cent))
+            bound = _slack_bound(np.array([v[0, 0] for v in wins])[order],
+                                 np.array([v[-1, 1] for v in wins])[order], w[order])
+            ties.append((-bound, ci, cent, wins))
+    ties.sort(key=lambda t: (t[0], t[1]))
+    best = None
+    for _, ci, cent, wins in ties:
+        if best is not None and (n < 2 or _span_slack_bound(wins, w) <= best[0]):
+            continue
+        slack, cent = _inflated_slack(wins, w, cent, 0, -np.inf if best is None else best[0])
+        if best is None or slack > best[0]:
+            best = (slack, ci, cent, wins)
+    slack, ci, cent, wins = best
+    slack, cent = _inflated_slack(wins, w, cent, _EXACT_LIMIT, slack)
+    best = (slack, ci, cent, wins)
+    slack, ci, cent, wins = best
+    return _finish(True, elements, shown, pieces, w, angles[ci], units[ci], best_k, c, cent,
+                   max(slack, 0.0) if slack > -_GEOM_TOL else slack, wins)
+
+
+def _best_attempt(elements, shown, pieces, w, angles, units, c, k):
+    """Infeasible: at stretch k, the direction whose window-midpoint order overlaps least."""
+    best = None
+    for ci in range(len(angles)):
+        uc = float(c @ units[ci])
+        wins = [_scale(_unit_window(pc, units[ci]), uc, k) for pc in shown]
+        mid = np.array([(v[0, 0] + v[-1, 1]) / 2 for v in wins])
+        order = np.lexsort((np.arange(len(w)), mid))
+        bound = _slack_bound(np.array([v[0, 0] for v in wins])[order],
+                             np.array([v[-1, 1] for v in wins])[order], w[order])
+        if best is not None and bound <= best[0]:
+            continue   # the hull bound cannot beat the best exact value
+        slack, cent = _max_slack(wins, w, order)
+        if best is None or slack > best[0]:
+            best = (slack, ci, cent)
+    slack, ci, cent = best
+    uc = float(c @ units[ci])
+    wins = [_scale(_unit_window(pc, units[ci]), uc, k) if len(pc) else np.zeros((0, 2)) for pc in pieces]
+    return _finish(False, elements, shown, pieces, w, angles[ci], units[ci], k, c, cent, slack, wins)
+
+
+def _position(pc, u, uc, k, c, p):
+    """A point of the stretched pieces whose projection is p (the nearest piece if rounding bites)."""
+    qa, qb = pc[:, 0] @ u, pc[:, 1] @ u
+    q = uc + (p - uc) / k
+    miss = np.maximum(np.minimum(qa, qb) - q, 0.0) + np.maximum(q - np.maximum(qa, qb), 0.0)
+    j = int(np.argmin(miss))
+    span = qb[j] - qa[j]
+    tau = 0.0 if span == 0 else min(max((q - qa[j]) / span, 0.0), 1.0)
+    return _stretch(pc[j, 0] + tau * (pc[j, 1] - pc[j, 0]), u, k, c)
+
+
+def _finish(feasible, elements, shown, pieces, w, angle, u, k, c, cent, slack, wins):
+    uc = float(c @ u)
+    placements = tuple(
+        Placement(e.key, tuple(float(v) for v in _position(sh, u, uc, k, c, cent[i])),
+                  (float(cent[i] - w[i] / 2), float(cent[i] + w[i] / 2)),
+                  tuple((float(a), float(b)) for a, b in wins[i]))
+        for i, (e, sh) in enumerate(zip(elements, shown)))
+    order = np.lexsort((np.arange(len(w)), cent))
+    length = float(np.max(cent + w / 2) - np.min(cent - w / 2))
+    return OcclusionPlan(bool(feasible), float(angle), float(k), (float(c[0]), float(c[1])), placements,
+                         float(slack), length, tuple(elements[i].key for i in order))
