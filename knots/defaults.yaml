@@ -11,6 +11,7 @@ fixture:
   rod_diameter_mm: 6.0         # bought steel rod (hardware parameter, not scaled)
   rod_height_mm: 60.0          # free length of a rod above the base
   slider_carriage_mm: 9.0      # slider carriage footprint: the 6.3 mm slot plus two 1.2 mm walls; carriages may not touch
+  spool_diameter_mm: 20.0      # spool of the threading plan; cells it passes must let it through
   min_tension_ratio: 0.25      # below this share of the end tension, recommend a powered rod
 printer:
   bed_mm: [250, 210, 210]      # x, y, z build volume

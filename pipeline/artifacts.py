@@ -408,3 +408,101 @@ class Curve:
     contacts: tuple
     crossings: tuple
     code_preserved: bool
+
+
+# -------------------------------------------------------------------------- layout
+
+
+@dataclass(frozen=True)
+class LayoutRod:
+    """A rod as a cylinder in both configurations (for the arrangement and drive stages).
+
+    ``loose``/``tight`` are plan positions (mm, working frame), ``group`` the
+    tightening group (−1 for stationary rods), ``finish_t`` the motion parameter at
+    which it reaches ``tight``, ``height_mm`` its free length above the base, ``tilt_deg``
+    its tilt from vertical (0: straight).
+    """
+
+    id: int
+    stationary: bool
+    loose: tuple
+    tight: tuple
+    group: int
+    finish_t: float
+    height_mm: float
+    tilt_deg: float
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Stage ``layout``: loose and tight configurations, tracks, order, pull schedule.
+
+    Attributes
+    ----------
+    tight_mode : str
+        ``traced`` or ``reduce``.
+    loose_scale : float
+        λ: the loose layout is the tight one scaled by λ about each unit centre.
+    unit_centres : tuple of (2,) float, mm
+    tight_strands, loose_strands : tuple of (n, 2) float, mm
+        The string's plan curves (homotopy representatives) in each configuration;
+        the loose one is the arrangement channel's centreline in plan.
+    rods : tuple of LayoutRod
+    loose_paths, tight_paths : tuple of TautPath
+    loose_length_mm, tight_length_mm, pull_length_mm : float
+        Rope length over all strands when taut in each configuration; pull = loose − tight.
+    deviation_mm : float
+        Hausdorff distance between the tight taut string and the trace (working frame).
+    constraints : tuple of (from, to, target_mm, achieved_mm, error_pct, how)
+    arrangement : str
+        The variant the loose layout is for (``four-piece``, ``six-piece`` or ``spool``).
+    channel_mm : float
+        Its channel size (0 for the spool plan).
+    vertical_sections : tuple of dict
+        Per layer change: c-path index, visits, position and axis interval.
+    occlusion : dict
+        The occlusion plan (axis, stretch, slack, placements).
+    occlusion_elements : int
+    forced_block_length_mm : float
+        The least block length the vertical elements force along the cut axis.
+    candidates : tuple of (variant, channel_mm, block_length_mm, fits_bed, note)
+        The candidates tried, in ``auto``'s order, with why each was taken or not.
+    tracks : tuple of (rod id, (x0, y0), (x1, y1))
+    backoffs : tuple of (rod id, fraction of its track kept)
+    groups : tuple of (finish_t, rod ids)
+    schedule : tuple of (t, rope length mm)
+        The pull schedule: total rope length against the motion parameter.
+    steps : int
+        Motion steps sampled (each one certified).
+    tension : tuple of (strand, rod, T / T_end)
+    low_tension_rods : tuple of int
+        Rods where the capstan estimate falls below the threshold: power them.
+    """
+
+    tight_mode: str
+    loose_scale: float
+    unit_centres: tuple
+    tight_strands: tuple
+    loose_strands: tuple
+    rods: tuple
+    loose_paths: tuple
+    tight_paths: tuple
+    loose_length_mm: float
+    tight_length_mm: float
+    pull_length_mm: float
+    deviation_mm: float
+    constraints: tuple
+    arrangement: str
+    channel_mm: float
+    vertical_sections: tuple
+    occlusion: dict
+    occlusion_elements: int
+    forced_block_length_mm: float
+    candidates: tuple
+    tracks: tuple
+    backoffs: tuple
+    groups: tuple
+    schedule: tuple
+    steps: int
+    tension: tuple
+    low_tension_rods: tuple

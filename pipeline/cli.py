@@ -47,6 +47,7 @@ def _parser() -> argparse.ArgumentParser:
                        description="Compute (or read from the cache) one artifact and print it as JSON.")
     s.add_argument("name", help="knot name")
     s.add_argument("stage", help="an artifact: knot, material, fixture, printer, tolerance, or a stage name")
+    s.add_argument("--svg", metavar="FILE", help="also write the stage's preview drawing (rods, curve, layout) here")
 
     sub.add_parser("golden", parents=[common], help="rewrite tests/golden/ from fresh builds (make golden)",
                    description="Rebuild every knot and write its output hashes to tests/golden/.")
@@ -162,11 +163,33 @@ def cmd_show(args) -> int:
     else:
         raise KnotError(f"no artifact named {args.stage!r}",
                         fix="choose one of: " + ", ".join(ROOTS + tuple(STAGE_BY_NAME)))
+    if getattr(args, "svg", None):
+        _write_preview(args.svg, args.stage, value, spec, args)
     if args.stage == "files":
         value = {rel: {"size": len(data)} for rel, data in sorted(value.items())}
     json.dump(to_jsonable(value), sys.stdout, indent=1, sort_keys=True)
     print()
     return 0
+
+
+def _write_preview(target, stage, value, spec, args):
+    from pipeline import previews
+    from pipeline.runner import run_stages
+
+    if stage == "diagram":
+        data = previews.diagram_svg(value, spec.title)
+    elif stage == "rods":
+        d = run_stages(spec, _workspace(args), "diagram", keep=("diagram",)).values["diagram"]
+        data = previews.rods_svg(value, d, spec.title)
+    elif stage == "curve":
+        r = run_stages(spec, _workspace(args), "rods", keep=("rods",)).values["rods"]
+        data = previews.curve_svg(value, r, spec.title)
+    elif stage == "layout":
+        data = previews.layout_svg(value, spec.title)
+        Path(target).with_suffix(".pull.svg").write_bytes(previews.pull_svg(value, spec.title))
+    else:
+        raise KnotError(f"stage {stage!r} has no preview drawing", fix="use diagram, rods, curve or layout")
+    Path(target).write_bytes(data)
 
 
 def cmd_golden(args) -> int:

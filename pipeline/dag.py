@@ -78,6 +78,9 @@ STAGES = (
           "a rod per cell, the minimal subset that keeps every cell, doubled rods (§4.3.3, Thm 3)"),
     Stage("curve", "pipeline.curve:curve", ("rods", "diagram", "material"),
           "the taut string among the rods: tangent segments and arcs, contacts, rope length (§4.2)"),
+    Stage("layout", "pipeline.layout:layout", ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer"),
+          "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4);"
+          " in progress: computed by `knotfix show NAME layout`, not yet part of build/"),
     Stage("files", "pipeline.export:files", ("knot", "material", "diagram", "rods", "curve"),
           "every output file of build/<name>/ as bytes: previews, manifest"),
 )

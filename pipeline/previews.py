@@ -107,3 +107,68 @@ def curve_svg(curve, rods, title: str) -> bytes:
     lengths = ", ".join(f"{a:.0f} → {b:.0f} mm" for a, b in zip(curve.input_length_mm, curve.rope_length_mm))
     caption = f"{title} — taut string: {len(curve.contacts)} contacts, rope length {lengths}"
     return frame.render(f"{title}: curve", caption, font)
+
+
+def layout_svg(layout, title: str) -> bytes:
+    """Loose rods (rings) and tight rods (filled) joined by their tracks (arrows), the
+    loose channel centreline (grey), the loose taut string (light) and the tight one,
+    the vertical sections (squares) and the cut axis."""
+    loose_pts = [r.loose for r in layout.rods] + [r.tight for r in layout.rods]
+    frame, size = _frame(list(layout.loose_strands) + [loose_pts], 10.0, 0.06)
+    stroke, font = size / 220.0, size / 55.0
+    for s in layout.loose_strands:
+        frame.polyline(s, "#cccccc", stroke * 3)
+    for k, path in enumerate(layout.loose_paths):
+        frame.polyline(path.sample(1.0), "#9db3d9", stroke * 1.2)
+    for k, path in enumerate(layout.tight_paths):
+        frame.polyline(path.sample(0.5), STRAND_COLOURS[k % len(STRAND_COLOURS)], stroke * 1.6)
+    for rod_id, a, b in layout.tracks:
+        a, b = np.asarray(a), np.asarray(b)
+        frame.polyline([a, b], "#d9822b", stroke * 1.2)
+        d = b - a
+        if np.hypot(*d) > 1e-6:
+            u = d / np.hypot(*d)
+            n = np.array([-u[1], u[0]])
+            head = b - u * font * 0.8
+            frame.polyline([head + n * font * 0.35, b, head - n * font * 0.35], "#d9822b", stroke * 1.2)
+    for rod in layout.rods:
+        colour = "#2e6b30" if rod.stationary else "#333333"
+        frame.circle(rod.loose, 3.0, stroke=colour, width=stroke)
+        frame.circle(rod.tight, 3.0, fill=colour)
+        frame.text(np.asarray(rod.tight) + [0, 5.5], str(rod.id), font * 0.7, fill=colour)
+    for sec in layout.vertical_sections:
+        p = np.asarray(sec["position"])
+        half = layout.channel_mm / 2
+        frame.polyline([p + [-half, -half], p + [half, -half], p + [half, half], p + [-half, half]], "#6b2e6b",
+                       stroke, closed=True)
+    if layout.occlusion:
+        theta = np.radians(layout.occlusion["axis_deg"])
+        c = np.mean(np.vstack(layout.loose_strands), axis=0)
+        u = np.array([np.cos(theta), np.sin(theta)])
+        frame.polyline([c - u * size * 0.45, c + u * size * 0.45], "#6b2e6b", stroke * 0.8, dash=f"{font:.3f}")
+    caption = (f"{title} — layout ({layout.arrangement}): loose ×{layout.loose_scale:.2f}, "
+               f"{len(layout.tracks)} tracks, rope {layout.loose_length_mm:.0f} → {layout.tight_length_mm:.0f} mm, "
+               f"pull {layout.pull_length_mm:.0f} mm; {len(layout.vertical_sections)} vertical sections (squares), "
+               f"cut axis dashed")
+    return frame.render(f"{title}: layout", caption, font)
+
+
+def pull_svg(layout, title: str) -> bytes:
+    """The pull schedule: rope length against the motion parameter, group finish times marked."""
+    ts = np.array([t for t, _ in layout.schedule])
+    ls = np.array([length for _, length in layout.schedule])
+    width, height = 160.0, 90.0
+    lo, hi = float(ls.min()), float(ls.max())
+    span = max(hi - lo, 1e-6)
+    pts = np.stack([ts * width, (ls - lo) / span * height], axis=1)
+    frame = Frame(((0.0, 0.0), (width, height)), margin=24.0)
+    frame.polyline([(0, 0), (width, 0), (width, height), (0, height)], "#999999", 0.3, closed=True)
+    frame.polyline(pts, "#1f3b73", 0.8)
+    for t, members in layout.groups:
+        frame.polyline([(t * width, 0), (t * width, height)], "#d9822b", 0.4, dash="2 2")
+        frame.text((t * width, -5), f"group done t={t:.2f}", 3.0, fill="#8a4d12")
+    frame.text((-2, height), f"{hi:.0f} mm", 3.2, anchor="end")
+    frame.text((-2, 0), f"{lo:.0f} mm", 3.2, anchor="end")
+    frame.text((width / 2, -10), "motion parameter t (0 = loose, 1 = tight)", 3.4)
+    caption = f"{title} — pull schedule: rope length falls monotonically; pull {layout.pull_length_mm:.0f} mm"
+    return frame.render(f"{title}: pull schedule", caption, 3.6)

@@ -199,6 +199,7 @@ KNOT_SCHEMA = Map(
             "rod_diameter_mm": Num(1.0, 30.0, "mm"),
             "rod_height_mm": Num(5.0, 500.0, "mm"),
             "slider_carriage_mm": Num(2.0, 100.0, "mm"),
+            "spool_diameter_mm": Num(2.0, 200.0, "mm"),
             "min_tension_ratio": Num(0.0, 1.0, "(fraction of the end tension)"),
         }),
         "printer": Map({"bed_mm": ListOf(Num(20.0, 2000.0, "mm"), exact_len=3)}),

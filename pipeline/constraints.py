@@ -1,0 +1,225 @@
+"""Distance constraints along the string (thesis §4.3, §4.3.3: "we move the
+corresponding static rods parallel to the direction of the contact normal at
+mid-point of the string contact to meet the distance constraint").
+
+For each ``{from, to, length_mm}`` the length along the taut tight string between
+the two crossing visits must come within :data:`TOLERANCE` of the target. Two
+moves, tried in turn, each a 1-D root find (Brent) on its displacement t (mm):
+
+1. the stationary rods touched inside the stretch move by t along their contact
+   normals (centre → midpoint of the contact arc; outwards lengthens the stretch),
+   pushing the string with them;
+2. a stretch with no such rod (a bridge between knot units) is lengthened by a ramp:
+   everything past the stretch — strand and the rods beside it — moves by t along
+   the stretch's chord, the stretch itself ramped (:func:`pipeline.geom.deform.ramp_translation`).
+
+A displacement is admissible while the rods' discs stay disjoint and the taut string
+keeps the knot (the certificate). A target outside the admissible range is a user
+error naming the constraint and the lengths that can be reached.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.artifacts import LengthConstraint
+from pipeline.errors import KnotError
+from pipeline.geom.deform import ramp_translation
+from pipeline.geom.polyline import cumulative_length
+
+TOLERANCE = 0.01  # DESIGN: within 1 %
+SOLVE_TOLERANCE = 0.002  # aim well inside it
+MAX_ROUNDS = 6
+MAX_DISPLACEMENT_MM = 400.0
+RAMP_MARGIN = 0.3  # of a bridge at each end moves rigidly with its unit
+
+
+def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify):
+    """Move stationary rods (or stretch bridges) until every length constraint holds.
+
+    Parameters
+    ----------
+    tight : dict rod id → (2,) float, mm
+    strands : list of (n, 2) float, mm — the homotopy representatives
+    certify : callable(strands, centres) → (paths, certified or None)
+
+    Returns
+    -------
+    tight, strands, report : the moved rods and strands, and one
+        ``(from, to, target_mm, achieved_mm, error_pct, how)`` per constraint.
+    """
+    cons = [c for c in knot.constraints if isinstance(c, LengthConstraint)]
+    if not cons:
+        return tight, strands, []
+    state = {"tight": dict(tight), "strands": [np.asarray(s) for s in strands]}
+    how = {}
+    for _ in range(MAX_ROUNDS):
+        done = True
+        for con in cons:
+            length = _measure(con, diagram, state["tight"], state["strands"], certify)
+            if length is None:
+                raise KnotError("the tight configuration does not keep the knot", where=f"constraints[{con.index}]")
+            if abs(length - con.length_mm) <= SOLVE_TOLERANCE * con.length_mm:
+                continue
+            done = False
+            how[con.index] = _solve_one(con, diagram, rods, state, stationary, certify, length)
+        if done:
+            break
+    report = []
+    for con in cons:
+        length = _measure(con, diagram, state["tight"], state["strands"], certify)
+        error = 100.0 * (length - con.length_mm) / con.length_mm
+        if abs(error) > 100 * TOLERANCE:
+            raise KnotError(f"constraint {con.from_visit} → {con.to_visit}: reached {length:.1f} mm of "
+                            f"{con.length_mm:g} mm ({error:+.1f} %) after {MAX_ROUNDS} rounds",
+                            where=f"constraints[{con.index}]", fix="the constraints pull against each other: "
+                                                                   "check their lengths")
+        report.append((con.from_visit, con.to_visit, con.length_mm, float(length), float(error),
+                       how.get(con.index, "already met")))
+    return state["tight"], state["strands"], report
+
+
+def _stretch_on(check, diagram, con):
+    for k, strand in enumerate(diagram.strands):
+        if con.from_visit in strand.visits and con.to_visit in strand.visits:
+            s = sorted(check.visit_s[k][strand.visits.index(v)] for v in (con.from_visit, con.to_visit))
+            return k, s[0], s[1]
+    raise KnotError(f"constraint {con.from_visit} → {con.to_visit} joins two different strands",
+                    where=f"constraints[{con.index}]", fix="a length along the string needs both visits on one strand")
+
+
+def _measure(con, diagram, tight, strands, certify):
+    """Length (mm) along the certified taut curve between the two visits, or None."""
+    try:
+        paths, found = certify(strands, [tight[i] for i in sorted(tight)])
+    except (ValueError, RuntimeError):
+        return None
+    if found is None:
+        return None
+    _, check = found
+    _, s0, s1 = _stretch_on(check, diagram, con)
+    return s1 - s0
+
+
+def _admissible(tight, disc_r) -> bool:
+    pts = np.array([tight[i] for i in sorted(tight)])
+    if len(pts) < 2:
+        return True
+    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    np.fill_diagonal(d, np.inf)
+    return d.min() >= 2 * disc_r
+
+
+def _solve_one(con, diagram, rods, state, stationary, certify, length):
+    tight, strands = state["tight"], state["strands"]
+    paths, found = certify(strands, [tight[i] for i in sorted(tight)])
+    k, s0, s1 = _stretch_on(found[1], diagram, con)
+    ids = sorted(tight)
+    movers = {}
+    for c in paths[k].contacts:
+        rod = ids[c.disc]
+        if rod in stationary and c.s_start >= s0 and c.s_end <= s1:  # wholly inside the stretch
+            arc = paths[k].pieces[c.piece]
+            mid = arc.start_angle + arc.sweep / 2
+            movers[rod] = np.array([math.cos(mid), math.sin(mid)])
+    attempts = []
+    if movers:
+        attempts.append(("stationary rods moved along their contact normals", _normal_move(tight, strands, movers)))
+    attempts.append(("bridge stretched", _ramp_move(con, diagram, tight, strands, found[1], k)))
+    reasons = []
+    for how, move in attempts:
+        result = _root(con, diagram, move, certify, rods.disc_radius_mm, length)
+        if isinstance(result, tuple):
+            state["tight"], state["strands"] = result
+            return how
+        reasons.append(result)
+    raise KnotError(f"constraint {con.from_visit} → {con.to_visit} = {con.length_mm:g} mm cannot be met: "
+                    + "; ".join(reasons), where=f"constraints[{con.index}]",
+                    fix="choose a length the knot can take (see the reachable range) or drop the constraint")
+
+
+def _normal_move(tight, strands, movers):
+    """Move ``movers`` along their normals; the strand goes with them (a rod pushes the
+    string, it never passes through it: :func:`pipeline.tightening.carry_curve`)."""
+    from pipeline.tightening import carry_curve
+
+    ids = sorted(tight)
+    before = np.array([tight[i] for i in ids])
+
+    def move(t):
+        moved = dict(tight)
+        for rod, n in movers.items():
+            moved[rod] = tight[rod] + t * n
+        after = np.array([moved[i] for i in ids])
+        carried = []
+        for s in strands:
+            c = carry_curve(s, before, after)
+            c[0], c[-1] = s[0], s[-1]
+            carried.append(c)
+        return moved, carried
+
+    return move
+
+
+def _ramp_move(con, diagram, tight, strands, check, k):
+    """Translate everything past the stretch along its chord, ramping the stretch."""
+    strand = strands[k]
+    cum = cumulative_length(strand)
+    visits = diagram.strands[k].visits
+    frac = [diagram.strands[k].visit_s[visits.index(v)] / diagram.strands[k].length_mm
+            for v in (con.from_visit, con.to_visit)]
+    a, b = sorted(f * cum[-1] for f in frac)
+    pa, pb = (np.array([np.interp(s, cum, strand[:, 0]), np.interp(s, cum, strand[:, 1])]) for s in (a, b))
+    direction = (pb - pa) / max(np.hypot(*(pb - pa)), 1e-12)
+    # Rods beside the part that moves go with it (nearest strand vertex past the stretch).
+    after = {rod for rod, p in tight.items() if cum[int(np.argmin(np.hypot(*(strand - p).T)))] > b}
+
+    # Ramp only the middle of the stretch: its ends run out of the knot units beside
+    # rods that stay with their unit.
+    ra, rb = a + RAMP_MARGIN * (b - a), b - RAMP_MARGIN * (b - a)
+
+    def move(t):
+        moved = {rod: (p + t * direction if rod in after else p) for rod, p in tight.items()}
+        new = list(strands)
+        new[k] = ramp_translation(strand, ra, rb, t * direction)
+        return moved, new
+
+    return move
+
+
+def _root(con, diagram, move, certify, disc_r, length):
+    """Solve length(t) = target by bracketing then Brent; return (tight, strands) or a reason."""
+    from scipy.optimize import brentq
+
+    def f(t):
+        moved, new = move(t)
+        if not _admissible(moved, disc_r):
+            return None
+        got = _measure(con, diagram, moved, new, certify)
+        return None if got is None else got - con.length_mm
+
+    sign = 1.0 if length < con.length_mm else -1.0
+    lo, f_lo = 0.0, length - con.length_mm
+    step, t = 1.0, 0.0
+    reached = length
+    while abs(t) < MAX_DISPLACEMENT_MM:
+        t = lo + sign * step
+        value = f(t)
+        if value is None:
+            if step < 0.05:
+                break
+            step /= 2.0
+            continue
+        reached = value + con.length_mm
+        if value * f_lo <= 0:
+            root = brentq(lambda x: _finite(f(x)), lo, t, xtol=1e-3)
+            return move(root)
+        lo, f_lo = t, value
+        step *= 2.0
+    return f"moving that way reaches only {reached:.1f} mm (from {length:.1f} mm)"
+
+
+def _finite(value):
+    return 1e9 if value is None else value

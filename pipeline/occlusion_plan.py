@@ -1,0 +1,102 @@
+"""The vertical elements of the arrangement fixture and the channel candidates.
+
+DESIGN §5 "one workable scheme for separation": the middle slab holds only straight
+vertical holes, and the cut between the middle halves is a wall y = f(x) through the
+centre of every vertical element, so the elements need disjoint intervals on one axis
+(:mod:`pipeline.geom.occlusion` finds the axis and placement). The elements are:
+
+* a vertical string section on every c-path whose two ends change layer (over at
+  one crossing, under at the next), kept a channel plus a wall (divided by the
+  crossing's sine) away from both crossings, so it meets neither crossing's channels;
+* for the six-piece variant, every rod, standing through the block.
+
+``auto``'s candidates (DESIGN §2) are the default channel, a smaller one down to
+max(4 mm, string diameter + slider margin), and the spool plan; the layout tries
+them in turn and reports the elements' forced block length (the span of the placed
+intervals along the axis, at least the sum of their widths) against the bed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.geom.occlusion import Element, lower_bound_block_length, plan_occlusion
+from pipeline.geom.polyline import cumulative_length, sub_polyline
+
+MIN_CHANNEL_MM = 4.0  # the thesis' Carrick fixture (it filled 81 % of the time)
+SLIDER_MARGIN_MM = 1.0  # the leading slider must be this much wider than the string
+
+
+@dataclass(frozen=True)
+class Elements:
+    sections: tuple  # Element per vertical string section
+    section_info: tuple  # (c-path index, from visit, to visit) per section
+    rods: tuple  # Element per rod (six-piece)
+
+
+def vertical_elements(diagram, loose_strands, loose, stationary, rods, channel, wall, clearance,
+                      channel_override=None) -> Elements:
+    """Vertical sections (one per layer-changing c-path) and rod elements on the loose layout."""
+    channel = channel_override or channel
+    sections, info = [], []
+    by_label = {c.label: c for c in diagram.crossings}
+    for idx, cp in enumerate(diagram.cpaths):
+        if cp.start == "end" or cp.end == "end" or cp.start[-1] == cp.end[-1]:
+            continue
+        strand = loose_strands[cp.strand]
+        cum = cumulative_length(strand)
+        scale = cum[-1] / diagram.strands[cp.strand].length_mm
+        path = sub_polyline(strand, cum, cp.s_start * scale, cp.s_end * scale)
+        forbidden = []
+        for token, end in ((cp.start, path[0]), (cp.end, path[-1])):
+            c = by_label[int(token[:-1])]
+            reach = (channel + wall) / max(math.sin(math.radians(c.angle_deg)), 0.3) + channel / 2
+            forbidden.append((float(end[0]), float(end[1]), float(reach)))
+        sections.append(Element(key=f"section {cp.start}/{cp.end}", width_mm=channel + wall + clearance,
+                                path=np.ascontiguousarray(path), forbidden=tuple(forbidden)))
+        info.append((idx, cp.start, cp.end))
+    rod_width = 2 * rods.rod_radius_mm + 2 * clearance + wall
+    rod_elements = tuple(Element(key=f"rod {i}", width_mm=rod_width, path=np.asarray([p], dtype=np.float64))
+                         for i, p in sorted(loose.items()))
+    return Elements(tuple(sections), tuple(info), rod_elements)
+
+
+def variant_of(fixture) -> str:
+    """The arrangement variant the layout plans for: six-piece closes around rods."""
+    arrangement = fixture.get("arrangement", "auto")
+    if arrangement in ("four-piece", "six-piece", "spool"):
+        return arrangement
+    return "four-piece" if fixture.get("tightening", "sliders") == "none" else "six-piece"
+
+
+def arrangement_candidates(fixture, string_d) -> list:
+    """(variant, channel mm) pairs to try, in order (DESIGN §2 ``auto``)."""
+    arrangement = fixture.get("arrangement", "auto")
+    default = float(fixture["channel_mm"])
+    if arrangement in ("four-piece", "six-piece"):
+        return [(arrangement, default)]
+    if arrangement == "spool":
+        return [("spool", 0.0)]
+    pieces = variant_of(fixture)
+    smallest = max(MIN_CHANNEL_MM, string_d + SLIDER_MARGIN_MM)
+    out = [(pieces, default)]
+    if smallest < default - 1e-9:
+        out.append((pieces, smallest))
+    return out + [("spool", 0.0)]
+
+
+def occlusion_for(elements: Elements, loose_strands, with_rods: bool):
+    """The occlusion plan of one variant and its per-section records."""
+    allpts = np.vstack([np.asarray(s) for s in loose_strands])
+    centre = tuple(map(float, (allpts.min(axis=0) + allpts.max(axis=0)) / 2))
+    items = elements.sections + (elements.rods if with_rods else ())
+    plan = plan_occlusion(items, centre)
+    block = max(plan.block_length_mm, lower_bound_block_length(items)) if items else 0.0
+    by_key = {p.key: p for p in plan.placements}
+    records = tuple({"cpath": idx, "from": a, "to": b, "position": list(by_key[e.key].position),
+                     "interval": list(by_key[e.key].interval)}
+                    for (idx, a, b), e in zip(elements.section_info, elements.sections))
+    return plan, records, float(block), len(items)

@@ -1,0 +1,218 @@
+"""Tracks, tightening order, the sampled motion, the pull schedule and tension
+(thesis §4.2.2, §4.3.2, §4.4).
+
+Motion: every moving rod runs along its straight track, rod i of group g at
+u_i(t) = min(1, t / t_g) of the way (groups that finish early then hold still).
+The taut string is tracked step by step — each step re-tautens the previous
+step's curve among the moved rods, so it follows the string's real homotopy class —
+with steps small enough that no rod moves more than a quarter of a disc radius.
+Every step must keep the signed Gauss code and cells (the certificate) and must not
+lengthen the rope: the thesis' failures in §4.3.2 were strings gone slack.
+
+Tension (capstan, §4.4): walking in from a pulled end, a contact wrapped by φ
+leaves T2 = T1·exp(−μφ) (the slip angle is ln(T1/T2)/μ; the thesis' eq. 4.11
+has the sign flipped). Each contact sees the larger of the two ends' values;
+contacts below ``fixture.min_tension_ratio`` of the end tension get a powered rod.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.errors import KnotError
+
+STEP_FRACTION = 0.25  # of the disc radius, the largest rod move per step
+MIN_STEPS = 24
+LENGTH_SLACK_MM = 1e-6  # rope length may not grow by more than this per step
+SAMPLE_MM = 0.5
+DEPTH_TIE_MM = 20.0  # units whose distance from the open ends differs less than this lock together
+
+
+def tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance):
+    """Straight tracks loose → tight; carriages that touch at the tight end back off.
+
+    Returns
+    -------
+    tracks : list of (rod id, (x0, y0), (x1, y1))
+    tight : dict — possibly backed-off tight positions
+    backoffs : list of (rod id, fraction of the track kept)
+    """
+    carriage = float(fixture.get("slider_carriage_mm", 2.0 * fixture["rod_diameter_mm"]))
+    need = carriage + tolerance.clearance_mm
+    moving = sorted(i for i in tight if i not in stationary)
+    ideal, tight = dict(tight), dict(tight)
+    kept = {i: 1.0 for i in moving}
+    for _ in range(64):
+        clash = None
+        for a in moving:
+            for b in moving:
+                if a < b and np.hypot(*(tight[a] - tight[b])) < need:
+                    clash = (a, b)
+                    break
+            if clash:
+                break
+        if clash is None:
+            break
+        for i in clash:  # back off both by 10 % of what is left of their tracks
+            kept[i] *= 0.9
+            tight[i] = loose[i] + kept[i] * (ideal[i] - loose[i])
+    else:
+        raise KnotError("slider carriages cannot be kept apart at the tight end", where="fixture.slider_carriage_mm",
+                        fix="use smaller carriages or thinner rods")
+    tracks = [(i, tuple(map(float, loose[i])), tuple(map(float, tight[i]))) for i in moving]
+    _check_tracks(tracks, tight, stationary, fixture, tolerance)
+    backoffs = [(i, float(kept[i])) for i in moving if kept[i] < 1.0]
+    return tracks, tight, backoffs
+
+
+def _check_tracks(tracks, tight, stationary, fixture, tolerance):
+    """No two tracks cross; every track keeps a slot and a wall from stationary rods."""
+    import shapely
+
+    slot = fixture["rod_diameter_mm"] + tolerance.clearance_mm
+    lines = {i: shapely.LineString([a, b]) for i, a, b in tracks if a != b}
+    keys = sorted(lines)
+    for n, a in enumerate(keys):
+        for b in keys[n + 1:]:
+            if lines[a].crosses(lines[b]):
+                raise KnotError(f"the tracks of rods {a} and {b} cross", where="fixture",
+                                fix="use fixture.tight: reduce, or report this knot")
+    for i in keys:
+        for s in stationary:
+            if lines[i].distance(shapely.Point(tight[s])) < slot / 2 + fixture["rod_diameter_mm"] / 2 + \
+                    tolerance.min_wall_mm:
+                raise KnotError(f"the track of rod {i} runs into stationary rod {s}", where="fixture",
+                                fix="use thinner rods or a larger knot")
+
+
+@dataclass(frozen=True)
+class Motion:
+    tight_paths: tuple
+    groups: tuple  # ((finish_t, (rod ids)), ...)
+    group_of: dict
+    finish_of: dict
+    schedule: tuple  # ((t, rope length mm), ...)
+    steps: int
+    tension: tuple  # ((strand, rod, ratio), ...)
+    low_tension_rods: tuple
+
+
+def tightening_groups(diagram, rods, stationary, rod_unit, moving):
+    """Groups of moving rods that finish together (thesis §4.4).
+
+    One group unless the knot is compound: then the rods of units farther along the
+    string from the open ends lock first (the thesis' Ruyi: ordered by contact pairs
+    5/5, unit by unit 1/5); here, per atomic unit, by the unit's distance from the
+    nearer end.
+    """
+    atomic = [u for u in diagram.units if u.atomic]
+    if len(atomic) < 2:
+        return [(1.0, tuple(moving))]
+    depth = []
+    for n, u in enumerate(atomic):
+        strand = diagram.strands[u.strand]
+        depth.append(min(strand.visit_s[u.first], strand.length_mm - strand.visit_s[u.last]))
+    # Units about as deep (within DEPTH_TIE_MM) lock together.
+    levels = []
+    for d in sorted(depth, reverse=True):
+        if not levels or levels[-1] - d > DEPTH_TIE_MM:
+            levels.append(d)
+    groups = []
+    for level in levels:
+        members = tuple(i for i in moving if 0.0 <= level - depth[rod_unit[i]] <= DEPTH_TIE_MM
+                        and all(i not in g for g in groups))
+        if members:
+            groups.append(members)
+    return [((g + 1) / len(groups), members) for g, members in enumerate(groups)]
+
+
+def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture, rod_unit):
+    """Sample the tightening motion and check it (module docstring)."""
+    from pipeline.curve import taut_strings
+
+    ids = sorted(tight)
+    moving = [i for i in ids if i not in stationary]
+    groups = tightening_groups(diagram, rods, stationary, rod_unit, moving)
+    finish = {i: t for t, members in groups for i in members}
+    longest = max((np.hypot(*(tight[i] - loose[i])) for i in moving), default=0.0)
+    steps = max(MIN_STEPS, int(math.ceil(longest / (STEP_FRACTION * rods.disc_radius_mm))))
+    times = sorted(set(np.linspace(0.0, 1.0, steps + 1).round(12)) | {t for t, _ in groups})
+
+    def centres_at(t):
+        return [loose[i] + min(1.0, t / finish[i]) * (tight[i] - loose[i]) if i in finish else loose[i] for i in ids]
+
+    paths, found = certify(loose_strands, centres_at(0.0))
+    if found is None:
+        raise KnotError("the loose layout does not keep the knot", where="fixture")
+    schedule = [(0.0, float(sum(p.length for p in paths)))]
+    previous = centres_at(0.0)
+    for t in times[1:]:
+        current = centres_at(t)
+        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
+        for c, p in zip(carried, paths):  # the ends run through fixed eyelets to their weights
+            c[0], c[-1] = p.pieces[0].start, p.pieces[-1].end
+        paths = taut_strings(carried, current, rods.disc_radius_mm)
+        previous = current
+        ok = _certified(paths, diagram, material)
+        length = float(sum(p.length for p in paths))
+        if not ok:
+            raise KnotError(f"at motion parameter {t:.3f} the taut string loses the knot's crossings",
+                            where="fixture", fix="try fixture.tight: reduce, a larger loose layout, or report it")
+        if length > schedule[-1][1] + LENGTH_SLACK_MM:
+            raise KnotError(f"at motion parameter {t:.3f} the rope would lengthen by "
+                            f"{length - schedule[-1][1]:.3f} mm (the string would go slack)", where="fixture",
+                            fix="try fixture.tight: reduce, or report this knot")
+        schedule.append((float(t), length))
+    tension, low = _tension(paths, ids, stationary, material, fixture)
+    group_of = {i: g for g, (_, members) in enumerate(groups) for i in members}
+    return Motion(tight_paths=tuple(paths), groups=tuple((float(t), tuple(m)) for t, m in groups),
+                  group_of=group_of, finish_of=finish, schedule=tuple(schedule), steps=len(times) - 1,
+                  tension=tuple(tension), low_tension_rods=tuple(low))
+
+
+def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
+    """Move a curve with the rods: every point by the inverse-distance-weighted mean
+    (weights 1/d^power) of the rods' displacements, stationary rods moving by zero.
+
+    Near a rod the weight of that rod dominates, so the curve moves with it and never
+    crosses its centre while each step moves a rod less than a quarter of its disc
+    radius (relative motion < half a radius at a point a radius away): the string's
+    homotopy class relative to the rods is carried through the step, as in the fixture,
+    where a rod can only push the string, never pass through it.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    b = np.asarray(before, dtype=np.float64).reshape(-1, 2)
+    d = np.asarray(after, dtype=np.float64).reshape(-1, 2) - b
+    if not len(b) or not np.any(d):
+        return pts
+    dist = np.hypot(*(pts[:, None, :] - b[None, :, :]).transpose(2, 0, 1))
+    w = 1.0 / np.maximum(dist, 1e-9) ** power
+    return pts + (w @ d) / w.sum(axis=1, keepdims=True)
+
+
+def _certified(paths, diagram, material):
+    from pipeline.geom.tautcheck import certified_curves
+
+    expected = len(diagram.crossings) - len(diagram.strands) + 1
+    return certified_curves(paths, diagram.signed_code(), expected, material["string_diameter_mm"] ** 2) is not None
+
+
+def _tension(paths, ids, stationary, material, fixture):
+    """Capstan tension ratio T/T_end at every contact (module docstring)."""
+    mu = float(material.get("friction_mu", 0.1))
+    threshold = float(fixture.get("min_tension_ratio", 0.25))
+    out, low = [], set()
+    for k, path in enumerate(paths):
+        wraps = [c.wrap for c in path.contacts]
+        before = np.concatenate(([0.0], np.cumsum(wraps)[:-1])) if wraps else np.array([])
+        after = (np.sum(wraps) - np.cumsum(wraps)) if wraps else np.array([])
+        for c, wl, wr in zip(path.contacts, before, after):
+            ratio = float(max(math.exp(-mu * wl), math.exp(-mu * wr)))
+            rod = ids[c.disc]
+            out.append((k, rod, ratio))
+            if ratio < threshold:
+                low.add(rod)
+    return out, sorted(low)

@@ -1,0 +1,144 @@
+"""Stage ``layout`` (in progress): certificates on the knots it lays out, and the
+distance constraints on the knots that carry them."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from conftest import KNOTS, LIBRARY
+from pipeline.artifacts import LengthConstraint
+from pipeline.constraints import meet_constraints
+from pipeline.curve import taut_strings
+from pipeline.diagram import diagram
+from pipeline.errors import KnotError
+from pipeline.geom.polyline import polyline_distance
+from pipeline.geom.tautcheck import certified_curves
+from pipeline.layout import layout
+from pipeline.loader import load_knot
+from pipeline.rods import rods
+
+# The knots the layout stage handles today (sounding line and cloverleaf: see issue #4's note).
+LAID_OUT = [k for k in ("overhand", "figure-eight", "double-coin", "square-knot", "shoelace") if k in LIBRARY]
+
+
+def _stages(name):
+    spec = load_knot(name, KNOTS)
+    d = diagram(spec.drawing(), spec.tolerance)
+    r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+    return spec, d, r
+
+
+def _certify(spec, d, r):
+    expected = len(d.crossings) - len(d.strands) + 1
+
+    def certify(strands, centres):
+        paths = taut_strings(strands, centres, r.disc_radius_mm)
+        return paths, certified_curves(paths, d.signed_code(), expected, spec.material["string_diameter_mm"] ** 2)
+
+    return certify
+
+
+@pytest.fixture(scope="module", params=LAID_OUT)
+def laid_out(request):
+    spec, d, r = _stages(request.param)
+    return spec, d, r, layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+
+
+def test_discs_disjoint_in_both_configurations(laid_out):
+    _, _, r, lay = laid_out
+    for config in ("loose", "tight"):
+        for a, b in itertools.combinations(lay.rods, 2):
+            assert math.dist(getattr(a, config), getattr(b, config)) >= 2 * r.disc_radius_mm - 1e-9
+
+
+def test_both_configurations_keep_the_knot(laid_out):
+    spec, d, r, lay = laid_out
+    certify = _certify(spec, d, r)
+    assert certify(lay.loose_strands, [rod.loose for rod in lay.rods])[1] is not None
+    assert certify(lay.tight_strands, [rod.tight for rod in lay.rods])[1] is not None
+
+
+def test_rods_clear_the_arranged_string(laid_out):
+    spec, _, r, lay = laid_out
+    gap = (r.rod_radius_mm + lay.channel_mm / 2 + spec.tolerance.min_wall_mm if lay.arrangement == "six-piece"
+           else r.disc_radius_mm)
+    for rod in lay.rods:
+        assert min(polyline_distance(s, rod.loose) for s in lay.loose_strands) >= gap - 1e-6
+
+
+def test_tracks_join_loose_to_tight_and_never_cross(laid_out):
+    spec, _, _, lay = laid_out
+    by_id = {rod.id: rod for rod in lay.rods}
+    for rod_id, a, b in lay.tracks:
+        assert not by_id[rod_id].stationary
+        assert np.allclose(a, by_id[rod_id].loose) and np.allclose(b, by_id[rod_id].tight)
+    lines = [shapely.LineString([a, b]) for _, a, b in lay.tracks if a != b]
+    for p, q in itertools.combinations(lines, 2):
+        assert not p.crosses(q)
+    carriage = spec.fixture["slider_carriage_mm"] + spec.tolerance.clearance_mm
+    moving = [rod for rod in lay.rods if not rod.stationary]
+    for a, b in itertools.combinations(moving, 2):
+        assert math.dist(a.tight, b.tight) >= carriage - 1e-9
+
+
+def test_rope_length_never_increases(laid_out):
+    _, _, _, lay = laid_out
+    lengths = [length for _, length in lay.schedule]
+    assert all(b <= a + 1e-6 for a, b in zip(lengths, lengths[1:]))
+    assert lengths[0] == pytest.approx(lay.loose_length_mm)
+    assert lengths[-1] == pytest.approx(lay.tight_length_mm)
+    assert lay.pull_length_mm == pytest.approx(lay.loose_length_mm - lay.tight_length_mm)
+    assert lay.steps >= 24
+
+
+def test_every_rod_finishes_in_its_group(laid_out):
+    _, _, _, lay = laid_out
+    for rod in lay.rods:
+        if rod.stationary:
+            assert rod.group == -1 and rod.loose == rod.tight
+        else:
+            assert 0 < rod.finish_t <= 1.0
+
+
+def test_vertical_sections_have_disjoint_intervals(laid_out):
+    _, _, _, lay = laid_out
+    intervals = sorted(tuple(s["interval"]) for s in lay.vertical_sections)
+    for (a0, a1), (b0, b1) in zip(intervals, intervals[1:]):
+        assert a1 <= b0 + 1e-9
+
+
+def test_candidates_say_why(laid_out):
+    _, _, _, lay = laid_out
+    assert lay.candidates and all(c[4] for c in lay.candidates)
+    assert any(c[0] == lay.arrangement and c[3] for c in lay.candidates)
+
+
+@pytest.mark.parametrize("name", [k for k in ("sounding-line", "cloverleaf") if k in LIBRARY])
+def test_distance_constraints_are_met_within_one_percent(name):
+    spec, d, r = _stages(name)
+    tight = {rod.id: np.asarray(rod.centre) for rod in r.rods}
+    stationary = {rod.id for rod in r.rods if rod.stationary}
+    _, _, report = meet_constraints(spec.drawing(), d, r, tight, stationary, [np.asarray(s) for s in r.strands],
+                                    _certify(spec, d, r))
+    wanted = [c for c in spec.constraints if isinstance(c, LengthConstraint)]
+    assert len(report) == len(wanted)
+    for _, _, target, achieved, error, _ in report:
+        assert abs(achieved - target) <= 0.01 * target and abs(error) <= 1.0
+
+
+def test_an_unreachable_constraint_is_a_user_error():
+    spec, d, r = _stages("sounding-line")
+    # The two units cannot be 1 mm apart along the string: their crossings are further apart than that.
+    cons = tuple(dataclasses.replace(c, length_mm=1.0) if isinstance(c, LengthConstraint) else c
+                 for c in spec.constraints)
+    knot = dataclasses.replace(spec.drawing(), constraints=cons)
+    tight = {rod.id: np.asarray(rod.centre) for rod in r.rods}
+    with pytest.raises(KnotError, match="cannot be met") as err:
+        meet_constraints(knot, d, r, tight, set(), [np.asarray(s) for s in r.strands], _certify(spec, d, r))
+    assert err.value.where.startswith("constraints[")
