@@ -458,6 +458,9 @@ class Layout:
         The variant the loose layout is for (``four-piece``, ``six-piece`` or ``spool``).
     channel_mm : float
         Its channel size (0 for the spool plan).
+    fits_bed : bool
+        Whether the loose layout fits one print bed; when no candidate does, the most
+        compact one is kept and the arrangement stage must tile it or build modules.
     vertical_sections : tuple of dict
         Per layer change: c-path index, visits, position and axis interval.
     occlusion : dict
@@ -470,6 +473,8 @@ class Layout:
     tracks : tuple of (rod id, (x0, y0), (x1, y1))
     backoffs : tuple of (rod id, fraction of its track kept)
     groups : tuple of (finish_t, rod ids)
+    order_note : str
+        How the order was chosen (and, if the ordered motion failed, why not).
     schedule : tuple of (t, rope length mm)
         The pull schedule: total rope length against the motion parameter.
     steps : int
@@ -494,6 +499,7 @@ class Layout:
     constraints: tuple
     arrangement: str
     channel_mm: float
+    fits_bed: bool
     vertical_sections: tuple
     occlusion: dict
     occlusion_elements: int
@@ -502,6 +508,7 @@ class Layout:
     tracks: tuple
     backoffs: tuple
     groups: tuple
+    order_note: str
     schedule: tuple
     steps: int
     tension: tuple

@@ -79,9 +79,8 @@ STAGES = (
     Stage("curve", "pipeline.curve:curve", ("rods", "diagram", "material"),
           "the taut string among the rods: tangent segments and arcs, contacts, rope length (§4.2)"),
     Stage("layout", "pipeline.layout:layout", ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer"),
-          "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4);"
-          " in progress: computed by `knotfix show NAME layout`, not yet part of build/"),
-    Stage("files", "pipeline.export:files", ("knot", "material", "diagram", "rods", "curve"),
+          "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4)"),
+    Stage("files", "pipeline.export:files", ("knot", "material", "diagram", "rods", "curve", "layout"),
           "every output file of build/<name>/ as bytes: previews, manifest"),
 )
 STAGE_BY_NAME = {s.name: s for s in STAGES}

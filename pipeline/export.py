@@ -11,10 +11,10 @@ import hashlib
 import json
 
 from pipeline import __version__
-from pipeline.previews import curve_svg, diagram_svg, rods_svg
+from pipeline.previews import curve_svg, diagram_svg, layout_svg, pull_svg, rods_svg
 
 
-def files(knot, material, diagram, rods, curve) -> dict:
+def files(knot, material, diagram, rods, curve, layout) -> dict:
     """Output files for one knot.
 
     Parameters
@@ -25,6 +25,7 @@ def files(knot, material, diagram, rods, curve) -> dict:
     diagram : Diagram
     rods : RodSet
     curve : Curve
+    layout : Layout
 
     Returns
     -------
@@ -32,12 +33,14 @@ def files(knot, material, diagram, rods, curve) -> dict:
     """
     out = {"previews/diagram.svg": diagram_svg(diagram, knot.title),
            "previews/rods.svg": rods_svg(rods, diagram, knot.title),
-           "previews/curve.svg": curve_svg(curve, rods, knot.title)}
-    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, out)
+           "previews/curve.svg": curve_svg(curve, rods, knot.title),
+           "previews/layout.svg": layout_svg(layout, knot.title),
+           "previews/pull.svg": pull_svg(layout, knot.title)}
+    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out)
     return out
 
 
-def manifest_bytes(knot, material, diagram, rods, curve, outputs: dict) -> bytes:
+def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict) -> bytes:
     manifest = {
         "name": knot.name,
         "title": knot.title,
@@ -52,6 +55,20 @@ def manifest_bytes(knot, material, diagram, rods, curve, outputs: dict) -> bytes
                  "rod_diameter_mm": 2 * rods.rod_radius_mm},
         "rope_length_mm": {"traced": [round(x, 3) for x in rods.traced_length_mm],
                            "taut": [round(x, 3) for x in curve.rope_length_mm]},
+        "layout": {
+            "arrangement": layout.arrangement, "channel_mm": layout.channel_mm, "fits_bed": layout.fits_bed,
+            "loose_scale": round(layout.loose_scale, 4), "loose_length_mm": round(layout.loose_length_mm, 3),
+            "tight_length_mm": round(layout.tight_length_mm, 3), "pull_length_mm": round(layout.pull_length_mm, 3),
+            "deviation_mm": round(layout.deviation_mm, 3), "vertical_elements": layout.occlusion_elements,
+            "forced_block_length_mm": round(layout.forced_block_length_mm, 3),
+            "constraints": [{"from": a, "to": b, "target_mm": t, "achieved_mm": round(x, 3),
+                             "error_pct": round(e, 3), "how": h} for a, b, t, x, e, h in layout.constraints],
+            "groups": [{"finish_t": round(t, 6), "rods": list(m)} for t, m in layout.groups],
+            "order": layout.order_note,
+            "low_tension_rods": list(layout.low_tension_rods),
+            "candidates": [{"variant": v, "channel_mm": c, "fits_bed": f, "note": n}
+                           for v, c, _, f, n in layout.candidates],
+        },
         "files": {rel: {"sha256": hashlib.sha256(data).hexdigest(), "size": len(data)}
                   for rel, data in sorted(outputs.items())},
         "parts": [],

@@ -113,7 +113,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     carriage = float(fixture.get("slider_carriage_mm", 2.0 * fixture["rod_diameter_mm"])) + clearance
     setup = _Setup(diagram, rods, frame, units, rod_unit, tight, stationary, tight_strands, carriage, certify,
                    wall, clearance, string_d, printer, fixture)
-    chosen, candidates = None, []
+    chosen, candidates, laid = None, [], []
     for variant, chan in arrangement_candidates(fixture, string_d):
         if chosen is not None:
             candidates.append((variant, chan, None, None, "not needed: an earlier candidate fits"))
@@ -124,12 +124,17 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
             candidates.append((variant, chan, None, False, exc.what))
             continue
         candidates.append((variant, chan, result.block_mm, result.fits, result.note))
+        laid.append(result)
         if result.fits:
             chosen = result
-    if chosen is None:
+    if chosen is None and not laid:
         raise KnotError("no arrangement variant works for this knot: " + "; ".join(
             f"{v} {c:g} mm: {note}" for v, c, _, _, note in candidates), where="fixture.arrangement",
-            fix="use a larger bed (printer.bed_mm), thinner rods, or a smaller drawing")
+            fix="use thinner rods, a smaller channel_mm, or trace the knot with rounder cells")
+    if chosen is None:
+        # Nothing fits one plate: keep the most compact layout and say so; tiling the parts
+        # or one module per knot unit is the arrangement stage's call (DESIGN §5, §2).
+        chosen = min(laid, key=lambda r: r.area_mm2)
     lam, loose_strands, loose = chosen.lam, chosen.strands, chosen.loose
     plan, sections = chosen.plan, chosen.sections
     loose_paths, _ = certify(loose_strands, [loose[i] for i in sorted(loose)])
@@ -137,8 +142,18 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     # 4. tracks, 5. motion. The string's ends leave through eyelets at the loose
     # strands' ends (to their weights) in both configurations.
     tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
-    motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
-                           rod_unit)
+    try:
+        motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
+                               rod_unit)
+        order_note = "by knot unit, deepest first" if len(set(rod_unit.values())) > 1 else "one group"
+    except KnotError as exc:
+        if len(set(rod_unit.values())) < 2:
+            raise
+        # The ordered motion fails (rods meet, or the string loses the knot): all rods
+        # finish together instead, and the layout says why.
+        motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
+                               {i: 0 for i in rod_unit})
+        order_note = f"one group: the ordered motion failed ({exc.what})"
     tight_strands = [np.vstack([loose_s[:1], s, loose_s[-1:]]) for s, loose_s in zip(tight_strands, loose_strands)]
     direct, _ = certify(tight_strands, [tight[i] for i in sorted(tight)])
     for got, want in zip(motion.tight_paths, direct):
@@ -162,11 +177,12 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
         tight_length_mm=float(sum(p.length for p in motion.tight_paths)),
         pull_length_mm=float(sum(p.length for p in loose_paths) - sum(p.length for p in motion.tight_paths)),
         deviation_mm=float(deviation), constraints=tuple(constraint_report),
-        arrangement=chosen.variant, channel_mm=float(chosen.channel),
+        arrangement=chosen.variant, channel_mm=float(chosen.channel), fits_bed=bool(chosen.fits),
         vertical_sections=tuple(sections), occlusion=plan.to_dict() if plan is not None else {},
         occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),
         candidates=tuple(candidates),
-        tracks=tuple(tracks), backoffs=tuple(backoffs), groups=motion.groups, schedule=motion.schedule,
+        tracks=tuple(tracks), backoffs=tuple(backoffs), groups=motion.groups, order_note=order_note,
+        schedule=motion.schedule,
         steps=motion.steps, tension=motion.tension, low_tension_rods=motion.low_tension_rods)
 
 
@@ -186,6 +202,7 @@ class LooseResult:
     elements: int
     fits: bool
     note: str
+    area_mm2: float
 
 
 class _Setup:
@@ -211,9 +228,18 @@ class _Setup:
         else:
             rod_gap, spacing = rods.disc_radius_mm, self.string_d + clearance
         spool = float(self.fixture.get("spool_diameter_mm", 20.0)) if variant == "spool" else 0.0
-        lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, self.units, self.rod_unit, self.tight,
-                                           self.stationary, self.tight_strands, spacing, self.carriage, rod_gap,
-                                           self.certify, spool)
+        args = (self.tight, self.stationary, self.tight_strands, spacing, self.carriage, rod_gap, self.certify, spool)
+        try:
+            lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, self.units, self.rod_unit, *args)
+        except KnotError:
+            if len(self.units) < 2:
+                raise
+            # Units scaled about their own centres collide: spread the centres too (one
+            # centre for the whole knot); the tight spacing is still what the rods end at.
+            centre = tuple(np.mean([self.tight[i] for i in self.tight], axis=0))
+            whole = [UnitScaling(k, -1.0, 1e9, centre, 1.0) for k in range(len(self.tight_strands))]
+            lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, whole,
+                                               {i: 0 for i in self.tight}, *args)
         plan, sections, block, count = None, (), 0.0, 0
         if variant != "spool":
             elements = vertical_elements(self.diagram, strands, loose, self.stationary, rods, channel, wall,
@@ -236,7 +262,8 @@ class _Setup:
                 + (f", {count} vertical elements, axis {plan.axis_deg:.0f}°, stretch {plan.stretch:.2f}, "
                    f"block ≥ {block:.0f} mm" if plan is not None else "")
                 + ("" if fits else f": larger than the {bed[1]:.0f} × {bed[0]:.0f} mm bed"))
-        return LooseResult(variant, channel, lam, strands, loose, plan, sections, block, count, fits, note)
+        return LooseResult(variant, channel, lam, strands, loose, plan, sections, block, count, fits, note,
+                           size[0] * size[1])
 
 
 def _hausdorff(curves_a, curves_b) -> float:
@@ -393,6 +420,9 @@ def _loose_scale(diagram, rods, frame, units, rod_unit, tight, stationary, tight
         if any(np.hypot(*(loose[a] - loose[b])) < carriage for n, a in enumerate(moving) for b in moving[n + 1:]):
             why[lam] = "slider carriages touch"
             return None
+        if _tracks_collide(loose, tight, moving, 2 * rods.disc_radius_mm):
+            why[lam] = "two rods would meet on their way to the tight layout"
+            return None
         gap = _min_channel_gap(diagram, strands, spacing)
         if gap < spacing:
             why[lam] = f"strand pieces {gap:.1f} mm apart (need {spacing:.1f})"
@@ -446,6 +476,19 @@ def _cells_pass(strands, radius, rods) -> bool:
         if inscribed_circle(face, 1e-3 * math.sqrt(face.area))[1] < radius:
             return False
     return True
+
+
+def _tracks_collide(loose, tight, moving, spacing) -> bool:
+    """Do two rods moving straight and in step from loose to tight come closer than
+    ``spacing``? The distance |d0 + t (d1 − d0)| is smallest at a closed-form t."""
+    for n, a in enumerate(moving):
+        for b in moving[n + 1:]:
+            d0 = loose[a] - loose[b]
+            dd = (tight[a] - tight[b]) - d0
+            t = float(np.clip(-(d0 @ dd) / max(dd @ dd, 1e-12), 0.0, 1.0))
+            if np.hypot(*(d0 + t * dd)) < spacing:
+                return True
+    return False
 
 
 def _discs_overlap(centres, disc_r) -> bool:

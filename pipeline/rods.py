@@ -301,7 +301,8 @@ class _Design:
 
 
 def _stationary_rods(design, diagram, knot) -> set:
-    """Rods touched between the two visits of a length constraint, and rods in the
+    """Rods whose contact lies wholly between the two visits of a length constraint (a
+    bow's rods, not the ones it only brushes at its base), and rods in the
     cells around crossings the file names stationary."""
     ids, paths = design._final
     _, check = design.certified(paths)
@@ -314,7 +315,7 @@ def _stationary_rods(design, diagram, knot) -> set:
                 continue  # a spacing between knot units: the layout moves whole units for it
             k, s0, s1 = _stretch(diagram, check, con)
             for rod, lst in contacts.items():
-                if any(kk == k and c.s_end > s0 and c.s_start < s1 for kk, c in lst):
+                if any(kk == k and c.s_start >= s0 and c.s_end <= s1 for kk, c in lst):  # wholly inside
                     out.add(rod)
         elif isinstance(con, StationaryConstraint):
             cells = {c.index for c in diagram.cells if set(c.crossings) & set(con.labels)}

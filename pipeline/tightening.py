@@ -154,6 +154,12 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
         carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
         for c, p in zip(carried, paths):  # the ends run through fixed eyelets to their weights
             c[0], c[-1] = p.pieces[0].start, p.pieces[-1].end
+        pts = np.asarray(current)
+        gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
+        if gaps.min() < 2 * rods.disc_radius_mm:
+            a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+            raise KnotError(f"rods {ids[a]} and {ids[b]} would collide at motion parameter {t:.3f}",
+                            where="fixture", fix="try fixture.tight: reduce, or report this knot")
         paths = taut_strings(carried, current, rods.disc_radius_mm)
         previous = current
         ok = _certified(paths, diagram, material)

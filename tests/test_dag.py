@@ -53,10 +53,12 @@ def test_param_change_reruns_only_dependents(workspace):
 def test_same_upstream_result_skips_downstream(workspace):
     build(workspace)
     path = workspace.knots_dir / f"{KNOT}.yaml"
-    path.write_text(path.read_text() + "\ntolerance: {min_wall_mm: 1.5}\n")
-    # diagram and rods take the tolerance object, so they re-run; their results are the same,
-    # so curve and files are cut off.
-    assert build(workspace) == states(default=True, diagram=False, rods=False)
+    path.write_text(path.read_text() + "\ntolerance: {point_gap_mm: 0.06}\n")
+    # The stages that take the tolerance object re-run; their results are the same, so
+    # every other stage is cut off.
+    takes = {s.name: False for s in dag.upstream("files") if "tolerance" in s.inputs}
+    assert {"diagram", "rods"} <= set(takes)
+    assert build(workspace) == states(default=True, **takes)
 
 
 def test_comment_changes_nothing(workspace):

@@ -1,5 +1,4 @@
-"""Stage ``layout`` (in progress): certificates on the knots it lays out, and the
-distance constraints on the knots that carry them."""
+"""Stage ``layout``: certificates on every knot, and the distance constraints."""
 
 from __future__ import annotations
 
@@ -23,8 +22,7 @@ from pipeline.layout import layout
 from pipeline.loader import load_knot
 from pipeline.rods import rods
 
-# The knots the layout stage handles today (sounding line and cloverleaf: see issue #4's note).
-LAID_OUT = [k for k in ("overhand", "figure-eight", "double-coin", "square-knot", "shoelace") if k in LIBRARY]
+LAID_OUT = LIBRARY
 
 
 def _stages(name):
@@ -116,7 +114,14 @@ def test_vertical_sections_have_disjoint_intervals(laid_out):
 def test_candidates_say_why(laid_out):
     _, _, _, lay = laid_out
     assert lay.candidates and all(c[4] for c in lay.candidates)
-    assert any(c[0] == lay.arrangement and c[3] for c in lay.candidates)
+    taken = [c for c in lay.candidates if c[0] == lay.arrangement and c[1] == lay.channel_mm]
+    assert taken and bool(taken[0][3]) == lay.fits_bed
+
+
+def test_constraints_hold_in_the_final_layout(laid_out):
+    _, _, _, lay = laid_out
+    for _, _, target, achieved, error, _ in lay.constraints:
+        assert abs(achieved - target) <= 0.01 * target
 
 
 @pytest.mark.parametrize("name", [k for k in ("sounding-line", "cloverleaf") if k in LIBRARY])
