@@ -471,7 +471,7 @@ class Layout:
     candidates : tuple of (variant, channel_mm, block_length_mm, fits_bed, note)
         The candidates tried, in ``auto``'s order, with why each was taken or not.
     tracks : tuple of (rod id, (x0, y0), (x1, y1))
-    backoffs : tuple of (rod id, fraction of its track kept)
+    backoffs : tuple of (rod id, fraction of its track kept, rope length lost by all back-offs mm)
     groups : tuple of (finish_t, rod ids)
     order_note : str
         How the order was chosen (and, if the ordered motion failed, why not).

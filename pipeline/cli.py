@@ -36,8 +36,9 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--jobs", "-j", type=int, default=1, help="build this many knots in parallel (processes)")
     b.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
 
-    c = sub.add_parser("check", parents=[common], help="validate a knot file; print crossings, cells and knot units",
-                       description="Validate a knot file (nothing is written) and print its diagram summary.")
+    c = sub.add_parser("check", parents=[common], help="validate a knot file; print crossings, cells, units, layout",
+                       description="Validate a knot file (nothing is written) and print its diagram summary, "
+                                   "its rods and what the layout can fit.")
     c.add_argument("file", help="knots/<name>.yaml or a knot name")
 
     sub.add_parser("list", parents=[common], help="the knot library with crossing counts and fixture variants",
@@ -102,8 +103,13 @@ def cmd_check(args) -> int:
     spec = load_knot(args.file, args.knots_dir)
     from pipeline.runner import _locate
 
-    try:
+    from pipeline.layout import layout
+    from pipeline.rods import rods
+
+    try:  # everything first, so a bad file prints nothing but the error
         d = diagram(spec.drawing(), spec.tolerance)
+        r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+        lay = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
     except KnotError as exc:
         raise _locate(exc, spec) from None
     print(f"{spec.file}: {spec.title}")
@@ -129,6 +135,15 @@ def cmd_check(args) -> int:
         f"\n    {d.cpaths[i].start} → {d.cpaths[i].end}  {d.cpaths[i].length_mm:.1f} mm" for i in d.bridges))
     fx = spec.fixture
     print(f"  fixture: arrangement {fx.get('arrangement')}, tightening {fx.get('tightening')}")
+    print(f"  rods: {len(r.placed)} placed, {len(r.rods)} kept, scale {r.scale:.3f} (cells need {r.min_scale:.3f})")
+    bed = " × ".join(f"{x:g}" for x in spec.printer["bed_mm"][:2])
+    print(f"  layout: {lay.arrangement}" + (f", {lay.channel_mm:g} mm channel" if lay.channel_mm else "")
+          + f", {lay.occlusion_elements} vertical elements forcing ≥ {lay.forced_block_length_mm:.0f} mm along the "
+            f"cut axis; {'fits' if lay.fits_bed else 'does not fit'} the {bed} mm bed")
+    for variant, chan, _, fits, note in lay.candidates:
+        state = "taken" if (variant, chan) == (lay.arrangement, lay.channel_mm) else (
+            "fits" if fits else "—" if fits is None else "no")
+        print(f"    {variant:<10} {chan:4.1f} mm  {state:<6} {note}")
     return 0
 
 

@@ -141,7 +141,13 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
 
     # 4. tracks, 5. motion. The string's ends leave through eyelets at the loose
     # strands' ends (to their weights) in both configurations.
+    ideal = dict(tight)
     tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
+    if backoffs:  # report the rope length the backed-off rods give up
+        ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
+        lost = (sum(p.length for p in certify(ends, [tight[i] for i in sorted(tight)])[0])
+                - sum(p.length for p in certify(ends, [ideal[i] for i in sorted(ideal)])[0]))
+        backoffs = [(i, kept, float(lost)) for i, kept in backoffs]
     try:
         motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
                                rod_unit)

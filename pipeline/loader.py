@@ -16,7 +16,7 @@ import yaml
 from pipeline.artifacts import KnotSpec, LengthConstraint, StationaryConstraint, StrandSpec, Visit
 from pipeline.errors import KnotError
 from pipeline.params import Tolerance
-from pipeline.schema import DEFAULTS_SCHEMA, KNOT_SCHEMA, NAME_RE, VISIT_RE, path_text
+from pipeline.schema import DEFAULTS_SCHEMA, KNOT_SCHEMA, NAME_RE, REQUIRED_PARAMS, VISIT_RE, path_text
 
 DEFAULTS_FILE = "defaults.yaml"
 MAX_FILE_BYTES = 8 * 1024 * 1024  # a traced knot is a few hundred kB at most
@@ -175,6 +175,10 @@ def load_knot(name_or_path: str, knots_dir: Path | str = "knots") -> KnotSpec:
         except KnotError as exc:
             raise exc.located(display_path(defaults_path), _line(dmarks, exc)) from None
     merged = deep_merge(defaults, raw)
+    for group, key in REQUIRED_PARAMS:
+        if key not in merged.get(group, {}):
+            raise KnotError(f"{group}.{key} is not set", file=shown, where=f"{group}.{key}",
+                            fix=f"set it in the knot file or in {display_path(defaults_path)}")
     try:
         checked = KNOT_SCHEMA.check(merged, ())
         spec = _spec_from(checked, shown, path, knots_dir, marks)

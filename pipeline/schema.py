@@ -210,3 +210,10 @@ KNOT_SCHEMA = Map(
 
 # Keys the defaults file may set (a subset of the knot schema).
 DEFAULTS_SCHEMA = Map({k: KNOT_SCHEMA.keys[k] for k in ("material", "fixture", "printer", "tolerance")})
+
+# Parameters the stages need; knots/defaults.yaml normally supplies them all.
+REQUIRED_PARAMS = (
+    ("material", "string_diameter_mm"),
+    ("fixture", "arrangement"), ("fixture", "tightening"), ("fixture", "channel_mm"), ("fixture", "rod_diameter_mm"),
+    ("printer", "bed_mm"),
+)

@@ -45,6 +45,8 @@ def tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance):
     moving = sorted(i for i in tight if i not in stationary)
     ideal, tight = dict(tight), dict(tight)
     kept = {i: 1.0 for i in moving}
+    clash = None
+    # Back off by bisection on the kept fraction of both clashing tracks.
     for _ in range(64):
         clash = None
         for a in moving:
@@ -56,12 +58,25 @@ def tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance):
                 break
         if clash is None:
             break
-        for i in clash:  # back off both by 10 % of what is left of their tracks
-            kept[i] *= 0.9
+        a, b = clash
+
+        def apart(f):
+            pa = loose[a] + min(f, kept[a]) * (ideal[a] - loose[a])
+            pb = loose[b] + min(f, kept[b]) * (ideal[b] - loose[b])
+            return np.hypot(*(pa - pb)) >= need
+
+        if not apart(0.0):
+            break  # apart even at their loose places is impossible: reported below
+        lo, hi = 0.0, max(kept[a], kept[b])
+        for _ in range(40):  # the largest common fraction of their tracks that keeps them apart
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if apart(mid) else (lo, mid)
+        for i in clash:
+            kept[i] = min(kept[i], lo)
             tight[i] = loose[i] + kept[i] * (ideal[i] - loose[i])
-    else:
-        raise KnotError("slider carriages cannot be kept apart at the tight end", where="fixture.slider_carriage_mm",
-                        fix="use smaller carriages or thinner rods")
+    if clash is not None:
+        raise KnotError(f"the slider carriages of rods {clash[0]} and {clash[1]} cannot be kept apart",
+                        where="fixture.slider_carriage_mm", fix="use smaller carriages or thinner rods")
     tracks = [(i, tuple(map(float, loose[i])), tuple(map(float, tight[i]))) for i in moving]
     _check_tracks(tracks, tight, stationary, fixture, tolerance)
     backoffs = [(i, float(kept[i])) for i in moving if kept[i] < 1.0]

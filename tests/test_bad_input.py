@@ -102,8 +102,10 @@ def snapshot(folder: Path) -> dict:
 
 
 def error_text(stderr: str) -> str:
-    """The rendered error: the ``error:`` line and its ``fix:`` line (build adds a summary line)."""
+    """The rendered error: the ``error:`` line and its ``fix:`` line (build adds progress
+    lines before it, for the stages that ran, and a summary line after)."""
     lines = stderr.splitlines()
+    lines = lines[next((i for i, ln in enumerate(lines) if ln.startswith("error: ")), 0):]
     keep = lines[:1] + [ln for ln in lines[1:2] if ln.startswith("  fix: ")]
     return "\n".join(keep)
 
@@ -112,8 +114,10 @@ def assert_clear_error(case: Case, proc: subprocess.CompletedProcess) -> None:
     err = proc.stderr
     assert proc.returncode == 2, f"exit {proc.returncode}\nstdout:\n{proc.stdout}\nstderr:\n{err}"
     assert "Traceback" not in err, err
-    assert err.startswith("error: "), err
-    first = err.splitlines()[0]
+    before = err.split("error: ")[0].splitlines()
+    assert all(line.startswith("[") and line.endswith((" s", "cached")) for line in before), err  # progress only
+    first = error_text(err).splitlines()[0]
+    assert first.startswith("error: "), err
     assert case.error_file in first, f"the error does not name {case.error_file}:\n{err}"
     for text in case.expect:
         assert text in err, f"expected {text!r} in:\n{err}"

@@ -147,3 +147,17 @@ def test_an_unreachable_constraint_is_a_user_error():
     with pytest.raises(KnotError, match="cannot be met") as err:
         meet_constraints(knot, d, r, tight, set(), [np.asarray(s) for s in r.strands], _certify(spec, d, r))
     assert err.value.where.startswith("constraints[")
+
+
+def test_reduce_rope_length_moves_rods_and_keeps_the_knot():
+    """``fixture.tight: reduce`` (ReduceRopeLength): moving rods slide towards the centre
+    and the knot is kept."""
+    spec, d, r = _stages("overhand")
+    traced = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+    fixture = {**spec.fixture, "tight": "reduce"}
+    reduced = layout(d, r, spec.drawing(), spec.material, fixture, spec.tolerance, spec.printer)
+    assert reduced.tight_mode == "reduce"
+    moved = [math.dist(a.tight, b.tight) for a, b in zip(traced.rods, reduced.rods)]
+    assert max(moved) > 0.1
+    certify = _certify(spec, d, r)
+    assert certify(reduced.tight_strands, [rod.tight for rod in reduced.rods])[1] is not None

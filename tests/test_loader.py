@@ -76,9 +76,14 @@ def test_defaults_merge_keeps_other_defaults(lib):
 def test_without_defaults_file(lib):
     (lib / "defaults.yaml").unlink()
     write(lib, "knot", knot_text("knot"))
+    with pytest.raises(KnotError, match="string_diameter_mm is not set") as err:
+        load_knot("knot", lib)
+    assert "defaults.yaml" in err.value.fix
+    params = ("material: {string_diameter_mm: 3.5}\nprinter: {bed_mm: [250, 210, 210]}\n"
+              "fixture: {arrangement: auto, tightening: sliders, channel_mm: 7.5, rod_diameter_mm: 6}")
+    write(lib, "knot", knot_text("knot", params))
     spec = load_knot("knot", lib)
-    assert spec.fixture == {} and spec.material == {}
-    assert spec.printer == {"bed_mm": (250.0, 210.0, 210.0)}
+    assert spec.material == {"string_diameter_mm": 3.5}
     assert spec.tolerance == Tolerance()
 
 
