@@ -11,7 +11,7 @@ import hashlib
 import json
 
 from pipeline import __version__
-from pipeline.previews import curve_svg, diagram_svg, layout_svg, pull_svg, rods_svg
+from pipeline.previews import curve_svg, diagram_svg, layout_svg, occlusion_svg, pull_svg, rods_svg
 
 
 def files(knot, material, diagram, rods, curve, layout) -> dict:
@@ -35,7 +35,8 @@ def files(knot, material, diagram, rods, curve, layout) -> dict:
            "previews/rods.svg": rods_svg(rods, diagram, knot.title),
            "previews/curve.svg": curve_svg(curve, rods, knot.title),
            "previews/layout.svg": layout_svg(layout, knot.title),
-           "previews/pull.svg": pull_svg(layout, knot.title)}
+           "previews/pull.svg": pull_svg(layout, knot.title),
+           "previews/occlusion.svg": occlusion_svg(layout, knot.title)}
     out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out)
     return out
 

@@ -172,3 +172,48 @@ def pull_svg(layout, title: str) -> bytes:
     frame.text((width / 2, -10), "motion parameter t (0 = loose, 1 = tight)", 3.4)
     caption = f"{title} — pull schedule: rope length falls monotonically; pull {layout.pull_length_mm:.0f} mm"
     return frame.render(f"{title}: pull schedule", caption, 3.6)
+
+
+def occlusion_svg(layout, title: str) -> bytes:
+    """Occlusion removal (thesis Fig 4.14): every vertical element (sections as squares,
+    rods as circles) projected onto the cut axis, its interval drawn on a ruler below the
+    layout, and the cut through the elements' centres in axis order."""
+    occ = layout.occlusion
+    if not occ or not occ.get("placements"):
+        frame, size = _frame(list(layout.loose_strands), 10.0, 0.06)
+        for s in layout.loose_strands:
+            frame.polyline(s, "#cccccc", size / 220.0 * 3)
+        return frame.render(f"{title}: occlusion", f"{title} — {layout.arrangement}: no vertical elements",
+                            size / 55.0)
+    theta = np.radians(occ["axis_deg"])
+    u = np.array([np.cos(theta), np.sin(theta)])
+    n = np.array([-u[1], u[0]])
+    pts = np.vstack(list(layout.loose_strands))
+    below = float(np.min(pts @ n)) - 25.0  # the ruler runs parallel to the axis, under the layout
+    placements = occ["placements"]
+    ruler = [np.asarray(p["interval"]) for p in placements]
+    lo, hi = min(r[0] for r in ruler), max(r[1] for r in ruler)
+    ends = [u * lo + n * below, u * hi + n * below]
+    frame, size = _frame(list(layout.loose_strands) + [ends], 10.0, 0.06)
+    stroke, font = size / 220.0, size / 60.0
+    for s in layout.loose_strands:
+        frame.polyline(s, "#dddddd", stroke * 3)
+    frame.polyline(ends, "#333333", stroke)
+    order = sorted(placements, key=lambda p: p["interval"][0])
+    frame.polyline([p["position"] for p in order], "#6b2e6b", stroke * 1.2, dash=f"{font * 0.6:.3f}")
+    for k, p in enumerate(placements):
+        pos, (a, b) = np.asarray(p["position"]), p["interval"]
+        colour = "#9b2d20" if p["key"].startswith("rod") else "#1f3b73"
+        if p["key"].startswith("rod"):
+            frame.circle(pos, (b - a) / 2 - 0.6, stroke=colour, width=stroke)
+        else:
+            h = (b - a) / 2 - 0.6
+            frame.polyline([pos + (-u - n) * h, pos + (u - n) * h, pos + (u + n) * h, pos + (-u + n) * h], colour,
+                           stroke, closed=True)
+        level = below - 4.0 - (k % 3) * 3.0  # stagger the bars so neighbours stay readable
+        frame.polyline([u * a + n * level, u * b + n * level], colour, stroke * 2.5)
+        frame.polyline([pos, u * ((a + b) / 2) + n * level], colour, stroke * 0.4, dash=f"{stroke * 3:.3f}")
+    caption = (f"{title} — occlusion removal ({layout.arrangement}): {len(placements)} vertical elements on a "
+               f"{occ['axis_deg']:.0f}° axis, stretch {occ['stretch']:.2f}, slack {occ['slack_mm'] or 0:.2f} mm, "
+               f"block ≥ {occ['block_length_mm']:.0f} mm; sections blue, rods red, the cut dashed")
+    return frame.render(f"{title}: occlusion", caption, font)
