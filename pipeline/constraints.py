@@ -27,6 +27,7 @@ import numpy as np
 from pipeline.artifacts import LengthConstraint
 from pipeline.errors import KnotError
 from pipeline.geom.deform import ramp_translation
+from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
 
 TOLERANCE = 0.01  # DESIGN: within 1 %
@@ -104,12 +105,7 @@ def _measure(con, diagram, tight, strands, certify):
 
 
 def _admissible(tight, disc_r) -> bool:
-    pts = np.array([tight[i] for i in sorted(tight)])
-    if len(pts) < 2:
-        return True
-    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-    np.fill_diagonal(d, np.inf)
-    return d.min() >= 2 * disc_r
+    return min_pair_distance(list(tight.values())) >= 2 * disc_r
 
 
 def _solve_one(con, diagram, rods, state, stationary, certify, length):

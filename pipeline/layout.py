@@ -36,6 +36,7 @@ from pipeline.constraints import meet_constraints
 from pipeline.curve import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.deform import UnitScaling, displacements
+from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length, frozen
 from pipeline.geom.tautcheck import certified_curves
 from pipeline.occlusion_plan import arrangement_candidates, occlusion_for, vertical_elements
@@ -498,12 +499,7 @@ def _tracks_collide(loose, tight, moving, spacing) -> bool:
 
 
 def _discs_overlap(centres, disc_r) -> bool:
-    pts = np.array([centres[i] for i in sorted(centres)])
-    if len(pts) < 2:
-        return False
-    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-    np.fill_diagonal(d, np.inf)
-    return bool(d.min() < 2 * disc_r)
+    return min_pair_distance(list(centres.values())) < 2 * disc_r
 
 
 def _rods_clear(strands, centres, disc_r) -> bool:
@@ -592,11 +588,8 @@ def _reduce_rope_length(diagram, rods, frame, tight, stationary, strands, certif
 
 def _valid(centres, disc_r, strands, certify) -> bool:
     pts = np.array([centres[i] for i in sorted(centres)])
-    if len(pts) > 1:
-        d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-        np.fill_diagonal(d, np.inf)
-        if d.min() < 2 * disc_r:
-            return False
+    if _discs_overlap(centres, disc_r):
+        return False
     try:
         return certify(strands, list(pts))[1] is not None
     except (ValueError, RuntimeError):

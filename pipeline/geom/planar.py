@@ -134,6 +134,16 @@ def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, e
     return hits
 
 
+def min_pair_distance(points) -> float:
+    """Smallest distance between two of ``points`` (n, 2) mm; inf for fewer than two. O(n²)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(pts) < 2:
+        return float("inf")
+    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    np.fill_diagonal(d, np.inf)
+    return float(d.min())
+
+
 def close_point_pairs(points, radius: float) -> np.ndarray:
     """(m, 2) int: index pairs of points closer than ``radius`` (KD-tree)."""
     from scipy.spatial import cKDTree
