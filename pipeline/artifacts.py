@@ -471,7 +471,12 @@ class Layout:
     candidates : tuple of (variant, channel_mm, block_length_mm, fits_bed, note)
         The candidates tried, in ``auto``'s order, with why each was taken or not.
     tracks : tuple of (rod id, (x0, y0), (x1, y1))
-    backoffs : tuple of (rod id, fraction of its track kept, rope length lost by all back-offs mm)
+    backoffs : tuple of (rod id, fraction of its track kept)
+    backoff_loss_mm : float
+        Rope length the back-offs give up, all together.
+    slot_conflicts : tuple of (rod a, rod b, distance mm)
+        Pairs of tracks nearer than a slot plus a wall (their slots would merge): the
+        drive stage must give such rods one slider or move them apart.
     groups : tuple of (finish_t, rod ids)
     order_note : str
         How the order was chosen (and, if the ordered motion failed, why not).
@@ -507,6 +512,8 @@ class Layout:
     candidates: tuple
     tracks: tuple
     backoffs: tuple
+    backoff_loss_mm: float
+    slot_conflicts: tuple
     groups: tuple
     order_note: str
     schedule: tuple

@@ -85,15 +85,16 @@ def cmd_build(args) -> int:
     start = time.perf_counter()
     job = BuildJob(".", args.knots_dir, args.build_dir, args.force)
     results = executor_for(max(1, args.jobs)).map(job, args.names)
-    failed = 0
+    failed = internal = 0
     for name, error in results:
         if error:
             failed += 1
+            internal += error.startswith("internal error")
             print(error, file=sys.stderr)
         else:
             print(f"[{name}] done: {Path(args.build_dir) / name}/", file=sys.stderr)
     print(f"{len(results) - failed} built, {failed} failed in {time.perf_counter() - start:.2f} s", file=sys.stderr)
-    return EXIT_USER_ERROR if failed else 0
+    return 1 if internal else EXIT_USER_ERROR if failed else 0
 
 
 def cmd_check(args) -> int:

@@ -71,6 +71,9 @@ def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify):
     report = []
     for con in cons:
         length = _measure(con, diagram, state["tight"], state["strands"], certify)
+        if length is None:
+            raise KnotError(f"meeting constraint {con.from_visit} → {con.to_visit} loses the knot",
+                            where=f"constraints[{con.index}]", fix="check the constraints' lengths")
         error = 100.0 * (length - con.length_mm) / con.length_mm
         if abs(error) > 100 * TOLERANCE:
             raise KnotError(f"constraint {con.from_visit} → {con.to_visit}: reached {length:.1f} mm of "
@@ -122,7 +125,7 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length):
             movers[rod] = np.array([math.cos(mid), math.sin(mid)])
     attempts = []
     if movers:
-        attempts.append(("stationary rods moved along their contact normals", _normal_move(tight, strands, movers)))
+        attempts.append(("stationary rods moved along their contact normals", _normal_move(tight, strands, movers, rods.disc_radius_mm)))
     attempts.append(("bridge stretched", _ramp_move(con, diagram, tight, strands, found[1], k)))
     reasons = []
     for how, move in attempts:
@@ -136,7 +139,12 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length):
                     fix="choose a length the knot can take (see the reachable range) or drop the constraint")
 
 
-def _normal_move(tight, strands, movers):
+def _pinned(new, old):
+    new[0], new[-1] = old[0], old[-1]
+    return new
+
+
+def _normal_move(tight, strands, movers, disc_r):
     """Move ``movers`` along their normals; the strand goes with them (a rod pushes the
     string, it never passes through it: :func:`pipeline.tightening.carry_curve`)."""
     from pipeline.tightening import carry_curve
@@ -149,11 +157,13 @@ def _normal_move(tight, strands, movers):
         for rod, n in movers.items():
             moved[rod] = tight[rod] + t * n
         after = np.array([moved[i] for i in ids])
-        carried = []
-        for s in strands:
-            c = carry_curve(s, before, after)
-            c[0], c[-1] = s[0], s[-1]
-            carried.append(c)
+        # Carry in steps of at most a quarter disc radius (carry_curve's safe step).
+        steps = max(1, int(math.ceil(abs(t) / (0.25 * disc_r))))
+        carried = [np.asarray(s, dtype=np.float64) for s in strands]
+        for n in range(steps):
+            a = before + (after - before) * n / steps
+            b = before + (after - before) * (n + 1) / steps
+            carried = [_pinned(carry_curve(c, a, b), s) for c, s in zip(carried, strands)]
         return moved, carried
 
     return move
@@ -211,6 +221,10 @@ def _root(con, diagram, move, certify, disc_r, length):
         reached = value + con.length_mm
         if value * f_lo <= 0:
             root = brentq(lambda x: _finite(f(x)), lo, t, xtol=1e-3)
+            check = f(root)
+            if check is None or abs(check) > SOLVE_TOLERANCE * con.length_mm:
+                # Brent closed in on where the move stops being admissible, not on a root.
+                return f"the length jumps at {reached:.1f} mm where the move stops keeping the knot"
             return move(root)
         lo, f_lo = t, value
         step *= 2.0

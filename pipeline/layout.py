@@ -40,7 +40,7 @@ from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length, frozen
 from pipeline.geom.tautcheck import certified_curves
 from pipeline.occlusion_plan import arrangement_candidates, occlusion_for, vertical_elements
-from pipeline.tightening import motion_report, tracks_and_backoff
+from pipeline.tightening import motion_report, slot_conflicts, tracks_and_backoff
 
 LOOSE_GROWTH = 1.04  # λ search: geometric growth, then bisection
 MAX_LOOSE_SCALE = 6.0
@@ -90,7 +90,12 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     min_area = string_d ** 2
 
     def certify(strands, centres):
-        paths = taut_strings(strands, centres, rods.disc_radius_mm)
+        """Taut paths and their certificate; (None, None) when the solver refuses the
+        configuration (a rod's disc cut by the string, overlapping discs)."""
+        try:
+            paths = taut_strings(strands, centres, rods.disc_radius_mm)
+        except (ValueError, RuntimeError):
+            return None, None
         return paths, certified_curves(paths, reference, expected_cells, min_area)
 
     # 1. tight
@@ -144,11 +149,14 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     # strands' ends (to their weights) in both configurations.
     ideal = dict(tight)
     tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
-    if backoffs:  # report the rope length the backed-off rods give up
+    backoff_loss = 0.0
+    if backoffs:  # the rope length the backed-off rods give up, all together
         ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
-        lost = (sum(p.length for p in certify(ends, [tight[i] for i in sorted(tight)])[0])
-                - sum(p.length for p in certify(ends, [ideal[i] for i in sorted(ideal)])[0]))
-        backoffs = [(i, kept, float(lost)) for i, kept in backoffs]
+        got, want = certify(ends, [tight[i] for i in sorted(tight)])[0], certify(ends, [ideal[i] for i in sorted(ideal)])[0]
+        if got is None or want is None:
+            raise KnotError("backing off the slider carriages loses the knot", where="fixture.slider_carriage_mm",
+                            fix="use smaller carriages or thinner rods")
+        backoff_loss = float(sum(p.length for p in got) - sum(p.length for p in want))
     try:
         motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
                                rod_unit)
@@ -188,7 +196,8 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
         vertical_sections=tuple(sections), occlusion=plan.to_dict() if plan is not None else {},
         occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),
         candidates=tuple(candidates),
-        tracks=tuple(tracks), backoffs=tuple(backoffs), groups=motion.groups, order_note=order_note,
+        tracks=tuple(tracks), backoffs=tuple(backoffs), backoff_loss_mm=backoff_loss,
+        slot_conflicts=tuple(slot_conflicts(tracks, fixture, tolerance)), groups=motion.groups, order_note=order_note,
         schedule=motion.schedule,
         steps=motion.steps, tension=motion.tension, low_tension_rods=motion.low_tension_rods)
 
@@ -274,10 +283,13 @@ class _Setup:
 
 
 def _hausdorff(curves_a, curves_b) -> float:
+    """Symmetric Hausdorff distance (mm) between two sets of curves, both sampled ≤ 1 mm."""
     from scipy.spatial.distance import directed_hausdorff
 
-    a = np.vstack(curves_a)
-    b = np.vstack([np.asarray(c) for c in curves_b])
+    from pipeline.geom.polyline import resample
+
+    a = np.vstack([resample(c, 1.0) for c in curves_a])
+    b = np.vstack([resample(c, 1.0) for c in curves_b])
     return max(directed_hausdorff(a, b)[0], directed_hausdorff(b, a)[0])
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from pipeline.geom.occlusion import Element, lower_bound_block_length, plan_occlusion
 from pipeline.geom.polyline import cumulative_length, sub_polyline
+from pipeline.geom.topology import plane_crossings
 
 MIN_CHANNEL_MM = 4.0  # the thesis' Carrick fixture (it filled 81 % of the time)
 SLIDER_MARGIN_MM = 1.0  # the leading slider must be this much wider than the string
@@ -43,13 +44,19 @@ def vertical_elements(diagram, loose_strands, loose, stationary, rods, channel, 
     channel = channel_override or channel
     sections, info = [], []
     by_label = {c.label: c for c in diagram.crossings}
+    # Where each visit lies on the loose strands: their crossings in order along each
+    # strand are the code's visits (the loose layout is certified), and the layout's
+    # deformations are not uniform, so they are found, not scaled.
+    passes = plane_crossings(loose_strands, vertex_gap=0.0, eps=1e-9).passes
+    visit_s = [[s_ for s_, _, _ in ps] for ps in passes]
     for idx, cp in enumerate(diagram.cpaths):
         if cp.start == "end" or cp.end == "end" or cp.start[-1] == cp.end[-1]:
             continue
         strand = loose_strands[cp.strand]
         cum = cumulative_length(strand)
-        scale = cum[-1] / diagram.strands[cp.strand].length_mm
-        path = sub_polyline(strand, cum, cp.s_start * scale, cp.s_end * scale)
+        visits = diagram.strands[cp.strand].visits
+        path = sub_polyline(strand, cum, visit_s[cp.strand][visits.index(cp.start)],
+                            visit_s[cp.strand][visits.index(cp.end)])
         forbidden = []
         for token, end in ((cp.start, path[0]), (cp.end, path[-1])):
             c = by_label[int(token[:-1])]

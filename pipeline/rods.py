@@ -76,6 +76,9 @@ def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
     rod_r = fixture["rod_diameter_mm"] / 2.0
     string_d = material["string_diameter_mm"]
     disc_r = rod_r + string_d / 2.0 + tolerance.clearance_mm
+    if not diagram.cells:
+        raise KnotError("the drawing has no closed cell to hold a rod", where="strands",
+                        fix="a knot needs at least one cell: check that the strands really wind round each other")
     min_scale = max(disc_r / cell.inscribed_radius_mm for cell in diagram.cells)
     allpts = np.vstack([s.points for s in diagram.strands])
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)

@@ -257,3 +257,9 @@ class BuildJob:
             return name, None
         except KnotError as exc:
             return name, exc.render()
+        except Exception as exc:  # a bug, not bad input: say so, and keep the other knots' results
+            import traceback
+
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            return name, (f"internal error while building {name}: {type(exc).__name__}: {exc} "
+                          f"(at {where.filename}:{where.lineno}; please report this knot file)")

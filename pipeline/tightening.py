@@ -103,6 +103,22 @@ def _check_tracks(tracks, tight, stationary, fixture, tolerance):
                                 fix="use thinner rods or a larger knot")
 
 
+def slot_conflicts(tracks, fixture, tolerance) -> list:
+    """Track pairs whose slots (rod diameter + clearance wide) come nearer than a wall."""
+    import shapely
+
+    slot = fixture["rod_diameter_mm"] + tolerance.clearance_mm
+    need = slot + tolerance.min_wall_mm
+    lines = [(i, shapely.LineString([a, b]) if a != b else shapely.Point(a)) for i, a, b in tracks]
+    out = []
+    for n, (a, la) in enumerate(lines):
+        for b, lb in lines[n + 1:]:
+            d = la.distance(lb)
+            if d < need:
+                out.append((a, b, float(d)))
+    return out
+
+
 @dataclass(frozen=True)
 class Motion:
     tight_paths: tuple
@@ -152,7 +168,8 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     moving = [i for i in ids if i not in stationary]
     groups = tightening_groups(diagram, rods, stationary, rod_unit, moving)
     finish = {i: t for t, members in groups for i in members}
-    longest = max((np.hypot(*(tight[i] - loose[i])) for i in moving), default=0.0)
+    # The fastest rod sets the step: a group finishing at t_g moves 1/t_g as fast.
+    longest = max((np.hypot(*(tight[i] - loose[i])) / finish[i] for i in moving), default=0.0)
     steps = max(MIN_STEPS, int(math.ceil(longest / (STEP_FRACTION * rods.disc_radius_mm))))
     times = sorted(set(np.linspace(0.0, 1.0, steps + 1).round(12)) | {t for t, _ in groups})
 
@@ -175,7 +192,11 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
             a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
             raise KnotError(f"rods {ids[a]} and {ids[b]} would collide at motion parameter {t:.3f}",
                             where="fixture", fix="try fixture.tight: reduce, or report this knot")
-        paths = taut_strings(carried, current, rods.disc_radius_mm)
+        try:
+            paths = taut_strings(carried, current, rods.disc_radius_mm)
+        except (ValueError, RuntimeError) as exc:
+            raise KnotError(f"at motion parameter {t:.3f} the taut string cannot be followed ({exc})",
+                            where="fixture", fix="report this knot") from None
         previous = current
         ok = _certified(paths, diagram, material)
         length = float(sum(p.length for p in paths))

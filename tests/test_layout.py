@@ -85,6 +85,15 @@ def test_tracks_join_loose_to_tight_and_never_cross(laid_out):
         assert math.dist(a.tight, b.tight) >= carriage - 1e-9
 
 
+def test_slot_conflicts_are_exactly_the_close_tracks(laid_out):
+    spec, _, _, lay = laid_out
+    need = spec.fixture["rod_diameter_mm"] + spec.tolerance.clearance_mm + spec.tolerance.min_wall_mm
+    listed = {(a, b) for a, b, _ in lay.slot_conflicts}
+    lines = {i: shapely.LineString([a, b]) for i, a, b in lay.tracks if a != b}
+    for a, b in itertools.combinations(sorted(lines), 2):
+        assert ((a, b) in listed) == (lines[a].distance(lines[b]) < need)
+
+
 def test_rope_length_never_increases(laid_out):
     _, _, _, lay = laid_out
     lengths = [length for _, length in lay.schedule]

@@ -98,3 +98,14 @@ def polyline_distance(points, point) -> float:
     denom = np.einsum("ij,ij->i", ab, ab)
     t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
     return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
+
+
+def resample(points, spacing: float) -> np.ndarray:
+    """(k, 2) the polyline with points inserted so no two neighbours are more than
+    ``spacing`` apart (the original vertices kept)."""
+    pts = np.asarray(points, dtype=np.float64)
+    out = [pts[:1]]
+    for a, b in zip(pts[:-1], pts[1:]):
+        n = max(1, int(np.ceil(np.hypot(*(b - a)) / spacing)))
+        out.append(a + np.arange(1, n + 1)[:, None] / n * (b - a))
+    return np.vstack(out)
