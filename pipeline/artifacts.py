@@ -476,7 +476,10 @@ class Layout:
         Rope length the back-offs give up, all together.
     slot_conflicts : tuple of (rod a, rod b, distance mm)
         Pairs of tracks nearer than a slot plus a wall (their slots would merge): the
-        drive stage must give such rods one slider or move them apart.
+        drive stage must move them apart.
+    shared_sliders : tuple of tuple of int
+        Rods that would otherwise have had merging slots, each group riding one slider
+        (moving by the group's mean displacement, so its tracks are parallel).
     groups : tuple of (finish_t, rod ids)
     order_note : str
         How the order was chosen (and, if the ordered motion failed, why not).
@@ -514,6 +517,7 @@ class Layout:
     backoffs: tuple
     backoff_loss_mm: float
     slot_conflicts: tuple
+    shared_sliders: tuple
     groups: tuple
     order_note: str
     schedule: tuple

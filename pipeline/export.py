@@ -70,6 +70,7 @@ def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict) 
             "backoffs": [{"rod": i, "track_kept": round(k, 4)} for i, k in layout.backoffs],
             "backoff_loss_mm": round(layout.backoff_loss_mm, 3),
             "slot_conflicts": [{"rods": [a, b], "distance_mm": round(d, 3)} for a, b, d in layout.slot_conflicts],
+            "shared_sliders": [list(g) for g in layout.shared_sliders],
             "candidates": [{"variant": v, "channel_mm": c, "fits_bed": f, "note": n}
                            for v, c, _, f, n in layout.candidates],
         },

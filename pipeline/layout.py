@@ -157,26 +157,44 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
             raise KnotError("backing off the slider carriages loses the knot", where="fixture.slider_carriage_mm",
                             fix="use smaller carriages or thinner rods")
         backoff_loss = float(sum(p.length for p in got) - sum(p.length for p in want))
-    try:
-        motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
-                               rod_unit)
-        order_note = "by knot unit, deepest first" if len(set(rod_unit.values())) > 1 else "one group"
-    except KnotError as exc:
-        if len(set(rod_unit.values())) < 2:
-            raise
-        # The ordered motion fails (rods meet, or the string loses the knot): all rods
-        # finish together instead, and the layout says why.
-        motion = motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture,
-                               {i: 0 for i in rod_unit})
-        order_note = f"one group: the ordered motion failed ({exc.what})"
+    def run_motion(tight_now):
+        try:
+            m = motion_report(diagram, rods, loose, tight_now, stationary, loose_strands, certify, material, fixture,
+                              rod_unit)
+            return m, "by knot unit, deepest first" if len(set(rod_unit.values())) > 1 else "one group"
+        except KnotError as exc:
+            if len(set(rod_unit.values())) < 2:
+                raise
+            # The ordered motion fails (rods meet, or the string loses the knot): all rods
+            # finish together instead, and the layout says why.
+            m = motion_report(diagram, rods, loose, tight_now, stationary, loose_strands, certify, material,
+                              fixture, {i: 0 for i in rod_unit})
+            return m, f"one group: the ordered motion failed ({exc.what})"
+
+    sliders = ()
+    shared = _shared_sliders(tracks, loose, tight, fixture, tolerance, rods.disc_radius_mm)
+    if shared is not None:
+        trial_tight, trial_tracks, groups = shared
+        try:
+            motion, order_note = run_motion(trial_tight)
+            tight, tracks, sliders = trial_tight, trial_tracks, groups
+        except KnotError:
+            shared = None
+    if shared is None:
+        motion, order_note = run_motion(tight)
     tight_strands = [np.vstack([loose_s[:1], s, loose_s[-1:]]) for s, loose_s in zip(tight_strands, loose_strands)]
     direct, _ = certify(tight_strands, [tight[i] for i in sorted(tight)])
-    for got, want in zip(motion.tight_paths, direct):
+    # The motion must end where the design says; the trace stops being a valid string
+    # shape for the tight rods when shared sliders moved them off it, and then the
+    # motion's own (certified) end is the design.
+    for got, want in zip(motion.tight_paths, direct or ()):
         if abs(got.length - want.length) > 1e-6 * max(1.0, want.length):
             raise KnotError(f"the tightening motion ends in a different configuration than designed "
                             f"({got.length:.1f} mm of rope instead of {want.length:.1f} mm)", where="fixture",
                             fix="report this knot; try fixture.tight: reduce")
     deviation = _hausdorff([p.sample(1.0) for p in motion.tight_paths], tight_strands)
+    if direct is None:  # the string shape for the tight rods is where the motion left it
+        tight_strands = [p.sample(0.5) for p in motion.tight_paths]
     layout_rods = tuple(
         LayoutRod(id=i, stationary=i in stationary, loose=tuple(map(float, loose[i])),
                   tight=tuple(map(float, tight[i])), group=motion.group_of.get(i, -1),
@@ -197,7 +215,9 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
         occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),
         candidates=tuple(candidates),
         tracks=tuple(tracks), backoffs=tuple(backoffs), backoff_loss_mm=backoff_loss,
-        slot_conflicts=tuple(slot_conflicts(tracks, fixture, tolerance)), groups=motion.groups, order_note=order_note,
+        slot_conflicts=tuple(c for c in slot_conflicts(tracks, fixture, tolerance)
+                             if not any(c[0] in g and c[1] in g for g in sliders)),
+        shared_sliders=tuple(tuple(g) for g in sliders), groups=motion.groups, order_note=order_note,
         schedule=motion.schedule,
         steps=motion.steps, tension=motion.tension, low_tension_rods=motion.low_tension_rods)
 
@@ -280,6 +300,40 @@ class _Setup:
                 + ("" if fits else f": larger than the {bed[1]:.0f} × {bed[0]:.0f} mm bed"))
         return LooseResult(variant, channel, lam, strands, loose, plan, sections, block, count, fits, note,
                            size[0] * size[1])
+
+
+def _shared_sliders(tracks, loose, tight, fixture, tolerance, disc_r):
+    """Rods whose slots would merge ride one slider: each group moves by its mean
+    displacement, so its tracks are parallel and one carriage carries them all.
+    Returns (tight, tracks, groups) when that leaves fewer conflicts, else None."""
+    conflicts = slot_conflicts(tracks, fixture, tolerance)
+    if not conflicts:
+        return None
+    parent = {}
+
+    def find(x):
+        parent.setdefault(x, x)
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for a, b, _ in conflicts:
+        parent[find(a)] = find(b)
+    groups = {}
+    for i in sorted(parent):
+        groups.setdefault(find(i), []).append(i)
+    groups = [g for _, g in sorted(groups.items(), key=lambda kv: kv[1])]
+    trial = dict(tight)
+    for g in groups:
+        shift = np.mean([tight[i] - loose[i] for i in g], axis=0)
+        for i in g:
+            trial[i] = loose[i] + shift
+    if _discs_overlap(trial, disc_r):
+        return None
+    new_tracks = [(i, a, tuple(map(float, trial[i]))) for i, a, _ in tracks]
+    left = [c for c in slot_conflicts(new_tracks, fixture, tolerance)
+            if not any(c[0] in g and c[1] in g for g in groups)]
+    return (trial, new_tracks, groups) if len(left) < len(conflicts) else None
 
 
 def _hausdorff(curves_a, curves_b) -> float:

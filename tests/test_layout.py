@@ -90,8 +90,18 @@ def test_slot_conflicts_are_exactly_the_close_tracks(laid_out):
     need = spec.fixture["rod_diameter_mm"] + spec.tolerance.clearance_mm + spec.tolerance.min_wall_mm
     listed = {(a, b) for a, b, _ in lay.slot_conflicts}
     lines = {i: shapely.LineString([a, b]) for i, a, b in lay.tracks if a != b}
+    together = {(a, b) for g in lay.shared_sliders for a, b in itertools.combinations(sorted(g), 2)}
     for a, b in itertools.combinations(sorted(lines), 2):
-        assert ((a, b) in listed) == (lines[a].distance(lines[b]) < need)
+        close = lines[a].distance(lines[b]) < need
+        assert ((a, b) in listed) == (close and (a, b) not in together)
+
+
+def test_rods_on_one_slider_move_together(laid_out):
+    _, _, _, lay = laid_out
+    by_id = {rod.id: rod for rod in lay.rods}
+    for group in lay.shared_sliders:
+        shifts = [np.subtract(by_id[i].tight, by_id[i].loose) for i in group]
+        assert all(np.allclose(shift, shifts[0], atol=1e-9) for shift in shifts)
 
 
 def test_rope_length_never_increases(laid_out):
