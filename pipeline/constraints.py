@@ -139,11 +139,6 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length):
                     fix="choose a length the knot can take (see the reachable range) or drop the constraint")
 
 
-def _pinned(new, old):
-    new[0], new[-1] = old[0], old[-1]
-    return new
-
-
 def _normal_move(tight, strands, movers, disc_r):
     """Move ``movers`` along their normals; the strand goes with them (a rod pushes the
     string, it never passes through it: :func:`pipeline.tightening.carry_curve`)."""
@@ -163,7 +158,7 @@ def _normal_move(tight, strands, movers, disc_r):
         for n in range(steps):
             a = before + (after - before) * n / steps
             b = before + (after - before) * (n + 1) / steps
-            carried = [_pinned(carry_curve(c, a, b), s) for c, s in zip(carried, strands)]
+            carried = [carry_curve(c, a, b) for c in carried]
         return moved, carried
 
     return move

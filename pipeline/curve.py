@@ -19,7 +19,7 @@ from pipeline.artifacts import Curve, RodContact, TautCrossing
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_length
 from pipeline.geom.taut import taut_path
-from pipeline.geom.tautcheck import certified_curves
+from pipeline.geom.tautcheck import cell_test
 
 # A doubled copy may stand nearer the trace than a disc radius (see pipeline.rods);
 # the homotopy class is fixed relative to the rod centres, so allow that much.
@@ -68,8 +68,7 @@ def curve(rods, diagram, material) -> Curve:
     """
     centres = [rod.centre for rod in rods.rods]
     paths = taut_strings(rods.strands, centres, rods.disc_radius_mm)
-    expected = len(diagram.crossings) - len(diagram.strands) + 1
-    found = certified_curves(paths, diagram.signed_code(), expected, material["string_diameter_mm"] ** 2)
+    found = cell_test(diagram, material["string_diameter_mm"])(paths)
     if found is None:
         raise KnotError("the taut string among the rods does not keep the knot's crossings and cells",
                         where="strands", fix="trace the knot with rounder cells, or report this drawing as a bug")

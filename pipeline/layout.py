@@ -33,7 +33,7 @@ from pipeline.constraints import meet_constraints
 from pipeline.curve import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen
-from pipeline.geom.tautcheck import certified_curves
+from pipeline.geom.tautcheck import cell_test
 from pipeline.loose import LooseSetup, centred_on_rods, discs_overlap, rod_units, unit_scalings
 from pipeline.occlusion_plan import arrangement_candidates
 from pipeline.tightening import motion_report, slot_conflicts, tracks_and_backoff
@@ -74,9 +74,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     string_d = material["string_diameter_mm"]
     wall, clearance = tolerance.min_wall_mm, tolerance.clearance_mm
     frame = Frame(rods)
-    reference = diagram.signed_code()
-    expected_cells = len(diagram.crossings) - len(diagram.strands) + 1
-    min_area = string_d ** 2
+    test = cell_test(diagram, string_d)
 
     def certify(strands, centres):
         """Taut paths and their certificate; (None, None) when the solver refuses the
@@ -85,7 +83,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
             paths = taut_strings(strands, centres, rods.disc_radius_mm)
         except (ValueError, RuntimeError):
             return None, None
-        return paths, certified_curves(paths, reference, expected_cells, min_area)
+        return paths, test(paths)
 
     # 1. tight
     tight_strands = [np.asarray(s) for s in rods.strands]

@@ -204,7 +204,7 @@ def return_stationary(strands, positions, home, stationary):
     end = np.array([home[i] if i in stationary else positions[i] for i in ids])
     for n in range(CARRY_STEPS):
         a, b = start + (end - start) * n / CARRY_STEPS, start + (end - start) * (n + 1) / CARRY_STEPS
-        strands = [_keep_ends(carry_curve(s, a, b), s) for s in strands]
+        strands = [carry_curve(s, a, b) for s in strands]
     return strands, {i: end[n] for n, i in enumerate(ids)}
 
 
@@ -227,11 +227,6 @@ def _clear_towards(p, home, strands, gap, others, spacing):
         lo, hi = (lo, mid) if clear(p + mid * (home - p)) else (mid, hi)
     q = p + hi * (home - p)
     return q if free(q) else p
-
-
-def _keep_ends(new, old):
-    new[0], new[-1] = old[0], old[-1]
-    return new
 
 
 def _loose_scale(diagram, rods, frame, units, rod_unit, tight, stationary, tight_strands, spacing, carriage,

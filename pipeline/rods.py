@@ -41,7 +41,7 @@ from pipeline.curve import taut_strings
 from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen, polyline_distance, polyline_length
-from pipeline.geom.tautcheck import certified_curves
+from pipeline.geom.tautcheck import cell_test
 
 SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
 SCALE_STEP = 1.05  # growth when doubled copies do not fit
@@ -127,9 +127,7 @@ class _Design:
 
     def __init__(self, diagram, centre, scale, rod_r, disc_r, string_d, clearance):
         self.diagram = diagram
-        self.reference = diagram.signed_code()
-        self.expected_cells = len(diagram.crossings) - len(diagram.strands) + 1
-        self.min_area = string_d ** 2
+        self.cell_test = cell_test(diagram, string_d)
         self.rod_r, self.disc_r, self.clearance = rod_r, disc_r, clearance
         self.centre, self.scale = centre, scale
         self.strands = [(s.points - centre) * scale + centre for s in diagram.strands]
@@ -155,8 +153,8 @@ class _Design:
         return self.certified(paths) is not None
 
     def certified(self, paths):
-        """Certified sampled curves and their CodeCheck, or None (:func:`certified_curves`)."""
-        return certified_curves(paths, self.reference, self.expected_cells, self.min_area)
+        """Certified sampled curves and their CodeCheck, or None (:func:`cell_test`)."""
+        return self.cell_test(paths)
 
     def contacts(self, ids, paths) -> dict:
         """rod id → [(strand, contact), ...]."""

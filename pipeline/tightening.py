@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import KnotError
+from pipeline.geom.tautcheck import cell_test
 
 STEP_FRACTION = 0.25  # of the disc radius, the largest rod move per step
 MIN_STEPS = 24
@@ -167,6 +168,7 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     ids = sorted(tight)
     moving = [i for i in ids if i not in stationary]
     groups = tightening_groups(diagram, rods, stationary, rod_unit, moving)
+    test = cell_test(diagram, material["string_diameter_mm"])
     finish = {i: t for t, members in groups for i in members}
     # The fastest rod sets the step: a group finishing at t_g moves 1/t_g as fast.
     longest = max((np.hypot(*(tight[i] - loose[i])) / finish[i] for i in moving), default=0.0)
@@ -184,8 +186,6 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     for t in times[1:]:
         current = centres_at(t)
         carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
-        for c, p in zip(carried, paths):  # the ends run through fixed eyelets to their weights
-            c[0], c[-1] = p.pieces[0].start, p.pieces[-1].end
         pts = np.asarray(current)
         gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
         if gaps.min() < 2 * rods.disc_radius_mm:
@@ -198,7 +198,7 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
             raise KnotError(f"at motion parameter {t:.3f} the taut string cannot be followed ({exc})",
                             where="fixture", fix="report this knot") from None
         previous = current
-        ok = _certified(paths, diagram, material)
+        ok = test(paths) is not None
         length = float(sum(p.length for p in paths))
         if not ok:
             raise KnotError(f"at motion parameter {t:.3f} the taut string loses the knot's crossings",
@@ -223,23 +223,19 @@ def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
     crosses its centre while each step moves a rod less than a quarter of its disc
     radius (relative motion < half a radius at a point a radius away): the string's
     homotopy class relative to the rods is carried through the step, as in the fixture,
-    where a rod can only push the string, never pass through it.
+    where a rod can only push the string, never pass through it. The curve's two ends
+    stay where they are: they run through eyelets to their weights.
     """
     pts = np.asarray(points, dtype=np.float64)
     b = np.asarray(before, dtype=np.float64).reshape(-1, 2)
     d = np.asarray(after, dtype=np.float64).reshape(-1, 2) - b
     if not len(b) or not np.any(d):
-        return pts
+        return pts.copy()
     dist = np.hypot(*(pts[:, None, :] - b[None, :, :]).transpose(2, 0, 1))
     w = 1.0 / np.maximum(dist, 1e-9) ** power
-    return pts + (w @ d) / w.sum(axis=1, keepdims=True)
-
-
-def _certified(paths, diagram, material):
-    from pipeline.geom.tautcheck import certified_curves
-
-    expected = len(diagram.crossings) - len(diagram.strands) + 1
-    return certified_curves(paths, diagram.signed_code(), expected, material["string_diameter_mm"] ** 2) is not None
+    out = pts + (w @ d) / w.sum(axis=1, keepdims=True)
+    out[0], out[-1] = pts[0], pts[-1]
+    return out
 
 
 def _tension(paths, ids, stationary, material, fixture):

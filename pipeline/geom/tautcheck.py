@@ -57,6 +57,19 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float):
     return None
 
 
+def cell_test(diagram, string_diameter_mm: float):
+    """The cell test of one knot: ``test(paths)`` → :func:`certified_curves` for its
+    signed code, k − s + 1 cells and a collapse area of one string cross-section (d²)."""
+    reference = diagram.signed_code()
+    expected = len(diagram.crossings) - len(diagram.strands) + 1
+    min_area = string_diameter_mm ** 2
+
+    def test(paths):
+        return certified_curves(paths, reference, expected, min_area)
+
+    return test
+
+
 def shared_passes(paths) -> list:
     """Per disc touched at all, in disc order: [(strand, arc piece index), ...]."""
     by_disc: dict = {}

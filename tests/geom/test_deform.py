@@ -46,6 +46,7 @@ def test_carry_moves_points_with_a_nearby_rod_and_keeps_fixed_ones():
     moved = rods + [[0.0, 1.0], [0.0, 0.0]]
     out = carry_curve(curve, rods, moved)
     assert out[1, 1] == pytest.approx(6.0, abs=1e-3)  # next to the moving rod: moves with it
+    assert np.array_equal(out[[0, -1]], curve[[0, -1]])  # the ends stay at their eyelets
     assert np.allclose(carry_curve(curve, rods, rods), curve)
 
 
@@ -77,7 +78,6 @@ def _drift(seed, carry):
     for _ in range(12):
         after = before + velocity
         carried = carry_curve(curve, before, after) if carry else curve.copy()
-        carried[0], carried[-1] = curve[0], curve[-1]
         if homotopy_word(carried, after) != word:
             return False
         curve, before = carried, after
