@@ -173,14 +173,17 @@ def cmd_show(args) -> int:
 
     spec = load_knot(args.name, args.knots_dir)
     if args.stage in ROOTS:
-        value = roots_of(spec)[args.stage]
+        values = {args.stage: roots_of(spec)[args.stage]}
     elif args.stage in STAGE_BY_NAME:
-        value = run_stages(spec, _workspace(args), args.stage, keep=(args.stage,)).values[args.stage]
+        # The drawings of rods and curve also need the artifact upstream of them.
+        extra = {"rods": ("diagram",), "curve": ("rods",)}.get(args.stage, ()) if getattr(args, "svg", None) else ()
+        values = run_stages(spec, _workspace(args), args.stage, keep=(args.stage,) + extra).values
     else:
         raise KnotError(f"no artifact named {args.stage!r}",
                         fix="choose one of: " + ", ".join(ROOTS + tuple(STAGE_BY_NAME)))
+    value = values[args.stage]
     if getattr(args, "svg", None):
-        _write_preview(args.svg, args.stage, value, spec, args)
+        _write_preview(args.svg, args.stage, values, spec)
     if args.stage == "files":
         value = {rel: {"size": len(data)} for rel, data in sorted(value.items())}
     json.dump(to_jsonable(value), sys.stdout, indent=1, sort_keys=True)
@@ -188,18 +191,16 @@ def cmd_show(args) -> int:
     return 0
 
 
-def _write_preview(target, stage, value, spec, args):
+def _write_preview(target, stage, values, spec):
     from pipeline import previews
-    from pipeline.runner import run_stages
 
+    value = values[stage]
     if stage == "diagram":
         data = previews.diagram_svg(value, spec.title)
     elif stage == "rods":
-        d = run_stages(spec, _workspace(args), "diagram", keep=("diagram",)).values["diagram"]
-        data = previews.rods_svg(value, d, spec.title)
+        data = previews.rods_svg(value, values["diagram"], spec.title)
     elif stage == "curve":
-        r = run_stages(spec, _workspace(args), "rods", keep=("rods",)).values["rods"]
-        data = previews.curve_svg(value, r, spec.title)
+        data = previews.curve_svg(value, values["rods"], spec.title)
     elif stage == "layout":
         data = previews.layout_svg(value, spec.title)
         Path(target).with_suffix(".pull.svg").write_bytes(previews.pull_svg(value, spec.title))

@@ -46,6 +46,7 @@ class BuildResult:
     runs: list = field(default_factory=list)
     published: bool = False
     values: dict = field(default_factory=dict, repr=False)
+    keys: dict = field(default_factory=dict)  # stage → cache key
 
 
 class Workspace:
@@ -136,7 +137,7 @@ def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, 
             progress(spec.name, run)
     for name in needed:
         result.values[name] = value_of(name) if name not in dag.ROOTS else values[name]
-    result.values["_keys"] = dict(keys)
+    result.keys = dict(keys)
     return result
 
 
@@ -159,7 +160,7 @@ def build_knot(name: str, ws: Workspace, *, force=False, progress=stderr_progres
     ws.build_dir.mkdir(parents=True, exist_ok=True)
     with knot_lock(ws, spec.name):
         result = run_stages(spec, ws, "files", force=force, progress=progress)
-        files_key = result.values["_keys"]["files"]
+        files_key = result.keys["files"]
         if force or not _is_published(ws, spec.name, files_key):
             files = result.values.get("files")
             if files is None:

@@ -68,3 +68,13 @@ def test_make_help_lists_targets():
     assert done.returncode == 0
     for target in ("build/", "all", "test", "bench", "golden", "clean"):
         assert target in done.stdout
+
+
+@pytest.mark.parametrize("stage", ["diagram", "rods", "curve", "layout"])
+def test_show_draws_the_stage(tmp_path, stage):
+    copy_knots(tmp_path / "knots", ["overhand"])
+    target = tmp_path / f"{stage}.svg"
+    done = run_cli("show", "overhand", stage, "--svg", target, "--knots-dir", tmp_path / "knots",
+                   "--build-dir", tmp_path / "build")
+    assert done.returncode == 0, done.stderr
+    assert target.read_bytes().startswith(b"<?xml") and b"</svg>" in target.read_bytes()
