@@ -94,7 +94,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
                                     clearance)
     tight, tight_strands, constraint_report = meet_constraints(
         knot, diagram, rods, tight, stationary, tight_strands, certify)
-    tight_paths, found = certify(tight_strands, [tight[i] for i in sorted(tight)])
+    _, found = certify(tight_strands, [tight[i] for i in sorted(tight)])
     if found is None:
         raise KnotError("the tight configuration does not keep the knot", where="constraints",
                         fix="relax the distance constraints or trace rounder cells")
@@ -130,7 +130,6 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
         chosen = min(laid, key=lambda r: r.area_mm2)
     lam, loose_strands, loose = chosen.lam, chosen.strands, chosen.loose
     plan, sections = chosen.plan, chosen.sections
-    loose_paths, _ = certify(loose_strands, [loose[i] for i in sorted(loose)])
 
     # 4. tracks, 5. motion. The string's ends leave through eyelets at the loose
     # strands' ends (to their weights) in both configurations.
@@ -192,10 +191,10 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
         tight_mode=fixture.get("tight", "traced"), loose_scale=float(lam),
         unit_centres=tuple(tuple(map(float, u.centre)) for u in units),
         tight_strands=tuple(frozen(s) for s in tight_strands), loose_strands=tuple(frozen(s) for s in loose_strands),
-        rods=layout_rods, loose_paths=tuple(loose_paths), tight_paths=tuple(motion.tight_paths),
-        loose_length_mm=float(sum(p.length for p in loose_paths)),
+        rods=layout_rods, loose_paths=motion.loose_paths, tight_paths=tuple(motion.tight_paths),
+        loose_length_mm=float(sum(p.length for p in motion.loose_paths)),
         tight_length_mm=float(sum(p.length for p in motion.tight_paths)),
-        pull_length_mm=float(sum(p.length for p in loose_paths) - sum(p.length for p in motion.tight_paths)),
+        pull_length_mm=float(sum(p.length for p in motion.loose_paths) - sum(p.length for p in motion.tight_paths)),
         deviation_mm=float(deviation), constraints=tuple(constraint_report),
         arrangement=chosen.variant, channel_mm=float(chosen.channel), fits_bed=bool(chosen.fits),
         vertical_sections=tuple(sections), occlusion=plan.to_dict() if plan is not None else {},

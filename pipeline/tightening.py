@@ -122,6 +122,7 @@ def slot_conflicts(tracks, fixture, tolerance) -> list:
 
 @dataclass(frozen=True)
 class Motion:
+    loose_paths: tuple
     tight_paths: tuple
     groups: tuple  # ((finish_t, (rod ids)), ...)
     group_of: dict
@@ -181,6 +182,7 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     paths, found = certify(loose_strands, centres_at(0.0))
     if found is None:
         raise KnotError("the loose layout does not keep the knot", where="fixture")
+    loose_paths = tuple(paths)
     schedule = [(0.0, float(sum(p.length for p in paths)))]
     previous = centres_at(0.0)
     for t in times[1:]:
@@ -210,7 +212,7 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
         schedule.append((float(t), length))
     tension, low = _tension(paths, ids, stationary, material, fixture)
     group_of = {i: g for g, (_, members) in enumerate(groups) for i in members}
-    return Motion(tight_paths=tuple(paths), groups=tuple((float(t), tuple(m)) for t, m in groups),
+    return Motion(loose_paths=loose_paths, tight_paths=tuple(paths), groups=tuple((float(t), tuple(m)) for t, m in groups),
                   group_of=group_of, finish_of=finish, schedule=tuple(schedule), steps=len(times) - 1,
                   tension=tuple(tension), low_tension_rods=tuple(low))
 
