@@ -264,18 +264,24 @@ def lower_bound_block_length(elements) -> float:
 # --------------------------------------------------------------------------- 1-D scheduling
 
 
+def _outside(x, regions, forward: bool):
+    """``x`` pushed out of every open region that contains it, to the region's upper end
+    (``forward``) or lower end, repeated until no region contains it."""
+    moved = True
+    while moved:
+        moved = False
+        for a, b in regions:
+            if a < x < b:
+                x, moved = (b if forward else a), True
+    return x
+
+
 def _earliest(starts, t, regions):
     """First start time ≥ t inside the union ``starts`` (m, 2) and outside the open regions."""
     for lo, hi in starts:
         if hi < t:
             continue
-        x = max(lo, t)
-        moved = True
-        while moved:
-            moved = False
-            for a, b in regions:
-                if a < x < b:
-                    x, moved = b, True
+        x = _outside(max(lo, t), regions, forward=True)
         if x <= hi:
             return x
         t = x
@@ -325,13 +331,7 @@ def _gjst_regions(r, d, p):
                 continue   # the largest set with this deadline is the binding one
             sigma = dj
             for _ in range(m):   # back-schedule m jobs from dj, never starting in a region
-                sigma -= p
-                moved = True
-                while moved:
-                    moved = False
-                    for a, b in regions:
-                        if a < sigma < b:
-                            sigma, moved = a, True
+                sigma = _outside(sigma - p, regions, forward=False)
             cmin = min(cmin, sigma)
         if cmin < ri - tol:
             return None
