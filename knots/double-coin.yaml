@@ -87,3 +87,5 @@ strands:
         [281.5, 614.7], [282.9, 622.9], [283.6, 631.1], [283.2, 639.4], [281.7, 647.6], [279.7, 655.6],
         [277.4, 663.6], [275, 671.6], [272.9, 679.6]]
     gauss: "1+ 2- 3+ 4- 5+ 6- 2+ 7- 4+ 8- 6+ 1- 7+ 3- 8+ 5-"
+fixture:
+  tightening: none         # pulling the ends tightens it (§4.2): the four-piece fixture, no rods

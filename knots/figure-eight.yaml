@@ -71,3 +71,5 @@ strands:
         [534.4, 562.5], [538.3, 569.7], [542.3, 577], [546.2, 584.2], [550.1, 591.4], [553.9, 598.7],
         [557.8, 606], [561.7, 613.2], [565.6, 620.4]]
     gauss: "1+ 2- 3+ 1- 4+ 3- 2+ 4-"
+fixture:
+  tightening: none         # pulling the ends tightens it (§4.2): the four-piece fixture, no rods

@@ -63,3 +63,5 @@ strands:
         [555.2, 492.8], [559.3, 499.8], [563.7, 506.7], [568.5, 513.3], [573.5, 519.6], [578.8, 525.9],
         [584.2, 532], [589.5, 538.1], [594.8, 544.4]]
     gauss: "1+ 2- 3+ 1- 2+ 3-"
+fixture:
+  tightening: none         # pulling the ends tightens it (§4.2): the four-piece fixture, no rods

@@ -93,3 +93,5 @@ strands:
         [703.5, 396.9], [710.2, 396], [716.9, 395], [723.6, 394], [730.3, 393.1], [737, 392.1],
         [743.7, 391.2], [750.4, 390.3]]
     gauss: "3- 2+ 1- 6- 5+ 4-"
+fixture:
+  tightening: none         # pulling the ends tightens it (§4.2): the four-piece fixture, no rods

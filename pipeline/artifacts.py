@@ -524,3 +524,142 @@ class Layout:
     steps: int
     tension: tuple
     low_tension_rods: tuple
+
+
+# --------------------------------------------------------------------- arrangement
+
+
+@dataclass(frozen=True)
+class Part:
+    """A printed part, as a mesh in print pose (lying on the bed, z ≥ 0).
+
+    Attributes
+    ----------
+    name : str
+        File stem (``parts/<name>.stl``), e.g. ``middle-front``.
+    role : str
+        ``arrangement-top`` / ``arrangement-middle`` / ``arrangement-bottom``.
+    colour : str
+        ``#rrggbb`` for the 3MF and previews.
+    vertices : (n, 3) float32, mm
+    triangles : (m, 3) uint32
+    assembly_transform : tuple of 4 tuples of 4 floats
+        Row-major 4×4: print pose → assembly pose.
+    removal_order : int
+        1-based position in the removal sequence (0: not removed, e.g. a tile's twin).
+    moves : tuple of (dx, dy, dz), mm
+        Translations applied one after another (assembly frame) that take the piece clear.
+    piece : str
+        The fixture piece it belongs to (a piece larger than the bed prints as tiles).
+    """
+
+    name: str
+    role: str
+    colour: str
+    vertices: Any = field(repr=False)
+    triangles: Any = field(repr=False)
+    assembly_transform: tuple
+    removal_order: int
+    moves: tuple
+    piece: str
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+               if f.name not in ("vertices", "triangles")}
+        out["vertex_count"], out["triangle_count"] = len(self.vertices), len(self.triangles)
+        return out
+
+
+@dataclass(frozen=True)
+class Arrangement:
+    """Stage ``arrangement``: the arrangement fixture (or the spool plan).
+
+    All lengths in mm, in the assembly frame: x along the cut axis (the layout's
+    occlusion axis), y across it, z up; the block's corner at the origin.
+
+    Attributes
+    ----------
+    variant : str
+        ``four-piece``, ``six-piece`` or ``spool``.
+    channel_mm : float
+    frame : dict
+        ``axis_deg`` (layout frame angle of the x axis) and ``offset`` (mm): assembly
+        (x, y) = R(−axis_deg) · layout (x, y) − offset.
+    block_mm : (3,) float
+        Block size (x, y, z); 0 for the spool plan.
+    heights : dict
+        Named heights: floor, bottom layer, bottom piece top, middle top, top layer, block top.
+    bend_radius_mm, slider : float, dict
+        The bends' centreline radius and the leading slider it was chosen for.
+    string_path : tuple of (strand id, (n, 3) float)
+        The string's centreline from inlet to outlet.
+    plan_runs : tuple of (strand, layer, (n, 2) float)
+        Horizontal channel runs (for previews and the spacing certificate).
+    sections : tuple of dict
+        Vertical sections: key, strand, hole centre, direction, layers.
+    cut : tuple of (x0, x1, y)
+        The staircase y = f(x) between the halves (pieces split by it).
+    rods : tuple of (rod id, (x, y))
+        Rod axes through the block (six-piece), loose positions.
+    rod_radius_mm, rod_z_mm : float, (z0, z1)
+        Rods as straight cylinders for the separation check (z0 the base plane).
+    bolts : tuple of (x, y, diameter)
+        Clamp bolts through the stack (hardware; taken out first).
+    keys : tuple of dict
+        Alignment keys: the piece carrying the rib, the piece with the slot, box corners.
+    inlets : tuple of dict
+        Channel ends on the block faces (strand, end, point, face) and extra air inlets.
+    parts : tuple of Part
+    voids : tuple of (name, vertices, triangles)
+        The declared voids (channel, holes, clearances) as meshes in assembly pose, built
+        from their own primitives: verify checks block − pieces equals their union.
+    free_below_mm, rods_straight_above_mm : float
+        What the drive must honour: free space below the block for the bottom pieces'
+        drop, and how far above the block the rods must stand straight.
+    removal_notes : tuple of str
+        The removal sequence in words (hardware steps included).
+    stats : dict
+        Channel length and turns against the thesis' test rig, bends, inlets.
+    spool : Any
+        The threading plan (``spool`` variant), else None.
+    notes : tuple of str
+    """
+
+    variant: str
+    channel_mm: float
+    frame: dict
+    block_mm: tuple
+    heights: dict
+    bend_radius_mm: float
+    slider: dict
+    string_path: tuple
+    plan_runs: tuple
+    sections: tuple
+    cut: tuple
+    rods: tuple
+    rod_radius_mm: float
+    rod_z_mm: tuple
+    bolts: tuple
+    keys: tuple
+    inlets: tuple
+    parts: tuple
+    voids: tuple = field(repr=False)
+    free_below_mm: float
+    rods_straight_above_mm: float
+    removal_notes: tuple
+    stats: dict
+    spool: Any
+    notes: tuple
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Stage ``verify``: the certificates the fixture passed (it raises when one fails).
+
+    ``checks`` holds (name, value, limit, unit) per check: each passed.
+    """
+
+    variant: str
+    checks: tuple
+    min_wall_mm: float
+    min_axis_gap_mm: float

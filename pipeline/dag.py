@@ -4,7 +4,9 @@ The table :data:`STAGES` *is* the pipeline: each row names the artifact a stage
 returns, the function that computes it (imported lazily, so a fully cached build
 imports none of the heavy libraries), and the artifacts it takes. Root artifacts
 come from the knot file: ``knot`` (drawing, codes, constraints) and one artifact
-per parameter group (``material``, ``fixture``, ``printer``, ``tolerance``).
+per parameter group (``material``, ``fixture``, ``printer``, ``tolerance``); the
+runner adds ``rejected``, the ``auto`` candidates that a later stage turned down, so
+each candidate runs layout, arrangement and verify under its own keys (DESIGN §2).
 
 A stage's key hashes: its name; its code version — the source of its module *and
 of every pipeline module that module imports, transitively*, docstrings stripped
@@ -36,7 +38,7 @@ CACHE_FORMAT = 1
 PACKAGE_DIR = Path(__file__).resolve().parent
 # Libraries whose versions can change a stage's result or bytes.
 KEY_LIBRARIES = ("numpy", "scipy", "shapely", "networkx", "PyYAML", "Jinja2", "manifold3d", "trimesh")
-ROOTS = ("knot", "material", "fixture", "printer", "tolerance")
+ROOTS = ("knot", "material", "fixture", "printer", "tolerance", "rejected")
 
 
 @dataclass(frozen=True)
@@ -78,10 +80,17 @@ STAGES = (
           "a rod per cell, the minimal subset that keeps every cell, doubled rods (§4.3.3, Thm 3)"),
     Stage("curve", "pipeline.curve:curve", ("rods", "diagram", "material"),
           "the taut string among the rods: tangent segments and arcs, contacts, rope length (§4.2)"),
-    Stage("layout", "pipeline.layout:layout", ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer"),
+    Stage("layout", "pipeline.layout:layout",
+          ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer", "rejected"),
           "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4)"),
-    Stage("files", "pipeline.export:files", ("knot", "material", "diagram", "rods", "curve", "layout"),
-          "every output file of build/<name>/ as bytes: previews, manifest"),
+    Stage("arrangement", "pipeline.arrangement:arrangement",
+          ("diagram", "layout", "knot", "material", "fixture", "tolerance", "printer"),
+          "3D string path and the four or six arrangement pieces, or the spool plan (§4.1, §4.2, §4.3.1)"),
+    Stage("verify", "pipeline.verify:verify", ("arrangement", "diagram", "material", "tolerance", "printer"),
+          "printable, assembled, string in the channel, pieces come apart in order (DESIGN §5)"),
+    Stage("files", "pipeline.export:files",
+          ("knot", "material", "diagram", "rods", "curve", "layout", "arrangement", "verify"),
+          "every output file of build/<name>/ as bytes: parts, string path, previews, manifest"),
 )
 STAGE_BY_NAME = {s.name: s for s in STAGES}
 

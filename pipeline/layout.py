@@ -50,7 +50,7 @@ class Frame:
         return self.c + (np.asarray(points, dtype=np.float64) - self.c) * self.s
 
 
-def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout:
+def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=()) -> Layout:
     """Loose and tight configurations, tracks, order, pull schedule (module docstring).
 
     Parameters
@@ -61,6 +61,8 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
         Its length constraints.
     material, fixture, printer : dict
     tolerance : Tolerance
+    rejected : tuple of (variant, channel mm, reason)
+        ``auto`` candidates a later stage (arrangement, verify) turned down: skipped here.
 
     Returns
     -------
@@ -103,11 +105,16 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     units = unit_scalings(diagram, rods, frame, tight_strands)
     rod_unit = rod_units(diagram, rods, units)
     units = centred_on_rods(units, rod_unit, tight)
-    carriage = float(fixture.get("slider_carriage_mm", 2.0 * fixture["rod_diameter_mm"])) + clearance
+    passive = fixture.get("tightening", "sliders") == "none"  # pulling the ends tightens it: no rods, no drive
+    carriage = 0.0 if passive else float(fixture.get("slider_carriage_mm", 2.0 * fixture["rod_diameter_mm"])) + clearance
     setup = LooseSetup(diagram, rods, frame, units, rod_unit, tight, stationary, tight_strands, carriage, certify,
                    wall, clearance, string_d, printer, fixture)
     chosen, candidates, laid = None, [], []
+    turned_down = {(v, float(c)): why for v, c, why in rejected}
     for variant, chan in arrangement_candidates(fixture, string_d):
+        if (variant, float(chan)) in turned_down:
+            candidates.append((variant, chan, None, False, turned_down[(variant, float(chan))]))
+            continue
         if chosen is not None:
             candidates.append((variant, chan, None, None, "not needed: an earlier candidate fits"))
             continue
@@ -134,7 +141,9 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
     # 4. tracks, 5. motion. The string's ends leave through eyelets at the loose
     # strands' ends (to their weights) in both configurations.
     ideal = dict(tight)
-    tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
+    tracks, backoffs = [], []
+    if not passive:
+        tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
     backoff_loss = 0.0
     if backoffs:  # the rope length the backed-off rods give up, all together
         ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
@@ -158,15 +167,20 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
             return m, f"one group: the ordered motion failed ({exc.what})"
 
     sliders = ()
-    shared = _shared_sliders(tracks, loose, tight, fixture, tolerance, rods.disc_radius_mm)
-    if shared is not None:
+    shared = None if passive else _shared_sliders(tracks, loose, tight, fixture, tolerance, rods.disc_radius_mm)
+    if passive:
+        # No tightening fixture (§4.2: pulling the ends suffices): the rods only describe
+        # the cells; there are no tracks and no rod motion to certify.
+        motion, order_note = _passive_motion(loose, tight, loose_strands, tight_strands, certify), \
+            "no tightening fixture: the string's ends are pulled"
+    elif shared is not None:
         trial_tight, trial_tracks, groups = shared
         try:
             motion, order_note = run_motion(trial_tight)
             tight, tracks, sliders = trial_tight, trial_tracks, groups
         except KnotError:
             shared = None
-    if shared is None:
+    elif shared is None:
         motion, order_note = run_motion(tight)
     tight_strands = [np.vstack([loose_s[:1], s, loose_s[-1:]]) for s, loose_s in zip(tight_strands, loose_strands)]
     direct, _ = certify(tight_strands, [tight[i] for i in sorted(tight)])
@@ -209,6 +223,22 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer) -> Layout
 
 
 # ----------------------------------------------------------------------- helpers
+
+
+def _passive_motion(loose, tight, loose_strands, tight_strands, certify):
+    """The loose and tight taut strings when nothing moves the rods (tightening none)."""
+    from pipeline.tightening import Motion
+
+    ids = sorted(loose)
+    ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
+    lp, lok = certify(loose_strands, [loose[i] for i in ids])
+    tp, tok = certify(ends, [tight[i] for i in ids])
+    if lok is None or tok is None:
+        raise KnotError("the loose or the tight configuration does not keep the knot", where="fixture",
+                        fix="report this knot")
+    la, ta = float(sum(p.length for p in lp)), float(sum(p.length for p in tp))
+    return Motion(loose_paths=tuple(lp), tight_paths=tuple(tp), groups=(), group_of={}, finish_of={},
+                  schedule=((0.0, la), (1.0, ta)), steps=0, tension=(), low_tension_rods=())
 
 
 def _shared_sliders(tracks, loose, tight, fixture, tolerance, disc_r):

@@ -10,6 +10,11 @@ centre of every vertical element, so the elements need disjoint intervals on one
   crossing's sine) away from both crossings, so it meets neither crossing's channels;
 * for the six-piece variant, every rod, standing through the block.
 
+A string section's interval is its hole, a wall and the clearance; a rod's is its
+hole (rod + clearance) and a wall on either side. The staircase cut steps inside a
+section's hole (between the string and the hole's edge), or midway between two rods,
+so each half keeps at least a wall between a step and the next hole.
+
 ``auto``'s candidates (DESIGN §2) are the default channel, a smaller one down to
 max(4 mm, string diameter + slider margin), and the spool plan; the layout tries
 them in turn and reports the elements' forced block length (the span of the placed
@@ -65,7 +70,7 @@ def vertical_elements(diagram, loose_strands, loose, stationary, rods, channel, 
         sections.append(Element(key=f"section {cp.start}/{cp.end}", width_mm=channel + wall + clearance,
                                 path=np.ascontiguousarray(path), forbidden=tuple(forbidden)))
         info.append((idx, cp.start, cp.end))
-    rod_width = 2 * rods.rod_radius_mm + 2 * clearance + wall
+    rod_width = 2 * rods.rod_radius_mm + 2 * clearance + 2 * wall
     rod_elements = tuple(Element(key=f"rod {i}", width_mm=rod_width, path=np.asarray([p], dtype=np.float64))
                          for i, p in sorted(loose.items()))
     return Elements(tuple(sections), tuple(info), rod_elements)
@@ -80,11 +85,10 @@ def variant_of(fixture) -> str:
 
 
 def arrangement_candidates(fixture, string_d) -> list:
-    """(variant, channel mm) pairs to try, in order (DESIGN §2 ``auto``)."""
+    """(variant, channel mm) pairs to try, in order (DESIGN §2 ``auto``): the default
+    channel, a smaller one, then the spool plan (``auto`` only)."""
     arrangement = fixture.get("arrangement", "auto")
     default = float(fixture["channel_mm"])
-    if arrangement in ("four-piece", "six-piece"):
-        return [(arrangement, default)]
     if arrangement == "spool":
         return [("spool", 0.0)]
     pieces = variant_of(fixture)
@@ -92,7 +96,8 @@ def arrangement_candidates(fixture, string_d) -> list:
     out = [(pieces, default)]
     if smallest < default - 1e-9:
         out.append((pieces, smallest))
-    return out + [("spool", 0.0)]
+    # an explicit four- or six-piece fixture may still use the smaller channel
+    return out if arrangement in ("four-piece", "six-piece") else out + [("spool", 0.0)]
 
 
 def occlusion_for(elements: Elements, loose_strands, with_rods: bool):

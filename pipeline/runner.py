@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pipeline import dag
-from pipeline.errors import KnotError
+from pipeline.errors import CandidateRejected, KnotError
 
 
 @dataclass
@@ -80,22 +80,45 @@ def knot_lock(ws: Workspace, name: str):
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
-def roots_of(spec) -> dict:
+def roots_of(spec, rejected=()) -> dict:
     """Root artifacts of a loaded knot (see :data:`pipeline.dag.ROOTS`)."""
     return {"knot": spec.drawing(), "material": spec.material, "fixture": spec.fixture,
-            "printer": spec.printer, "tolerance": spec.tolerance}
+            "printer": spec.printer, "tolerance": spec.tolerance, "rejected": tuple(rejected)}
 
 
 def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, keep=()) -> BuildResult:
     """Compute artifact ``target`` for a loaded knot through the cache.
+
+    A candidate that the arrangement or verify stage turns down
+    (:class:`CandidateRejected`) is added to the ``rejected`` root and the stages run
+    again: the layout then plans the next candidate (``auto``: default channel, smaller
+    channel, spool; an explicit variant: its two channels), and every candidate keeps
+    its own cache keys (DESIGN §2). When none is left, the layout's error lists why
+    each was turned down.
 
     Parameters
     ----------
     keep : iterable of str
         Artifacts to return loaded in ``BuildResult.values`` (e.g. for ``knotfix show``).
     """
+    rejected = ()
+    while True:
+        try:
+            result = _run_once(spec, ws, target, rejected, force=force, progress=progress, keep=keep)
+        except CandidateRejected as exc:
+            if len(rejected) > 8:
+                raise
+            rejected = rejected + ((exc.variant, exc.channel_mm, exc.what),)
+            if progress:
+                print(f"[{spec.name}] candidate {exc.variant} {exc.channel_mm:g} mm turned down: {exc.what}; "
+                      f"trying the next", file=sys.stderr, flush=True)
+            continue
+        return result
+
+
+def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progress=None, keep=()) -> BuildResult:
     code, libs = dag.CodeVersions(), dag.library_versions()
-    roots = roots_of(spec)
+    roots = roots_of(spec, rejected)
     fingerprints = {name: dag.root_fingerprint(value) for name, value in roots.items()}
     values = dict(roots)
     keys: dict = {}

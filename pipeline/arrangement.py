@@ -1,0 +1,652 @@
+"""Stage ``arrangement``: the 3D string path and the pieces of the arrangement fixture.
+
+Thesis §4.1 (Theorem 1: four pieces suffice for any knot), §4.1.2 and §4.2 (six
+pieces around rods), DESIGN §5 "one workable scheme for separation". For the spool
+variant this stage returns the threading plan instead (§4.3.1).
+
+The block, in the assembly frame (x along the layout's cut axis, z up)::
+
+    z = H ─┬──────────────────────┐  top piece: floor f above the top layer's channel;
+           │   top grooves, open ↓ │  grooves open downwards, with the top bends
+    z = h2 ┼──────────────────────┤  middle slab (thickness m ≥ 3 walls): flat faces,
+           │   vertical holes      │  only the straight vertical holes (and rod holes)
+    z = h1 ┼──────────────────────┤  bottom piece: grooves open upwards, bottom bends,
+           │   bottom grooves ↑    │  floor f below the bottom layer's channel
+    z = 0  ┴──────────────────────┘
+
+A groove is the channel swept to its piece's face (R + c/2 deep, R the bend radius),
+so a piece moving away perpendicular to the layers never touches the string; each
+bend of radius R lies wholly inside its grooved piece. The middle slab (and, in the
+six-piece variant, the top and bottom pieces too) is cut by the staircase wall
+y = f(x) through the centre of every vertical element: the vertical holes and the
+rods. The elements' x-intervals are disjoint (the layout's occlusion plan), so the
+steps sit between them and each half slides off along ∓y.
+
+Removal (the manifest's ``removal``): the clamp bolts first (hardware); then
+
+* four-piece: top +z; middle halves ∓y; bottom −z;
+* six-piece: top halves +z then ∓y past the rods; middle halves ∓y; bottom halves −z
+  (``free_below_mm`` of space needed below the block) then ∓y.
+
+Alignment: ribs on the bottom piece, straddling the cut in the block's two x-margins,
+run along y in slots of the middle halves (open at the cut, so each half slides off
+them); ribs on the middle halves sit in blind slots of the top piece (a middle half
+cannot leave while the top is on). Bolts clamp the stack through the x-margins.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.artifacts import Arrangement, Part
+from pipeline.errors import CandidateRejected
+from pipeline.geom.channel import layer_of
+
+COLOURS = {"top": "#4f7cac", "middle-front": "#e0a030", "middle-back": "#c8553d", "bottom": "#5a9e6f",
+           "top-front": "#4f7cac", "top-back": "#7fa7d0", "bottom-front": "#5a9e6f", "bottom-back": "#8cc09b"}
+BOLT_DIAMETER_MM = 3.4  # M3 clearance
+RIB = (3.0, 12.0, 1.5)  # width (x), length (y), height (z) of an alignment rib, mm
+STRIP_MM = 12.0  # width of each x-margin holding bolts and ribs
+DELTA = 0.5  # voids overshoot the faces they open through, mm
+RIG_LENGTH_MM, RIG_TURNS, RIG_MODULE_MM = 1500.0, 12, 470.0  # thesis §4.1 test rig
+
+
+def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) -> Arrangement:
+    """The arrangement fixture for the layout's loose configuration (module docstring).
+
+    Parameters
+    ----------
+    diagram : Diagram
+    layout : Layout
+        Its loose strands, rods, vertical sections and occlusion axis.
+    knot : KnotSpec
+    material, fixture, printer : dict
+    tolerance : Tolerance
+
+    Returns
+    -------
+    Arrangement
+
+    Raises
+    ------
+    CandidateRejected
+        When the fixture cannot be built for this candidate (``auto`` tries the next).
+    """
+    if layout.arrangement == "spool":
+        from pipeline.spool_plan import spool_plan
+
+        plan = spool_plan(diagram, layout, material, fixture, tolerance)
+        return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
+                           bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(),
+                           rods=(), rod_radius_mm=float(fixture["rod_diameter_mm"]) / 2, rod_z_mm=(0.0, 0.0),
+                           bolts=(), keys=(), inlets=(), parts=(), voids=(), free_below_mm=0.0,
+                           rods_straight_above_mm=0.0,
+                           removal_notes=(), stats={}, spool=plan, notes=())
+    try:
+        return _fixture(diagram, layout, material, fixture, tolerance, printer)
+    except ValueError as exc:
+        raise CandidateRejected(f"the {layout.arrangement} fixture ({layout.channel_mm:g} mm channel) cannot be "
+                                f"built: {exc}", where="fixture.arrangement", variant=layout.arrangement,
+                                channel_mm=layout.channel_mm,
+                                fix="use fixture.arrangement: auto or spool, or a different channel_mm") from None
+
+
+# ------------------------------------------------------------------ dimensions
+
+
+def dimensions(layout, material, fixture, tolerance) -> dict:
+    """Heights, bend radius and slider of the block (mm); see the module docstring."""
+    from pipeline.geom.channel import slider_min_radius
+
+    c = float(layout.channel_mm)
+    s = float(material["string_diameter_mm"])
+    wall = tolerance.min_wall_mm
+    d = float(fixture.get("slider_diameter_mm", (c + s) / 2))
+    length = float(fixture.get("slider_length_mm", d))  # default: a ball (or a cylinder as long as wide)
+    if not s < d < c:
+        raise ValueError(f"the leading slider ({d:g} mm) must be wider than the string ({s:g} mm) and narrower "
+                         f"than the channel ({c:g} mm)")
+    r_slider = slider_min_radius(c, d, length)
+    R = max(float(fixture.get("bend_radius_mm", 0.8 * c)), r_slider, c / 2 + 0.5)
+    f, m = 2 * wall, 3 * wall
+    zb = f + c / 2
+    h1 = zb + R
+    h2 = h1 + m
+    zt = h2 + R
+    H = zt + c / 2 + f
+    return {"c": c, "s": s, "wall": wall, "R": R, "r_slider": r_slider, "slider_d": d, "slider_l": length,
+            "f": f, "m": m, "zb": zb, "h1": h1, "h2": h2, "zt": zt, "H": H,
+            "lift": R + c / 2 + 1.0, "drop": R + c / 2 + 1.0}
+
+
+# --------------------------------------------------------------------- fixture
+
+
+def _rot(points, axis_deg):
+    a = math.radians(axis_deg)
+    ca, sa = math.cos(a), math.sin(a)
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return np.column_stack([ca * p[:, 0] + sa * p[:, 1], -sa * p[:, 0] + ca * p[:, 1]])
+
+
+def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangement:
+    from shapely.geometry import LineString, Point
+    from shapely.ops import unary_union
+
+    from pipeline.geom import channel as ch
+    from pipeline.geom.topology import check_signed_code
+
+    dim = dimensions(layout, material, fixture, tolerance)
+    c, R, wall, clr = dim["c"], dim["R"], dim["wall"], tolerance.clearance_mm
+    six = layout.arrangement == "six-piece"
+    axis = float(layout.occlusion.get("axis_deg", 0.0))
+    rod_r = float(fixture["rod_diameter_mm"]) / 2
+    strands = [_rot(s, axis) for s in layout.loose_strands]
+    ref = diagram.signed_code()
+    code = check_signed_code(strands, ref)
+    if not code.ok:
+        raise ValueError(f"the loose strands lost the knot ({code.reason})")
+    visits = [list(st.visits) for st in diagram.strands]
+    secs = []
+    for rec in layout.vertical_sections:
+        cp = diagram.cpaths[rec["cpath"]]
+        secs.append((cp.strand, f"section {rec['from']}/{rec['to']}", _rot(rec["position"], axis)[0],
+                     rec["from"], rec["to"]))
+    rods = [(r.id, _rot(r.loose, axis)[0]) for r in layout.rods] if six else []
+
+    def route(shift, extend=None):
+        return ch.build_route([s - shift for s in strands], visits, code.visit_s,
+                              [(k, key, p - shift, a, b) for k, key, p, a, b in secs], channel_mm=c,
+                              bend_radius_mm=R, z_bottom=dim["zb"], z_top=dim["zt"], extend=extend)
+
+    # 1. the block's plan rectangle: channels, holes and rods plus margins
+    first = route(np.zeros(2))
+    shapes = [LineString(r.points).buffer(c / 2, cap_style="flat") for r in first.runs]
+    shapes += [Point(s.q).buffer(c / 2) for s in first.sections]
+    shapes += [Point(p).buffer(rod_r + clr) for _, p in rods]
+    x0, y0, x1, y1 = unary_union(shapes).bounds
+    edge = 2 * wall + 1.0
+    lo = np.array([x0 - edge - STRIP_MM, y0 - edge])
+    size = np.array([x1 - x0 + 2 * (edge + STRIP_MM), y1 - y0 + 2 * edge])
+    X, Y = float(size[0]), float(size[1])
+    # 2. the ends leave the block along their tangent, or turning gently away from
+    # the other channels when the straight way passes too close
+    extend = _exits(first, strands, lo, X, Y, dim, [p - lo for _, p in rods], rod_r + clr)
+    final = route(lo, extend)
+    sections = final.sections
+    rods = [(i, p - lo) for i, p in rods]
+    # 3. the top view keeps the knot; each crossing's over pass is on the top layer
+    _check_top_view(final, ref, visits)
+
+    # 4. the cut y = f(x) through every vertical element
+    # (half-widths as the layout's occlusion plan spaced them; see occlusion_plan)
+    inside = (dim["s"] / 2 + clr + c / 2) / 2  # a step through a section's hole: string-side clear
+    elems = [(s.q[0], s.q[1], (c + wall + clr) / 2, s.key, inside) for s in sections]
+    elems += [(float(p[0]), float(p[1]), rod_r + clr + wall, f"rod {i}", None) for i, p in rods]
+    cut = _staircase(elems, X)
+
+    # 5. solids
+    from pipeline.geom import solid as so
+
+    m_solids = _solids(final, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material)
+    parts, notes_r = _parts(m_solids, dim, X, Y, six, printer)
+    stats = _stats(final, dim, m_solids)
+    heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
+    free_below = dim["drop"] + 1.0
+    rod_z = (-free_below, -free_below + float(fixture.get("rod_height_mm", 60.0)))
+    if six and rod_z[1] < dim["H"] + dim["lift"]:
+        raise ValueError(f"the rods ({fixture.get('rod_height_mm', 60.0):g} mm) end below the top halves' lift "
+                         f"({dim['H'] + dim['lift'] + free_below:.1f} mm above the base needed)")
+    return Arrangement(
+        variant=layout.arrangement, channel_mm=c,
+        frame={"axis_deg": axis, "offset": [float(lo[0]), float(lo[1])]},
+        block_mm=(X, Y, float(dim["H"])), heights=heights, bend_radius_mm=float(R),
+        slider={"diameter_mm": dim["slider_d"], "length_mm": dim["slider_l"], "min_bend_radius_mm": dim["r_slider"]},
+        string_path=tuple((diagram.strands[k].id, so_frozen(p)) for k, p in enumerate(final.path3d)),
+        plan_runs=tuple((r.strand, r.layer, so_frozen(r.points)) for r in final.runs),
+        sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,
+                        "to": s.to_layer} for s in sections),
+        cut=tuple(cut), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
+        rod_z_mm=rod_z, bolts=m_solids["bolts"], keys=m_solids["keys"], inlets=m_solids["inlets"],
+        parts=tuple(parts), voids=_declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
+        rods_straight_above_mm=float(dim["lift"]) if six else 0.0,
+        removal_notes=tuple(_removal_notes(parts, six)), stats=stats, spool=None, notes=tuple(notes_r))
+
+
+def so_frozen(a):
+    from pipeline.geom.polyline import frozen
+
+    return frozen(np.asarray(a, dtype=np.float64))
+
+
+EXIT_TURNS_DEG = (0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90, 105, -105, 120, -120)
+
+
+def _exits(route, strands, lo, X, Y, dim, rods, rod_hole):
+    """Per strand, the (head, tail) polylines from its ends to the block faces.
+
+    Each end first tries its tangent; then arcs of radius 2c + R turning by 15°, 30°, …
+    either way, then straight on. An exit is taken when it keeps a channel and a wall
+    from every other channel, vertical hole, rod and earlier exit (mm, block frame).
+    """
+    from shapely.geometry import LineString, Point
+
+    c, wall, R = dim["c"], dim["wall"], dim["R"]
+    need = c + wall + 0.5
+    runs = [(r.strand, np.asarray(r.points) - lo) for r in route.runs]
+    holes = [Point(np.asarray(s.q) - lo) for s in route.sections]
+    rod_pts = [Point(p) for p in rods]
+    placed, out = [], []
+    for k, s in enumerate(strands):
+        pts = np.asarray(s, dtype=np.float64) - lo
+        ends = []
+        for which, p, d in (("start", pts[0], pts[0] - pts[min(3, len(pts) - 1)]),
+                            ("end", pts[-1], pts[-1] - pts[max(-4, -len(pts))])):
+            others = []
+            for kk, rp in runs:
+                if kk != k:
+                    others.append(LineString(rp))
+                    continue
+                # the own strand, less the stretch next to this end
+                far = rp[np.hypot(*(rp - p).T) >= 2 * need]
+                if len(far) > 1:
+                    others.append(LineString(far))
+            chosen = None
+            for turn in EXIT_TURNS_DEG:
+                path = _exit_path(p, d, turn, 2 * c + R, X, Y)
+                line = LineString(np.vstack([[p], path]))
+                if all(line.distance(o) >= need for o in others + placed) and \
+                        all(line.distance(h) >= need for h in holes) and \
+                        all(line.distance(r) >= rod_hole + c / 2 + wall for r in rod_pts):
+                    chosen = path
+                    break
+            if chosen is None:
+                raise ValueError(f"the {which} of strand {k + 1} cannot reach the block's side a channel and a "
+                                 f"wall clear of the other channels")
+            placed.append(LineString(np.vstack([[p], chosen])))
+            ends.append(chosen)
+        out.append((ends[0][::-1], ends[1]))
+    return out
+
+
+def _exit_path(p, d, turn_deg, radius, X, Y):
+    """Points after p: an arc of ``radius`` turning by ``turn_deg`` (0: none) from direction
+    d, then straight on to the face of [0, X] × [0, Y] (the last point is on the face)."""
+    d = np.asarray(d, dtype=np.float64) / np.linalg.norm(d)
+    pts, q = [], np.asarray(p, dtype=np.float64)
+    if turn_deg:
+        sgn = 1.0 if turn_deg > 0 else -1.0
+        n = np.array([-d[1], d[0]]) * sgn
+        centre = q + radius * n
+        steps = max(2, int(abs(turn_deg) / 5))
+        for a in np.radians(np.linspace(0, abs(turn_deg), steps + 1)[1:]):
+            v = q - centre
+            rot = np.array([[math.cos(sgn * a), -math.sin(sgn * a)], [math.sin(sgn * a), math.cos(sgn * a)]])
+            pts.append(centre + rot @ v)
+        t = math.radians(turn_deg)
+        d = np.array([d[0] * math.cos(t) - d[1] * math.sin(t), d[0] * math.sin(t) + d[1] * math.cos(t)])
+    seq = [q] + pts
+    for i in range(1, len(seq)):  # the arc itself may reach the face
+        a, b = seq[i - 1], seq[i]
+        if not (0 <= b[0] <= X and 0 <= b[1] <= Y):
+            face = _to_face(a, b - a, X, Y)
+            return np.array(pts[:i - 1] + [face])
+    return np.array(pts + [_to_face(seq[-1], d, X, Y)])
+
+
+def _to_face(p, direction, X, Y):
+    """Where the ray from p along direction leaves the rectangle [0, X] × [0, Y]."""
+    d = np.asarray(direction, dtype=np.float64)
+    n = np.linalg.norm(d)
+    if n < 1e-9:
+        return None
+    d = d / n
+    ts = []
+    for i, (lo_, hi_) in enumerate(((0.0, X), (0.0, Y))):
+        if d[i] > 1e-12:
+            ts.append((hi_ - p[i]) / d[i])
+        elif d[i] < -1e-12:
+            ts.append((lo_ - p[i]) / d[i])
+    t = min(ts)
+    return p + t * d
+
+
+def _check_top_view(route, ref, visits):
+    """The 3D path's top view has the input's signed Gauss code, and at every visit the
+    string is on its layer: the top one where it passes over, the bottom one under."""
+    from pipeline.geom.polyline import cumulative_length
+    from pipeline.geom.topology import check_signed_code
+
+    plans = []
+    for path in route.path3d:
+        p = np.asarray(path)
+        keep = np.ones(len(p), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(p[:, :2], axis=0).T) > 1e-9
+        plans.append(p[keep])
+    got = check_signed_code([p[:, :2] for p in plans], ref)
+    if not got.ok:
+        raise ValueError(f"the channel's top view lost the knot ({got.reason})")
+    for k, (p, ss) in enumerate(zip(plans, got.visit_s)):
+        z = np.interp(ss, cumulative_length(p[:, :2]), p[:, 2])
+        for token, zk in zip(visits[k], z):
+            want = route.layer_z[layer_of(token)]
+            if abs(zk - want) > 1e-6:
+                raise ValueError(f"visit {token} of strand {k} is at z = {zk:.2f} mm, not on its layer ({want:.2f})")
+
+
+def _staircase(elems, X):
+    """Steps (x0, x1, y) of the cut y = f(x): flat through each element's centre.
+
+    Between neighbours the step goes through a string section's hole — ``inside`` mm
+    from its centre, past the string and its clearance, so the hole's void takes the
+    step and no thin fin is left — or, between two rods, midway (rod intervals carry a
+    wall on either side). ``elems`` are (x, y, half-width, key, inside or None).
+    """
+    elems = sorted(elems, key=lambda e: (e[0], e[1]))
+    for (xa, _, wa, ka, _), (xb, _, wb, kb, _) in zip(elems, elems[1:]):
+        if xa + wa > xb - wb + 1e-6:
+            raise ValueError(f"{ka} and {kb} overlap along the cut axis ({xb - xa:.2f} mm apart, "
+                             f"{wa + wb:.2f} mm needed)")
+    if not elems:
+        return [(0.0, X, 0.0)]
+    out, start = [], -1.0
+    for i, (x, y, w, _, inside) in enumerate(elems):
+        if i == len(elems) - 1:
+            end = X + 1.0
+        else:
+            xb, _, wb, _, inside_b = elems[i + 1]
+            end = x + inside if inside is not None else xb - inside_b if inside_b is not None else \
+                (x + w + xb - wb) / 2
+        out.append((float(start), float(end), float(y)))
+        start = end
+    return out
+
+
+def cut_polygon(cut, Y):
+    """The front region y < f(x) (shapely Polygon), overshooting the block by 1 mm."""
+    from shapely.geometry import Polygon
+
+    pts = [(cut[0][0], -1.0), (cut[-1][1], -1.0)]
+    for x0, x1, y in reversed(cut):
+        pts += [(x1, y), (x0, y)]
+    return Polygon(pts)
+
+
+def _solids(route, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material):
+    """Every solid of the fixture (manifolds), keyed by name; see the module docstring."""
+    from shapely.geometry import LineString, Point, Polygon
+
+    from pipeline.geom import channel as ch
+    from pipeline.geom import solid as so
+
+    c, R, f, H = dim["c"], dim["R"], dim["f"], dim["H"]
+    h1, h2, zb, zt = dim["h1"], dim["h2"], dim["zb"], dim["zt"]
+    voids = {"top": [], "bottom": [], "middle": []}
+    for run in route.runs:
+        foot = LineString(_open_ends(run, c, X, Y)).buffer(c / 2, cap_style="flat", join_style="round", quad_segs=8)
+        if run.layer == "bottom":
+            voids["bottom"].append(so.prism([foot], f, h1 + DELTA))
+        else:
+            voids["top"].append(so.prism([foot], h2 - DELTA, H - f))
+    for s in route.sections:
+        plan = route.plan[s.strand]
+        s_on = _arc_on(plan, s.q)
+        for layer in ("bottom", "top"):
+            side = -1 if s.from_layer == layer else 1  # the layer's run is before / after the hole
+            floor_z, face_z = (f, h1) if layer == "bottom" else (H - f, h2)
+            for slab in ch.bend_slices(plan, s_on, side, layer, R=R, c=c, floor_z=floor_z, face_z=face_z,
+                                       layer_z=zb if layer == "bottom" else zt, overshoot=DELTA):
+                voids[layer].append(so.hull(slab))
+        voids["middle"].append(so.prism([so.circle(s.q, c / 2)], h1 - DELTA, h2 + DELTA))
+    through = [so.prism([so.circle(p, rod_r + clr)], -DELTA, H + DELTA) for _, p in rods]
+
+    # margins: bolts and keys in the two x-strips, clear of channels and of the cut
+    taken = [LineString(r.points).buffer(c / 2 + dim["wall"]) for r in route.runs]
+    front = cut_polygon(cut, Y)
+    bolts, keys, key_solids = [], [], {"rib_bottom": [], "slot_middle": [], "rib_middle": [], "slot_top": []}
+    rw, rl, rh = RIB
+    for xs in (STRIP_MM / 2 + 1.0, X - STRIP_MM / 2 - 1.0):
+        fy = _f_at(cut, xs)
+        for yb in (5.0, Y - 5.0):
+            spot = Point(xs, yb).buffer(BOLT_DIAMETER_MM / 2 + dim["wall"])
+            if abs(yb - fy) > rl / 2 + BOLT_DIAMETER_MM / 2 + dim["wall"] + 1.0 and not any(spot.intersects(t) for t in taken):
+                bolts.append((float(xs), float(yb), BOLT_DIAMETER_MM))
+        rib = Polygon([(xs - rw / 2, fy - rl / 2), (xs + rw / 2, fy - rl / 2), (xs + rw / 2, fy + rl / 2),
+                       (xs - rw / 2, fy + rl / 2)])
+        if 0 < fy - rl / 2 and fy + rl / 2 < Y and not any(rib.buffer(clr + dim["wall"]).intersects(t) for t in taken):
+            key_solids["rib_bottom"].append(so.prism([rib], h1 - DELTA, h1 + rh))
+            key_solids["slot_middle"].append(so.prism([rib.buffer(clr, join_style="mitre")], h1 - DELTA,
+                                                      h1 + rh + clr))
+            keys.append({"rib_on": "bottom", "slot_in": "middle", "centre": [float(xs), float(fy)],
+                         "size_mm": [rw, rl, rh], "along": "y"})
+        for side, yc in (("front", (fy + 0.0) / 2), ("back", (fy + Y) / 2)):
+            lm = min(8.0, abs(fy - (0.0 if side == "front" else Y)) - 4 * dim["wall"])
+            if lm < 4.0:
+                continue
+            rib2 = Polygon([(xs - rw / 2, yc - lm / 2), (xs + rw / 2, yc - lm / 2), (xs + rw / 2, yc + lm / 2),
+                            (xs - rw / 2, yc + lm / 2)])
+            if any(rib2.buffer(clr + dim["wall"]).intersects(Point(b[0], b[1]).buffer(b[2] / 2)) for b in bolts):
+                continue
+            if any(rib2.buffer(clr + dim["wall"]).intersects(t) for t in taken):
+                continue
+            key_solids["rib_middle"].append(so.prism([rib2], h2 - DELTA, h2 + rh))
+            key_solids["slot_top"].append(so.prism([rib2.buffer(clr, join_style="mitre")], h2 - DELTA, h2 + rh + clr))
+            keys.append({"rib_on": f"middle-{side}", "slot_in": "top", "centre": [float(xs), float(yc)],
+                         "size_mm": [rw, lm, rh], "along": "z"})
+    bolt_solids = [so.prism([so.circle((x, y), d / 2)], -DELTA, H + DELTA) for x, y, d in bolts]
+
+    # inlets: the channel's open ends, and extra air inlets along long runs
+    inlets, inlet_solids = _inlets(route, dim, material, fixture, X, Y)
+
+    out = {"voids": {k: so.union(v) for k, v in voids.items()}, "through": so.union(through + bolt_solids),
+           "rods": so.union(through), "bolt_solids": so.union(bolt_solids),
+           "inlet_top": so.union(inlet_solids["top"]), "inlet_bottom": so.union(inlet_solids["bottom"]),
+           "front": so.prism([front], -DELTA - 50.0, H + DELTA + 50.0),
+           "bolts": tuple(bolts), "keys": tuple(keys), "inlets": tuple(inlets), "cut": cut}
+    for k, v in key_solids.items():
+        out[k] = so.union(v)
+    return out
+
+
+def _open_ends(run, c, X, Y):
+    """A run's plan polyline with its open ends carried on through the block face far
+    enough that the whole flat end of the channel lies outside: by (c/2)·tan θ + 1/cos θ
+    + 1 mm, θ the angle between the channel and the face's normal."""
+    pts = np.asarray(run.points, dtype=np.float64)
+    out = [pts]
+    for head, at_end, (p, prev) in ((True, run.starts_at_end, (pts[0], pts[1])),
+                                    (False, run.ends_at_end, (pts[-1], pts[-2]))):
+        if not at_end:
+            continue
+        d = p - prev
+        d = d / np.linalg.norm(d)
+        normal = max(abs(d[0]), abs(d[1])) if (p[0] <= 1e-6 or p[0] >= X - 1e-6 or p[1] <= 1e-6 or
+                                              p[1] >= Y - 1e-6) else 1.0
+        cos_t = max(normal, 0.2)
+        e = (c / 2) * math.sqrt(1 - cos_t * cos_t) / cos_t + 1 / cos_t + 1.0
+        extra = p + e * d
+        out = [np.vstack([[extra], out[0]])] if head else [np.vstack([out[0], [extra]])]
+    return out[0]
+
+
+def _arc_on(plan, q):
+    from pipeline.geom.channel import _arc_of
+    from pipeline.geom.polyline import cumulative_length
+
+    pts = np.asarray(plan)
+    return _arc_of(pts, cumulative_length(pts), q)
+
+
+def _f_at(cut, x):
+    for x0, x1, y in cut:
+        if x0 <= x <= x1:
+            return y
+    return cut[-1][2] if x > cut[-1][1] else cut[0][2]
+
+
+def _inlets(route, dim, material, fixture, X, Y):
+    """Open ends (inlet/outlet) and extra air inlets (holes narrower than string and slider)."""
+    from pipeline.geom import solid as so
+
+    c, s = dim["c"], dim["s"]
+    d_air = min(2.0, 0.6 * min(s, dim["slider_d"]))
+    spacing = float(fixture.get("air_inlet_spacing_mm", 200.0))
+    mode = fixture.get("air_inlets", "auto")
+    out, solids = [], {"top": [], "bottom": []}
+    for k, path in enumerate(route.path3d):
+        p = np.asarray(path)
+        for end, point in (("inlet", p[0]), ("outlet", p[-1])):
+            face = ("x=0" if point[0] <= 0.5 else f"x={X:.1f}" if point[0] >= X - 0.5 else
+                    "y=0" if point[1] <= 0.5 else f"y={Y:.1f}")
+            out.append({"strand": k, "kind": end, "point": [float(v) for v in point], "face": face})
+        length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+        if mode == "off" or (mode == "auto" and length <= 2 * spacing):
+            continue
+        # candidate spots: on horizontal runs, away from bends and the ends
+        runs = [r for r in route.runs if r.strand == k]
+        cum_total = 0.0
+        wanted = list(np.arange(spacing, length - spacing / 2, spacing))
+        for r in runs:
+            pts = np.asarray(r.points)
+            seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+            cum = np.concatenate([[0.0], np.cumsum(seg)])
+            for w in list(wanted):
+                local = w - cum_total
+                if dim["R"] + c < local < cum[-1] - dim["R"] - c:
+                    i = int(np.searchsorted(cum, local))
+                    xy = pts[min(i, len(pts) - 1)]
+                    if r.layer == "top":
+                        solids["top"].append(so.prism([so.circle(xy, d_air / 2, 16)], dim["zt"], dim["H"] + DELTA))
+                    else:
+                        solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, 16)], -DELTA, dim["zb"]))
+                    out.append({"strand": k, "kind": "air", "point": [float(xy[0]), float(xy[1])],
+                                "layer": r.layer, "diameter_mm": d_air})
+                    wanted.remove(w)
+            cum_total += float(cum[-1]) + 2 * dim["R"]  # the section between runs, roughly
+    return out, solids
+
+
+def _declared_voids(m, dim, X, Y):
+    """The voids the pieces leave by design, each clipped to the slab it is cut from."""
+    from pipeline.geom import solid as so
+
+    h1, h2, H = dim["h1"], dim["h2"], dim["H"]
+    sb, sm, st = so.box(0, 0, 0, X, Y, h1), so.box(0, 0, h1, X, Y, h2), so.box(0, 0, h2, X, Y, H)
+    items = [("channel, bottom layer", m["voids"]["bottom"] ^ sb), ("vertical holes", m["voids"]["middle"] ^ sm),
+             ("channel, top layer", m["voids"]["top"] ^ st), ("rod and bolt holes", m["through"] ^ so.box(0, 0, 0, X, Y, H)),
+             ("air inlets", (m["inlet_top"] ^ st) + (m["inlet_bottom"] ^ sb)),
+             ("key clearance, middle", (m["slot_middle"] ^ sm) - m["rib_bottom"]),
+             ("key clearance, top", (m["slot_top"] ^ st) - m["rib_middle"])]
+    out = []
+    for name, solid in items:
+        if not solid.is_empty():
+            v, t = so.arrays(solid)
+            out.append((name, v, t))
+    return tuple(out)
+
+
+def piece_solids(m, dim, X, Y, six):
+    """The fixture's pieces in assembly pose: name → manifold."""
+    from pipeline.geom import solid as so
+
+    h1, h2, H = dim["h1"], dim["h2"], dim["H"]
+    bottom = (so.box(0, 0, 0, X, Y, h1) + m["rib_bottom"]) - m["voids"]["bottom"] - m["through"] - m["inlet_bottom"]
+    middle = ((so.box(0, 0, h1, X, Y, h2) - m["slot_middle"]) + m["rib_middle"]) - m["voids"]["middle"] - m["through"]
+    top = so.box(0, 0, h2, X, Y, H) - m["voids"]["top"] - m["through"] - m["inlet_top"] - m["slot_top"]
+    front = m["front"]
+    pieces = {}
+    if six:
+        pieces["top-front"], pieces["top-back"] = top ^ front, top - front
+    else:
+        pieces["top"] = top
+    pieces["middle-front"], pieces["middle-back"] = middle ^ front, middle - front
+    if six:
+        pieces["bottom-front"], pieces["bottom-back"] = bottom ^ front, bottom - front
+    else:
+        pieces["bottom"] = bottom
+    return {name: _drop_slivers(solid) for name, solid in pieces.items()}
+
+
+def _drop_slivers(solid, min_volume_mm3: float = 1e-3):
+    """A piece less the zero-volume shells booleans can leave where faces coincide
+    (real fragments are kept, and verify rejects a piece in two)."""
+    from pipeline.geom import solid as so
+
+    parts = solid.decompose()
+    if len(parts) < 2:
+        return solid
+    return so.union([p for p in parts if abs(p.volume()) >= min_volume_mm3])
+
+
+def removal_moves(pieces, dim, X, Y, cut, six) -> dict:
+    """name → (order, moves): the removal sequence of the module docstring."""
+    ys = [y for _, _, y in cut]
+    df, db = max(ys) + 1.0, Y - min(ys) + 1.0
+    lift, drop = dim["lift"], dim["drop"]
+    if six:
+        plan = [("top-front", [(0, 0, lift), (0, -df, 0)]), ("top-back", [(0, 0, lift), (0, db, 0)]),
+                ("middle-front", [(0, -df, 0)]), ("middle-back", [(0, db, 0)]),
+                ("bottom-front", [(0, 0, -drop), (0, -df, 0)]), ("bottom-back", [(0, 0, -drop), (0, db, 0)])]
+    else:
+        plan = [("top", [(0, 0, lift)]), ("middle-front", [(0, -df, 0)]), ("middle-back", [(0, db, 0)]),
+                ("bottom", [(0, 0, -drop)])]
+    return {name: (i + 1, tuple(tuple(float(v) for v in mv) for mv in moves)) for i, (name, moves) in enumerate(plan)}
+
+
+def _parts(m, dim, X, Y, six, printer):
+    """Parts in print pose with their assembly transforms and removal moves."""
+    from pipeline.geom import solid as so
+
+    pieces = piece_solids(m, dim, X, Y, six)
+    moves = removal_moves(pieces, dim, X, Y, m["cut"], six)
+    parts, notes = [], []
+    for name, solid in pieces.items():
+        flip = name.startswith("top")
+        # print pose: the top pieces upside down (their flat top face on the bed)
+        to_print = so.transform_matrix(rotation_deg_about_x=180.0 if flip else 0.0)
+        placed = so.apply(solid, to_print)
+        x0, y0, z0 = placed.bounding_box()[:3]
+        to_print[:3, 3] = (-x0, -y0, -z0)
+        printed = so.apply(solid, to_print)
+        verts, tris = so.arrays(printed)
+        back = np.linalg.inv(to_print)
+        order, mv = moves[name]
+        role = "arrangement-" + name.split("-")[0]
+        parts.append(Part(name=name, role=role, colour=COLOURS[name], vertices=verts, triangles=tris,
+                          assembly_transform=tuple(tuple(round(float(v), 9) for v in row) for row in back),
+                          removal_order=order, moves=mv, piece=name))
+    return parts, notes
+
+
+def _removal_notes(parts, six):
+    out = ["Take out the clamp bolts."]
+    for p in sorted(parts, key=lambda p: p.removal_order):
+        words = []
+        for dx, dy, dz in p.moves:
+            if dz:
+                words.append(f"{'up' if dz > 0 else 'down'} {abs(dz):.1f} mm")
+            if dy:
+                words.append(f"{'back (+y)' if dy > 0 else 'forward (−y)'} {abs(dy):.1f} mm")
+        out.append(f"{p.removal_order}. {p.name}: " + ", then ".join(words))
+    return out
+
+
+def _stats(route, dim, m):
+    from pipeline.geom import channel as ch
+
+    lengths = [ch.path_length(p) for p in route.path3d]
+    vertical_bends = 2 * len(route.sections)
+    plan_turn = sum(ch.turning_deg(r.points) for r in route.runs)
+    min_r = min((ch.min_plan_radius(r.points) for r in route.runs), default=math.inf)
+    total = float(sum(lengths))
+    turns = vertical_bends + plan_turn / 90.0
+    return {"channel_length_mm": [round(x, 3) for x in lengths], "channel_length_total_mm": round(total, 3),
+            "vertical_bends": vertical_bends, "plan_turning_deg": round(plan_turn, 3),
+            "turns_90_equivalent": round(turns, 3),
+            "turns_per_470_mm": round(turns * RIG_MODULE_MM / total, 3) if total else 0.0,
+            "rig": {"travel_mm": RIG_LENGTH_MM, "turns_per_470_mm": RIG_TURNS},
+            "min_plan_radius_mm": round(min_r, 3) if math.isfinite(min_r) else None,
+            "bend_radius_mm": round(dim["R"], 3), "slider_min_radius_mm": round(dim["r_slider"], 3),
+            "air_inlets": sum(1 for i in m["inlets"] if i["kind"] == "air")}

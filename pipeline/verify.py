@@ -1,0 +1,368 @@
+"""Stage ``verify``: the checks of DESIGN §5 on the arrangement fixture; nothing is
+written unless they pass.
+
+Every check works from the artifact's output data — the parts as meshes in print
+pose with their ``assembly_transform``, the string path, the rods, the declared voids
+and the removal moves — so it certifies what is written, not how it was made:
+
+* **printable** — each part's mesh is closed and consistently oriented (every directed
+  edge once, its reverse once), one connected volume, positive volume, resting flat
+  (a face on z = 0) and inside the print bed; walls between opposing faces are at
+  least the minimum (inward ray casts from sampled surface points);
+* **assembled** — pieces do not overlap pairwise; block − pieces = declared voids
+  (channel, holes, clearances), and no piece fills a declared void;
+* **the string's place** — the string (a tube of its diameter around the path) and the
+  rods lie in no piece; the path's top view has the input's signed Gauss code with
+  every over pass on the top layer; channels on one layer keep a channel and a wall
+  apart, rods keep clear of them; bends pass the leading slider;
+* **separation** — removing the pieces in order by their moves never makes a piece
+  meet the string, a rod or a piece still in place. Against the string and the rods
+  the sweep is exact: in a moving piece's frame every string capsule and rod cylinder
+  moves by −v, sweeping hull(K ∪ (K − v)), and one boolean against the resting piece
+  covers the move. Piece against piece is sampled every quarter string diameter,
+  cropped to where their swept boxes meet. Six-piece: pieces stay above the base plane
+  at ``free_below_mm`` under the block.
+
+A failed check raises :class:`~pipeline.errors.CandidateRejected` naming it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.artifacts import Verification
+from pipeline.errors import CandidateRejected
+from pipeline.geom.channel import layer_of
+
+VOLUME_EPS_MM3 = 1e-3
+
+
+def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
+    """Run every check (module docstring) on an arrangement.
+
+    Raises
+    ------
+    CandidateRejected
+        With the first check that fails.
+    """
+    arr = arrangement
+    if arr.variant == "spool":
+        return _verify_spool(arr)
+    from pipeline.geom import solid as so
+
+    s = float(material["string_diameter_mm"])
+    wall = tolerance.min_wall_mm
+    checks = []
+
+    def fail(what, fix="report this knot; try another fixture.arrangement or channel_mm"):
+        raise CandidateRejected(f"the {arr.variant} fixture fails verify: {what}", where="fixture.arrangement",
+                                variant=arr.variant, channel_mm=arr.channel_mm, fix=fix)
+
+    def record(name, value, limit, unit, ok):
+        checks.append((name, _r(value), _r(limit), unit))
+        if not ok:
+            fail(f"{name} = {value:.4g} {unit} (limit {limit:.4g} {unit})")
+
+    # printable
+    bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
+    pieces = {}
+    for part in arr.parts:
+        open_e, dup = so.edge_manifold_report(part.triangles)
+        record(f"{part.name}: open or doubled edges", open_e + dup, 0, "edges", open_e + dup == 0)
+        solid = so.from_arrays(part.vertices, part.triangles)
+        record(f"{part.name}: pieces in the mesh", len(solid.decompose()), 1, "volumes", len(solid.decompose()) == 1)
+        record(f"{part.name}: volume", solid.volume(), 0.0, "mm³", solid.volume() > 0)
+        v = np.asarray(part.vertices, dtype=np.float64)
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        size = sorted((hi - lo)[:2].tolist()) + [float(hi[2] - lo[2])]
+        record(f"{part.name}: lowest point", float(lo[2]), 0.0, "mm", abs(lo[2]) < 1e-4)
+        record(f"{part.name}: footprint over the bed", max(size[0] - bed[0], size[1] - bed[1], size[2] - bed[2]),
+               0.0, "mm", all(a <= b + 1e-6 for a, b in zip(size, bed)))
+        flat = _area_on_bed(v, part.triangles)
+        record(f"{part.name}: area resting on the bed", flat, 1.0, "mm²", flat >= 1.0)
+        # (circles are 32-gons circumscribing the true circle: 0.5 % of a radius off)
+        thin, at = _min_wall(solid, part.triangles, v)
+        if thin < 0.98 * wall:
+            xyz = (np.asarray(part.assembly_transform) @ np.append(at, 1.0))[:3]
+            fail(f"{part.name}: a wall {thin:.2f} mm thin (minimum {wall:g} mm) at ({xyz[0]:.1f}, {xyz[1]:.1f}, "
+                 f"{xyz[2]:.1f}) mm in the assembly frame")
+        checks.append((f"{part.name}: thinnest wall", _r(thin), _r(0.98 * wall), "mm"))
+        pieces[part.name] = so.apply(solid, np.asarray(part.assembly_transform))
+
+    # assembled
+    names = sorted(pieces)
+    worst = 0.0
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            worst = max(worst, so.overlap_volume(pieces[a], pieces[b]))
+    record("largest overlap of two pieces", worst, VOLUME_EPS_MM3, "mm³", worst <= VOLUME_EPS_MM3)
+    X, Y, H = arr.block_mm
+    block = so.box(0, 0, 0, X, Y, H)
+    together = so.union(list(pieces.values()))
+    declared = so.union([so.from_arrays(v, t) for _, v, t in arr.voids]) ^ block
+    # coplanar faces triangulated two ways leave slivers far below any real feature's 1 mm³
+    residue = 0.01 + 1e-7 * X * Y * H
+    gap = ((block - together) - declared).volume()
+    record("block not filled by pieces or declared voids", gap, residue, "mm³", gap <= residue)
+    filled = (together ^ declared).volume()
+    record("declared voids filled by a piece", filled, residue, "mm³", filled <= residue)
+
+    # the string's place
+    capsules = string_capsules(arr, s)
+    rods = rod_bodies(arr)
+    tube = so.swept_union(capsules)
+    rod_solid = so.swept_union(rods) if rods else None
+    for name in names:
+        hit = so.overlap_volume(pieces[name], tube)
+        record(f"{name}: string inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
+        if rod_solid is not None:
+            hit = so.overlap_volume(pieces[name], rod_solid)
+            record(f"{name}: rods inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
+    _check_code(arr, diagram, fail)
+    checks.append(("top view keeps the signed Gauss code, over passes on top", 1, 1, "bool"))
+    spacing = channel_spacing(arr, wall, tolerance.clearance_mm)
+    for name, value, limit in spacing:
+        record(name, value, limit, "mm", value >= limit - 1e-6)
+    st = arr.stats
+    record("bend radius over the slider's least", arr.bend_radius_mm - arr.slider["min_bend_radius_mm"], 0.0, "mm",
+           arr.bend_radius_mm >= arr.slider["min_bend_radius_mm"] - 1e-9)
+    if st.get("min_plan_radius_mm") is not None:
+        r_eff = st["min_plan_radius_mm"]
+        record("plan turn radius over the slider's least", r_eff - arr.slider["min_bend_radius_mm"], 0.0, "mm",
+               r_eff >= arr.slider["min_bend_radius_mm"])
+
+    # separation
+    order = sorted(arr.parts, key=lambda p: p.removal_order)
+    remaining = dict(pieces)
+    base = arr.rod_z_mm[0] if arr.rods else -math.inf
+    step = s / 4
+    for part in order:
+        moving = remaining.pop(part.name)
+        for k, mv in enumerate(part.moves):
+            mv = np.asarray(mv, dtype=np.float64)
+            back = -mv
+            hit = so.overlap_volume(moving, so.swept_union(capsules, back))
+            record(f"removal {part.removal_order}.{k + 1} ({part.name}): sweeps the string", hit, VOLUME_EPS_MM3,
+                   "mm³", hit <= VOLUME_EPS_MM3)
+            if rods:
+                hit = so.overlap_volume(moving, so.swept_union(rods, back))
+                record(f"removal {part.removal_order}.{k + 1} ({part.name}): sweeps a rod", hit, VOLUME_EPS_MM3,
+                       "mm³", hit <= VOLUME_EPS_MM3)
+                low = moving.bounding_box()[2] + min(0.0, float(mv[2]))
+                record(f"removal {part.removal_order}.{k + 1} ({part.name}): height over the base plane", low - base,
+                       0.0, "mm", low >= base - 1e-9)
+            for other_name in sorted(remaining):
+                hit = sampled_collision(moving, remaining[other_name], mv, step)
+                record(f"removal {part.removal_order}.{k + 1} ({part.name}): meets {other_name}", hit,
+                       VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
+            moving = moving.translate(tuple(mv))
+    min_gap = min_axis_gap(arr)
+    thinnest = min(c[1] for c in checks if c[0].endswith("thinnest wall"))
+    return Verification(variant=arr.variant, checks=tuple(checks), min_wall_mm=_r(thinnest),
+                        min_axis_gap_mm=_r(min_gap))
+
+
+def _r(x):
+    return round(float(x), 6)
+
+
+def _verify_spool(arr) -> Verification:
+    plan = arr.spool
+    checks = (("threading steps", len(getattr(plan, "steps", ())), 1, "steps"),)
+    if not getattr(plan, "steps", ()):
+        raise CandidateRejected("the spool plan has no steps", where="fixture.arrangement", variant="spool",
+                                channel_mm=0.0, fix="report this knot")
+    return Verification(variant="spool", checks=checks, min_wall_mm=0.0, min_axis_gap_mm=0.0)
+
+
+# ------------------------------------------------------------------- geometry
+
+
+def string_capsules(arr, string_d: float, tol: float = 0.05) -> list:
+    """Point sets of capsules (radius string_d / 2) covering the string path, simplified
+    within ``tol`` mm (Douglas–Peucker) so straight stretches take one capsule."""
+    from pipeline.geom import solid as so
+
+    out = []
+    for _, path in arr.string_path:
+        p = _simplify(np.asarray(path, dtype=np.float64), tol)
+        for a, b in zip(p[:-1], p[1:]):
+            out.append(so.capsule_points(a, b, string_d / 2 + tol))
+    return out
+
+
+def rod_bodies(arr) -> list:
+    from pipeline.geom import solid as so
+
+    z0, z1 = arr.rod_z_mm
+    return [so.cylinder_points(p, arr.rod_radius_mm, z0, z1) for _, p in arr.rods]
+
+
+def _simplify(p, tol):
+    keep = np.zeros(len(p), dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, len(p) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = p[i], p[j]
+        d = b - a
+        ll = float(d @ d)
+        seg = p[i + 1:j] - a
+        if ll > 0:
+            u = np.clip(seg @ d / ll, 0.0, 1.0)
+            dist = np.linalg.norm(seg - u[:, None] * d, axis=1)
+        else:
+            dist = np.linalg.norm(seg, axis=1)
+        k = int(np.argmax(dist))
+        if dist[k] > tol:
+            m = i + 1 + k
+            keep[m] = True
+            stack += [(i, m), (m, j)]
+    return p[keep]
+
+
+def sampled_collision(moving, other, move, step: float) -> float:
+    """Largest overlap volume (mm³) of ``moving`` translated along ``move`` (sampled every
+    ``step`` mm, both ends included) with ``other``, cropped to where they can meet."""
+    from pipeline.geom import solid as so
+
+    a0 = np.array(moving.bounding_box())
+    lo = np.minimum(a0[:3], a0[:3] + move)
+    hi = np.maximum(a0[3:], a0[3:] + move)
+    b = np.array(other.bounding_box())
+    clo, chi = np.maximum(lo, b[:3]) - 0.01, np.minimum(hi, b[3:]) + 0.01
+    if np.any(chi <= clo + 0.02):
+        return 0.0
+    other_c = other ^ so.box(*clo, *chi)
+    if other_c.is_empty():
+        return 0.0
+    # the part of the moving piece that ever enters the crop box
+    mlo, mhi = np.minimum(clo, clo - move), np.maximum(chi, chi - move)
+    moving_c = moving ^ so.box(*mlo, *mhi)
+    if moving_c.is_empty():
+        return 0.0
+    n = max(1, int(math.ceil(float(np.linalg.norm(move)) / step)))
+    worst = 0.0
+    for i in range(n + 1):
+        worst = max(worst, so.overlap_volume(moving_c.translate(tuple(move * (i / n))), other_c))
+        if worst > VOLUME_EPS_MM3:
+            break
+    return worst
+
+
+def _area_on_bed(v, tris) -> float:
+    t = np.asarray(tris, dtype=np.int64)
+    on = np.all(np.abs(v[t][:, :, 2]) < 1e-4, axis=1)
+    a, b, c = v[t[on, 0]], v[t[on, 1]], v[t[on, 2]]
+    return float(0.5 * np.abs(np.cross(b - a, c - a)[:, 2]).sum())
+
+
+def _min_wall(solid, tris, v, samples: int = 600) -> float:
+    """Thinnest wall (mm) between opposing faces: from sampled face centres, a ray into the
+    material to the first face it meets; that counts as a wall when the two faces are
+    within 25° of parallel (dot of normals < −0.9). Acute wedges — a channel leaving a
+    face obliquely — are corners, not walls, and are not measured."""
+    t = np.asarray(tris, dtype=np.int64)
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    nrm = np.cross(b - a, c - a)
+    area = np.linalg.norm(nrm, axis=1)
+    ok = area > 1e-6
+    idx = np.flatnonzero(ok)
+    if len(idx) > samples:  # deterministic, area-weighted spread
+        cdf = np.cumsum(area[idx])
+        picks = np.searchsorted(cdf, (np.arange(samples) + 0.5) / samples * cdf[-1])
+        idx = idx[np.unique(picks)]
+    unit = nrm / np.where(area > 0, area, 1.0)[:, None]
+    best, where = math.inf, np.zeros(3)
+    for i in idx:
+        centre = (a[i] + b[i] + c[i]) / 3
+        n = unit[i]
+        hits = solid.ray_cast(tuple(centre - 1e-4 * n), tuple(centre - 60.0 * n))
+        for h in hits:  # RayHit.distance is a fraction of the segment: use the position
+            dist = float(np.linalg.norm(np.asarray(h.position) - centre))
+            if dist < 1e-3:
+                continue
+            if float(np.dot(np.asarray(h.normal), n)) < -0.9 and dist < best:
+                best, where = dist, centre
+            break
+    return best, where
+
+
+def _check_code(arr, diagram, fail):
+    from pipeline.geom.polyline import cumulative_length
+    from pipeline.geom.topology import check_signed_code
+
+    plans = []
+    for _, path in arr.string_path:
+        p = np.asarray(path)
+        keep = np.ones(len(p), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(p[:, :2], axis=0).T) > 1e-9
+        plans.append(p[keep])
+    got = check_signed_code([p[:, :2] for p in plans], diagram.signed_code())
+    if not got.ok:
+        fail(f"the string path's top view lost the knot ({got.reason})")
+    heights = {"top": arr.heights["zt"], "bottom": arr.heights["zb"]}
+    for k, (p, ss) in enumerate(zip(plans, got.visit_s)):
+        z = np.interp(ss, cumulative_length(p[:, :2]), p[:, 2])
+        for token, zk in zip(diagram.strands[k].visits, z):
+            if abs(zk - heights[layer_of(token)]) > 1e-6:
+                fail(f"visit {token} of strand {diagram.strands[k].id} is not on its layer (z = {zk:.2f} mm)")
+
+
+def channel_spacing(arr, wall: float, clearance: float) -> list:
+    """(name, smallest distance, limit) for the planned spacings: runs on one layer,
+    rods against runs, vertical holes against each other and against rods (mm)."""
+    from shapely.geometry import LineString, Point
+
+    c = arr.channel_mm
+    out = []
+    for layer in ("top", "bottom"):
+        runs = [LineString(p) for _, ly, p in arr.plan_runs if ly == layer]
+        best = math.inf
+        for i in range(len(runs)):
+            for j in range(i + 1, len(runs)):
+                best = min(best, runs[i].distance(runs[j]))
+        for _, ly, p in arr.plan_runs:  # a run against itself, beyond half a turn of its own
+            if ly == layer:
+                best = min(best, _self_distance(np.asarray(p), math.pi * (c + wall) / 2))
+        if math.isfinite(best):
+            out.append((f"{layer} layer: channel axes apart", best, c + wall))
+    runs = [LineString(p) for _, _, p in arr.plan_runs]
+    holes = [Point(s["q"]) for s in arr.sections]
+    if arr.rods:
+        rods = [Point(p) for _, p in arr.rods]
+        d = min(r.distance(x) for r in rods for x in runs + holes)
+        out.append(("rods from channels and holes", d, arr.rod_radius_mm + clearance + c / 2 + wall))
+    if len(holes) > 1:
+        d = min(holes[i].distance(holes[j]) for i in range(len(holes)) for j in range(i + 1, len(holes)))
+        out.append(("vertical holes apart", d, c + wall))
+    return out
+
+
+def _self_distance(points, min_arc: float) -> float:
+    """Least distance between two points of a polyline more than ``min_arc`` apart along it."""
+    from scipy.spatial import cKDTree
+
+    from pipeline.geom.polyline import cumulative_length, resample
+
+    p = resample(points, 0.5)
+    cum = cumulative_length(p)
+    tree = cKDTree(p)
+    best = math.inf
+    for i, j in tree.query_pairs(min_arc, output_type="ndarray"):
+        if abs(cum[j] - cum[i]) > min_arc:
+            best = min(best, float(np.hypot(*(p[i] - p[j]))))
+    return best
+
+
+def min_axis_gap(arr) -> float:
+    """Smallest distance along the cut axis (x) between two vertical elements' centres
+    less their half-widths — the separation the staircase has to work with (mm)."""
+    xs = sorted([s["q"][0] for s in arr.sections] + [p[0] for _, p in arr.rods])
+    if len(xs) < 2:
+        return 0.0
+    return float(min(b - a for a, b in zip(xs, xs[1:])))
