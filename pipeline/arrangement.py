@@ -79,7 +79,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
 
         plan = spool_plan(diagram, layout, material, fixture, tolerance)
         return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
-                           bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(),
+                           bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
                            rods=(), rod_radius_mm=float(fixture["rod_diameter_mm"]) / 2, rod_z_mm=(0.0, 0.0),
                            bolts=(), keys=(), inlets=(), parts=(), voids=(), free_below_mm=0.0,
                            rods_straight_above_mm=0.0,
@@ -116,7 +116,7 @@ def dimensions(layout, material, fixture, tolerance) -> dict:
     h2 = h1 + m
     zt = h2 + R
     H = zt + c / 2 + f
-    return {"c": c, "s": s, "wall": wall, "R": R, "r_slider": r_slider, "slider_d": d, "slider_l": length,
+    return {"c": c, "s": s, "wall": wall, "clr": tolerance.clearance_mm, "R": R, "r_slider": r_slider, "slider_d": d, "slider_l": length,
             "f": f, "m": m, "zb": zb, "h1": h1, "h2": h2, "zt": zt, "H": H,
             "lift": R + c / 2 + 1.0, "drop": R + c / 2 + 1.0}
 
@@ -143,7 +143,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     six = layout.arrangement == "six-piece"
     axis = float(layout.occlusion.get("axis_deg", 0.0))
     rod_r = float(fixture["rod_diameter_mm"]) / 2
-    strands = [_rot(s, axis) for s in layout.loose_strands]
+    strands = ch.densify([_rot(s, axis) for s in layout.loose_strands])
     ref = diagram.signed_code()
     code = check_signed_code(strands, ref)
     if not code.ok:
@@ -186,12 +186,16 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     elems = [(s.q[0], s.q[1], (c + wall + clr) / 2, s.key, inside) for s in sections]
     elems += [(float(p[0]), float(p[1]), rod_r + clr + wall, f"rod {i}", None) for i, p in rods]
     cut = _staircase(elems, X)
+    # The top and bottom pieces (six-piece) hold only the rods among the vertical
+    # elements: the string leaves their grooves as they lift or drop, before they slide.
+    # So their cut passes through the rods alone, stepping where it runs along no groove.
+    rod_elems = [e for e in elems if e[4] is None]
+    cut_outer = _steps_clear_of_grooves(_staircase(rod_elems, X), rod_elems, final, dim, rods, rod_r + clr, X, Y) \
+        if six else cut
 
     # 5. solids
-    from pipeline.geom import solid as so
-
-    m_solids = _solids(final, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material)
-    parts, notes_r = _parts(m_solids, dim, X, Y, six, printer)
+    m_solids = _solids(final, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, material)
+    parts, notes_r = _parts(m_solids, dim, X, Y, six, printer, final, rods, rod_r + clr)
     stats = _stats(final, dim, m_solids)
     heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     free_below = dim["drop"] + 1.0
@@ -208,7 +212,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         plan_runs=tuple((r.strand, r.layer, so_frozen(r.points)) for r in final.runs),
         sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,
                         "to": s.to_layer} for s in sections),
-        cut=tuple(cut), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
+        cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
         rod_z_mm=rod_z, bolts=m_solids["bolts"], keys=m_solids["keys"], inlets=m_solids["inlets"],
         parts=tuple(parts), voids=_declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
         rods_straight_above_mm=float(dim["lift"]) if six else 0.0,
@@ -232,6 +236,7 @@ def _exits(route, strands, lo, X, Y, dim, rods, rod_hole):
     from every other channel, vertical hole, rod and earlier exit (mm, block frame).
     """
     from shapely.geometry import LineString, Point
+    from shapely.ops import substring
 
     c, wall, R = dim["c"], dim["wall"], dim["R"]
     need = c + wall + 0.5
@@ -244,20 +249,22 @@ def _exits(route, strands, lo, X, Y, dim, rods, rod_hole):
         ends = []
         for which, p, d in (("start", pts[0], pts[0] - pts[min(3, len(pts) - 1)]),
                             ("end", pts[-1], pts[-1] - pts[max(-4, -len(pts))])):
-            others = []
-            for kk, rp in runs:
-                if kk != k:
-                    others.append(LineString(rp))
-                    continue
-                # the own strand, less the stretch next to this end
-                far = rp[np.hypot(*(rp - p).T) >= 2 * need]
-                if len(far) > 1:
-                    others.append(LineString(far))
+            others = [LineString(rp) for kk, rp in runs if kk != k]
+            # the own strand, less the first 3 channels of it from this end (by arc length)
+            own = pts if which == "start" else pts[::-1]
+            arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(own, axis=0).T))])
+            far = own[arc >= 3 * need]
+            if len(far) > 1:
+                others.append(LineString(far))
+            near_own = LineString(own[arc < 3 * need + 1.0]) if (arc < 3 * need + 1.0).sum() > 1 else None
             chosen = None
             for turn in EXIT_TURNS_DEG:
                 path = _exit_path(p, d, turn, 2 * c + R, X, Y)
                 line = LineString(np.vstack([[p], path]))
-                if all(line.distance(o) >= need for o in others + placed) and \
+                skip = c / 2 + wall + 0.5
+                crosses_own = near_own is not None and line.length > skip and \
+                    substring(line, skip, line.length).distance(near_own) < c / 2 + wall
+                if not crosses_own and all(line.distance(o) >= need for o in others + placed) and \
                         all(line.distance(h) >= need for h in holes) and \
                         all(line.distance(r) >= rod_hole + c / 2 + wall for r in rod_pts):
                     chosen = path
@@ -364,6 +371,147 @@ def _staircase(elems, X):
     return out
 
 
+def _groove_regions(route, dim, rods, rod_hole):
+    """Plan regions of the top and bottom pieces' voids: runs, bends, rod holes."""
+    from shapely.geometry import LineString, Point
+    from shapely.ops import unary_union
+
+    from pipeline.geom.polyline import cumulative_length, sub_polyline
+
+    c, R = dim["c"], dim["R"]
+    out = {}
+    for layer in ("top", "bottom"):
+        shapes = [LineString(r.points).buffer(c / 2) for r in route.runs if r.layer == layer]
+        for sec in route.sections:
+            plan = np.asarray(route.plan[sec.strand])
+            cum = cumulative_length(plan)
+            s0 = _arc_on(plan, sec.q)
+            a, b = (s0 - R - 1, s0 + c / 2) if sec.from_layer == layer else (s0 - c / 2, s0 + R + 1)
+            shapes.append(LineString(sub_polyline(plan, cum, max(0.0, a), min(float(cum[-1]), b))).buffer(c / 2))
+        shapes += [Point(p).buffer(rod_hole) for _, p in rods]
+        out[layer] = unary_union(shapes)
+    return out
+
+
+def _fin_length(segment, regions, wall) -> float:
+    """Length (mm) of a cut segment that runs within a wall of a groove edge nearly
+    parallel to it — where the cut would leave a fin thinner than the wall."""
+    import shapely
+
+    a, b = (np.asarray(p, dtype=np.float64) for p in segment)
+    length = float(np.linalg.norm(b - a))
+    if length < 1e-9:
+        return 0.0
+    d = (b - a) / length
+    n = max(2, int(length / 0.25) + 1)
+    pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    geoms = shapely.points(pts)
+    bad = np.zeros(n, dtype=bool)
+    for region in regions:
+        boundary = region.boundary
+        dist = shapely.distance(geoms, boundary)
+        cand = (dist < wall) & (dist > 1e-9) & ~shapely.contains(region, geoms)
+        if not cand.any():
+            continue
+        lines = shapely.shortest_line(geoms[cand], boundary)
+        coords = shapely.get_coordinates(lines).reshape(-1, 2, 2)
+        v = coords[:, 0] - coords[:, 1]
+        norm = np.linalg.norm(v, axis=1)
+        parallel = np.abs(v @ d) / np.where(norm > 0, norm, 1.0) < 0.42  # edge within 25° of the cut
+        bad[np.flatnonzero(cand)[parallel]] = True
+    return float(bad.sum()) * length / (n - 1)
+
+
+def _steps_clear_of_grooves(cut, elems, route, dim, rods, rod_hole, X, Y):
+    """Move each step of the staircase, within the room its two elements leave, to where
+    it and the flat stretches beside it run along no groove (six-piece top and bottom).
+
+    Elements need the cut flat at their height over ρ either side of their centre (the
+    string's clearance strip, or the rod hole); a step may sit inside a section's hole
+    past that strip, or a wall beyond any hole's edge.
+    """
+    regions = list(_groove_regions(route, dim, rods, rod_hole).values())
+    c, s, wall = dim["c"], dim["s"], dim["wall"]
+    elems = sorted(elems, key=lambda e: (e[0], e[1]))
+    out = list(cut)
+    for i in range(len(elems) - 1):
+        (xa, ya, _, _, ins_a), (xb, yb, _, _, ins_b) = elems[i], elems[i + 1]
+
+        def room(x0, inside, sign):
+            # (flat half-width, forbidden band) of an element: sections may step inside
+            if inside is not None:
+                rho = s / 2 + dim["clr"] + 0.2
+                return rho, (c / 2 - 0.3, c / 2 + wall)
+            return rod_hole + wall, None
+
+        rho_a, band_a = room(xa, ins_a, 1)
+        rho_b, band_b = room(xb, ins_b, -1)
+        lo, hi = xa + rho_a, xb - rho_b
+        default = out[i][1]
+        best = (math.inf, 0.0, default)
+        for x in np.arange(lo, hi + 1e-9, 0.5):
+            if band_a and band_a[0] < x - xa < band_a[1]:
+                continue
+            if band_b and band_b[0] < xb - x < band_b[1]:
+                continue
+            fin = (_fin_length([(x, ya), (x, yb)], regions, wall) + _fin_length([(xa + rho_a, ya), (x, ya)], regions, wall)
+                   + _fin_length([(x, yb), (xb - rho_b, yb)], regions, wall))
+            key = (round(fin, 6), abs(x - default), x)
+            if key < best:
+                best = key
+        x = float(best[2])
+        out[i] = (out[i][0], x, out[i][2])
+        out[i + 1] = (x, out[i + 1][1], out[i + 1][2])
+    if elems:
+        out = _free_ends(out, elems[0], elems[-1], regions, wall, rod_hole + wall, X, Y)
+    return out
+
+
+def _free_ends(cut, first, last, regions, wall, rho, X, Y):
+    """Past the first and the last element the cut is free: where its flat end would run
+    along a groove, step it to the level (within the block, rib room kept) that does not."""
+    lo_y, hi_y = RIB[1] / 2 + 3.0, Y - RIB[1] / 2 - 3.0
+    out = list(cut)
+    # the first flat: from x = −1 to the first element's strip
+    x_e, y_e = first[0], first[1]
+    base = _fin_length([(0.0, y_e), (x_e - rho, y_e)], regions, wall)
+    if base > 0 and x_e - rho > STRIP_MM + 4:
+        best = (base, None)
+        for ys in np.arange(lo_y, hi_y, 2.0):
+            for xs in np.arange(STRIP_MM + 3.0, x_e - rho, 1.0):
+                fin = (_fin_length([(0.0, ys), (xs, ys)], regions, wall) + _fin_length([(xs, ys), (xs, y_e)], regions, wall)
+                       + _fin_length([(xs, y_e), (x_e - rho, y_e)], regions, wall))
+                if fin < best[0] - 1e-9:
+                    best = (fin, (float(xs), float(ys)))
+                if best[0] == 0:
+                    break
+            if best[0] == 0:
+                break
+        if best[1] is not None:
+            xs, ys = best[1]
+            x0, x1, y = out[0]
+            out = [(x0, xs, ys), (xs, x1, y)] + out[1:]
+    x_e, y_e = last[0], last[1]
+    base = _fin_length([(x_e + rho, y_e), (X, y_e)], regions, wall)
+    if base > 0 and X - (x_e + rho) > STRIP_MM + 4:
+        best = (base, None)
+        for ys in np.arange(lo_y, hi_y, 2.0):
+            for xs in np.arange(X - STRIP_MM - 3.0, x_e + rho, -1.0):
+                fin = (_fin_length([(xs, ys), (X, ys)], regions, wall) + _fin_length([(xs, y_e), (xs, ys)], regions, wall)
+                       + _fin_length([(x_e + rho, y_e), (xs, y_e)], regions, wall))
+                if fin < best[0] - 1e-9:
+                    best = (fin, (float(xs), float(ys)))
+                if best[0] == 0:
+                    break
+            if best[0] == 0:
+                break
+        if best[1] is not None:
+            xs, ys = best[1]
+            x0, x1, y = out[-1]
+            out = out[:-1] + [(x0, xs, y), (xs, x1, ys)]
+    return out
+
+
 def cut_polygon(cut, Y):
     """The front region y < f(x) (shapely Polygon), overshooting the block by 1 mm."""
     from shapely.geometry import Polygon
@@ -374,7 +522,7 @@ def cut_polygon(cut, Y):
     return Polygon(pts)
 
 
-def _solids(route, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material):
+def _solids(route, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, material):
     """Every solid of the fixture (manifolds), keyed by name; see the module docstring."""
     from shapely.geometry import LineString, Point, Polygon
 
@@ -385,7 +533,10 @@ def _solids(route, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material):
     h1, h2, zb, zt = dim["h1"], dim["h2"], dim["zb"], dim["zt"]
     voids = {"top": [], "bottom": [], "middle": []}
     for run in route.runs:
-        foot = LineString(_open_ends(run, c, X, Y)).buffer(c / 2, cap_style="flat", join_style="round", quad_segs=8)
+        # round caps: where a run meets its bend the cap tucks under the bend's rising
+        # floor instead of leaving a corner sticking out on the inside of a turn (the
+        # open ends run on past the block's faces, so their caps are outside it)
+        foot = LineString(_open_ends(run, c, X, Y)).buffer(c / 2, cap_style="round", join_style="round", quad_segs=8)
         if run.layer == "bottom":
             voids["bottom"].append(so.prism([foot], f, h1 + DELTA))
         else:
@@ -404,14 +555,15 @@ def _solids(route, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material):
 
     # margins: bolts and keys in the two x-strips, clear of channels and of the cut
     taken = [LineString(r.points).buffer(c / 2 + dim["wall"]) for r in route.runs]
-    front = cut_polygon(cut, Y)
+    front, front_outer = cut_polygon(cut, Y), cut_polygon(cut_outer, Y)
     bolts, keys, key_solids = [], [], {"rib_bottom": [], "slot_middle": [], "rib_middle": [], "slot_top": []}
     rw, rl, rh = RIB
     for xs in (STRIP_MM / 2 + 1.0, X - STRIP_MM / 2 - 1.0):
-        fy = _f_at(cut, xs)
+        fy, fo = _f_at(cut, xs), _f_at(cut_outer, xs)
         for yb in (5.0, Y - 5.0):
             spot = Point(xs, yb).buffer(BOLT_DIAMETER_MM / 2 + dim["wall"])
-            if abs(yb - fy) > rl / 2 + BOLT_DIAMETER_MM / 2 + dim["wall"] + 1.0 and not any(spot.intersects(t) for t in taken):
+            if min(abs(yb - fy), abs(yb - fo)) > rl / 2 + BOLT_DIAMETER_MM / 2 + dim["wall"] + 1.0 and \
+                    not any(spot.intersects(t) for t in taken):
                 bolts.append((float(xs), float(yb), BOLT_DIAMETER_MM))
         rib = Polygon([(xs - rw / 2, fy - rl / 2), (xs + rw / 2, fy - rl / 2), (xs + rw / 2, fy + rl / 2),
                        (xs - rw / 2, fy + rl / 2)])
@@ -431,6 +583,10 @@ def _solids(route, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material):
                 continue
             if any(rib2.buffer(clr + dim["wall"]).intersects(t) for t in taken):
                 continue
+            # its slot must lie wholly in the top half above that middle half
+            if (side == "front" and yc + lm / 2 + clr + dim["wall"] > fo) or \
+                    (side == "back" and yc - lm / 2 - clr - dim["wall"] < fo):
+                continue
             key_solids["rib_middle"].append(so.prism([rib2], h2 - DELTA, h2 + rh))
             key_solids["slot_top"].append(so.prism([rib2.buffer(clr, join_style="mitre")], h2 - DELTA, h2 + rh + clr))
             keys.append({"rib_on": f"middle-{side}", "slot_in": "top", "centre": [float(xs), float(yc)],
@@ -438,13 +594,14 @@ def _solids(route, dim, rods, rod_r, clr, cut, X, Y, six, fixture, material):
     bolt_solids = [so.prism([so.circle((x, y), d / 2)], -DELTA, H + DELTA) for x, y, d in bolts]
 
     # inlets: the channel's open ends, and extra air inlets along long runs
-    inlets, inlet_solids = _inlets(route, dim, material, fixture, X, Y)
+    inlets, inlet_solids = _inlets(route, dim, material, fixture, X, Y, cut_outer if six else None)
 
     out = {"voids": {k: so.union(v) for k, v in voids.items()}, "through": so.union(through + bolt_solids),
            "rods": so.union(through), "bolt_solids": so.union(bolt_solids),
            "inlet_top": so.union(inlet_solids["top"]), "inlet_bottom": so.union(inlet_solids["bottom"]),
            "front": so.prism([front], -DELTA - 50.0, H + DELTA + 50.0),
-           "bolts": tuple(bolts), "keys": tuple(keys), "inlets": tuple(inlets), "cut": cut}
+           "front_outer": so.prism([front_outer], -DELTA - 50.0, H + DELTA + 50.0),
+           "bolts": tuple(bolts), "keys": tuple(keys), "inlets": tuple(inlets), "cut": cut, "cut_outer": cut_outer}
     for k, v in key_solids.items():
         out[k] = so.union(v)
     return out
@@ -486,14 +643,26 @@ def _f_at(cut, x):
     return cut[-1][2] if x > cut[-1][1] else cut[0][2]
 
 
-def _inlets(route, dim, material, fixture, X, Y):
-    """Open ends (inlet/outlet) and extra air inlets (holes narrower than string and slider)."""
+def _inlets(route, dim, material, fixture, X, Y, cut=None):
+    """Open ends (inlet and outlet on the block's faces) and extra air inlets.
+
+    Air inlets (thesis Fig 4.2) are holes narrower than the string and the slider, from
+    the block's top face down into a top-layer run (or from the bottom face up into a
+    bottom run), one every ``fixture.air_inlet_spacing_mm`` of channel; ``air_inlets:
+    auto`` adds them to strands longer than twice that spacing. They keep R + c from a
+    run's bends and, when ``cut`` (a six-piece staircase) is given, a wall off the cut.
+    """
+    from shapely import LineString, Point
+
     from pipeline.geom import solid as so
 
-    c, s = dim["c"], dim["s"]
+    c, s, R, wall = dim["c"], dim["s"], dim["R"], dim["wall"]
     d_air = min(2.0, 0.6 * min(s, dim["slider_d"]))
     spacing = float(fixture.get("air_inlet_spacing_mm", 200.0))
     mode = fixture.get("air_inlets", "auto")
+    cut_line = None
+    if cut is not None:
+        cut_line = LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))])
     out, solids = [], {"top": [], "bottom": []}
     for k, path in enumerate(route.path3d):
         p = np.asarray(path)
@@ -504,27 +673,26 @@ def _inlets(route, dim, material, fixture, X, Y):
         length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
         if mode == "off" or (mode == "auto" and length <= 2 * spacing):
             continue
-        # candidate spots: on horizontal runs, away from bends and the ends
-        runs = [r for r in route.runs if r.strand == k]
-        cum_total = 0.0
-        wanted = list(np.arange(spacing, length - spacing / 2, spacing))
-        for r in runs:
+        spots, along = [], 0.0  # (arc along the strand's channel, xy, layer)
+        for r in (r for r in route.runs if r.strand == k):
             pts = np.asarray(r.points)
-            seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-            cum = np.concatenate([[0.0], np.cumsum(seg)])
-            for w in list(wanted):
-                local = w - cum_total
-                if dim["R"] + c < local < cum[-1] - dim["R"] - c:
-                    i = int(np.searchsorted(cum, local))
-                    xy = pts[min(i, len(pts) - 1)]
-                    if r.layer == "top":
-                        solids["top"].append(so.prism([so.circle(xy, d_air / 2, 16)], dim["zt"], dim["H"] + DELTA))
-                    else:
-                        solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, 16)], -DELTA, dim["zb"]))
-                    out.append({"strand": k, "kind": "air", "point": [float(xy[0]), float(xy[1])],
-                                "layer": r.layer, "diameter_mm": d_air})
-                    wanted.remove(w)
-            cum_total += float(cum[-1]) + 2 * dim["R"]  # the section between runs, roughly
+            cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+            for q, sq in zip(pts, cum):
+                if R + c <= sq <= cum[-1] - R - c and \
+                        (cut_line is None or cut_line.distance(Point(q)) >= d_air / 2 + wall + 0.5):
+                    spots.append((along + float(sq), q, r.layer))
+            along += float(cum[-1]) + 2 * R
+        for w in np.arange(spacing, length - spacing / 2, spacing):
+            pick = next((sp for sp in spots if sp[0] >= w), None)
+            if pick is None:
+                break
+            _, xy, layer = pick
+            if layer == "top":
+                solids["top"].append(so.prism([so.circle(xy, d_air / 2, 16)], dim["zt"], dim["H"] + DELTA))
+            else:
+                solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, 16)], -DELTA, dim["zb"]))
+            out.append({"strand": k, "kind": "air", "point": [float(xy[0]), float(xy[1])], "layer": layer,
+                        "diameter_mm": d_air})
     return out, solids
 
 
@@ -555,15 +723,15 @@ def piece_solids(m, dim, X, Y, six):
     bottom = (so.box(0, 0, 0, X, Y, h1) + m["rib_bottom"]) - m["voids"]["bottom"] - m["through"] - m["inlet_bottom"]
     middle = ((so.box(0, 0, h1, X, Y, h2) - m["slot_middle"]) + m["rib_middle"]) - m["voids"]["middle"] - m["through"]
     top = so.box(0, 0, h2, X, Y, H) - m["voids"]["top"] - m["through"] - m["inlet_top"] - m["slot_top"]
-    front = m["front"]
+    front, outer = m["front"], m["front_outer"]
     pieces = {}
     if six:
-        pieces["top-front"], pieces["top-back"] = top ^ front, top - front
+        pieces["top-front"], pieces["top-back"] = top ^ outer, top - outer
     else:
         pieces["top"] = top
     pieces["middle-front"], pieces["middle-back"] = middle ^ front, middle - front
     if six:
-        pieces["bottom-front"], pieces["bottom-back"] = bottom ^ front, bottom - front
+        pieces["bottom-front"], pieces["bottom-back"] = bottom ^ outer, bottom - outer
     else:
         pieces["bottom"] = bottom
     return {name: _drop_slivers(solid) for name, solid in pieces.items()}
@@ -580,56 +748,169 @@ def _drop_slivers(solid, min_volume_mm3: float = 1e-3):
     return so.union([p for p in parts if abs(p.volume()) >= min_volume_mm3])
 
 
-def removal_moves(pieces, dim, X, Y, cut, six) -> dict:
-    """name → (order, moves): the removal sequence of the module docstring."""
+def removal_moves(pieces, dim, X, Y, cut, six, cut_outer=None) -> dict:
+    """name → (order, moves): the removal sequence of the module docstring; each half
+    slides until it is clear of the block's footprint (1 mm beyond)."""
     ys = [y for _, _, y in cut]
     df, db = max(ys) + 1.0, Y - min(ys) + 1.0
+    yo = [y for _, _, y in (cut_outer or cut)]
+    dfo, dbo = max(yo) + 1.0, Y - min(yo) + 1.0
     lift, drop = dim["lift"], dim["drop"]
     if six:
-        plan = [("top-front", [(0, 0, lift), (0, -df, 0)]), ("top-back", [(0, 0, lift), (0, db, 0)]),
+        plan = [("top-front", [(0, 0, lift), (0, -dfo, 0)]), ("top-back", [(0, 0, lift), (0, dbo, 0)]),
                 ("middle-front", [(0, -df, 0)]), ("middle-back", [(0, db, 0)]),
-                ("bottom-front", [(0, 0, -drop), (0, -df, 0)]), ("bottom-back", [(0, 0, -drop), (0, db, 0)])]
+                ("bottom-front", [(0, 0, -drop), (0, -dfo, 0)]), ("bottom-back", [(0, 0, -drop), (0, dbo, 0)])]
     else:
         plan = [("top", [(0, 0, lift)]), ("middle-front", [(0, -df, 0)]), ("middle-back", [(0, db, 0)]),
                 ("bottom", [(0, 0, -drop)])]
     return {name: (i + 1, tuple(tuple(float(v) for v in mv) for mv in moves)) for i, (name, moves) in enumerate(plan)}
 
 
-def _parts(m, dim, X, Y, six, printer):
-    """Parts in print pose with their assembly transforms and removal moves."""
+def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole):
+    """Parts in print pose with their assembly transforms and removal moves; a piece
+    larger than the bed prints as tiles (see :func:`tile_cuts`)."""
     from pipeline.geom import solid as so
 
     pieces = piece_solids(m, dim, X, Y, six)
-    moves = removal_moves(pieces, dim, X, Y, m["cut"], six)
+    moves = removal_moves(pieces, dim, X, Y, m["cut"], six, m["cut_outer"])
+    cuts, long_side_x = tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole)
     parts, notes = [], []
+    if cuts:
+        notes.append(f"the block is {X:.0f} mm long: every piece prints as {len(cuts) + 1} tiles, joined by "
+                     f"dovetails at x = " + ", ".join(f"{x:.1f}" for x, _ in cuts) + " mm (glue them)")
     for name, solid in pieces.items():
-        flip = name.startswith("top")
-        # print pose: the top pieces upside down (their flat top face on the bed)
-        to_print = so.transform_matrix(rotation_deg_about_x=180.0 if flip else 0.0)
-        placed = so.apply(solid, to_print)
-        x0, y0, z0 = placed.bounding_box()[:3]
-        to_print[:3, 3] = (-x0, -y0, -z0)
-        printed = so.apply(solid, to_print)
-        verts, tris = so.arrays(printed)
-        back = np.linalg.inv(to_print)
-        order, mv = moves[name]
-        role = "arrangement-" + name.split("-")[0]
-        parts.append(Part(name=name, role=role, colour=COLOURS[name], vertices=verts, triangles=tris,
-                          assembly_transform=tuple(tuple(round(float(v), 9) for v in row) for row in back),
-                          removal_order=order, moves=mv, piece=name))
+        tiles = _tiles(solid, cuts, X, Y, dim["H"]) if cuts else [solid]
+        for k, tile in enumerate(tiles):
+            flip = name.startswith("top")
+            # print pose: the top pieces upside down (their flat top face on the bed);
+            # the block's x along the bed's long side unless the tiles are too wide
+            to_print = so.transform_matrix(rotation_deg_about_x=180.0 if flip else 0.0,
+                                           rotation_deg_about_z=0.0 if long_side_x else 90.0)
+            placed = so.apply(tile, to_print)
+            x0, y0, z0 = placed.bounding_box()[:3]
+            to_print[:3, 3] = (-x0, -y0, -z0)
+            verts, tris = so.arrays(so.apply(tile, to_print))
+            back = np.linalg.inv(to_print)
+            order, mv = moves[name]
+            role = "arrangement-" + name.split("-")[0]
+            parts.append(Part(name=name if len(tiles) == 1 else f"{name}-{k + 1}", role=role, colour=COLOURS[name],
+                              vertices=verts, triangles=tris,
+                              assembly_transform=tuple(tuple(round(float(v), 9) for v in row) for row in back),
+                              removal_order=order, moves=mv, piece=name))
     return parts, notes
+
+
+TAB = (6.0, 9.0, 5.0)  # dovetail: root width, tip width, depth (mm)
+
+
+def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
+    """Where pieces too large for the bed are cut into tiles, and the dovetails across
+    each cut: ([(x, (tab y, ...)), ...], whether x runs along the bed's long side).
+
+    Cuts are planes x = const (across the cut axis, so a tile of any piece moves with its
+    piece), spread evenly and shifted clear of every vertical hole and rod; each joint
+    gets up to two dovetail tabs where a tab and a wall around it meet no channel, hole,
+    bolt, key or (six-piece) the staircase. Raises ValueError when the block is wider
+    than the bed's long side or no joint can be placed.
+    """
+    from shapely.geometry import LineString, Point, Polygon
+    from shapely.ops import unary_union
+
+    short, long_ = sorted(float(b) for b in printer["bed_mm"][:2])
+    if max(X, Y) <= long_ and min(X, Y) <= short:
+        return [], X >= Y
+    if Y > long_:
+        raise ValueError(f"the block is {Y:.0f} mm across the cut axis, more than the bed's {long_:.0f} mm")
+    along = long_ if Y <= short else short
+    long_side_x = Y <= short
+    usable = along - TAB[2] - 2.0
+    n = int(math.ceil(X / usable))
+    c, wall = dim["c"], dim["wall"]
+    keep_out = [LineString(r.points).buffer(c / 2 + wall) for r in route.runs]
+    keep_out += [Point(s.q).buffer(c / 2 + wall) for s in route.sections]
+    keep_out += [Point(p).buffer(rod_hole + wall) for _, p in rods]
+    keep_out += [Point(x, y).buffer(d / 2 + wall) for x, y, d in m["bolts"]]
+    keep_out += [Point(k["centre"]).buffer(max(k["size_mm"][:2]) / 2 + 2 * wall) for k in m["keys"]]
+    keep_out += [Point(i["point"][:2]).buffer(2 + wall) for i in m["inlets"] if i["kind"] == "air"]
+    for cut in (m["cut"], m["cut_outer"]):  # a tab stays within one half
+        keep_out.append(LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))]).buffer(wall))
+    # what a tile cut must not run along (closer than a wall, nearly parallel): every
+    # void's plan outline in any piece
+    voids = list(_groove_regions(route, dim, rods, rod_hole).values())
+    voids += [Point(s.q).buffer(c / 2) for s in route.sections]
+    voids += [Point(x, y).buffer(d / 2) for x, y, d in m["bolts"]]
+    voids += [Polygon([(k["centre"][0] - w / 2, k["centre"][1] - ln / 2), (k["centre"][0] + w / 2, k["centre"][1] - ln / 2),
+                       (k["centre"][0] + w / 2, k["centre"][1] + ln / 2), (k["centre"][0] - w / 2, k["centre"][1] + ln / 2)])
+              for k in m["keys"] for w, ln in [(k["size_mm"][0] + 2 * dim["clr"], k["size_mm"][1] + 2 * dim["clr"])]]
+    voids += [Point(i["point"][:2]).buffer(1.0) for i in m["inlets"] if i["kind"] == "air"]
+    for cut in (m["cut"], m["cut_outer"]):  # a tile cut along a step would leave a fin too
+        stair = [p for x0, x1, y in cut for p in ((x0, y), (x1, y))]
+        voids.append(LineString(stair).buffer(0.01))
+    voids = [unary_union(voids)]
+    blocked = unary_union(keep_out)
+    root, tip, depth = TAB
+    cuts = []
+    for k in range(1, n):
+        nominal = k * X / n
+        found = None
+        prev = cuts[-1][0] if cuts else 0.0
+        for shift in sorted(np.arange(-X / (2 * n) + 2, X / (2 * n) - 2, 0.5), key=abs):
+            xc = nominal + shift
+            if xc - prev > usable or (k == n - 1 and X - xc > usable) or xc - prev < depth + 10:
+                continue
+            if _fin_length([(xc, 0.0), (xc, Y)], voids, wall) > 0 or \
+                    _fin_length([(xc + depth, 0.0), (xc + depth, Y)], voids, wall) > 0:
+                continue
+            ok = []
+            for yc in np.arange(tip / 2 + 2 * wall, Y - tip / 2 - 2 * wall, 0.5):
+                tab = Polygon([(xc - 0.01, yc - root / 2), (xc + depth, yc - tip / 2), (xc + depth, yc + tip / 2),
+                               (xc - 0.01, yc + root / 2)])
+                if not tab.buffer(wall).intersects(blocked):
+                    ok.append(float(yc))
+            if ok:
+                tabs = (ok[0], ok[-1]) if ok[-1] - ok[0] > tip + 2 * wall else (ok[len(ok) // 2],)
+                found = (float(xc), tabs)
+                break
+        if found is None:
+            raise ValueError(f"no place to cut the {X:.0f} mm block into tiles near x = {nominal:.0f} mm")
+        cuts.append(found)
+    return cuts, long_side_x
+
+
+def _tiles(solid, cuts, X, Y, H):
+    """The tiles of one piece: plan strips between the cuts, each with the dovetails
+    that stick out of it into the next strip."""
+    from shapely.geometry import Polygon, box
+
+    from pipeline.geom import solid as so
+
+    root, tip, depth = TAB
+    edges = [-5.0] + [x for x, _ in cuts] + [X + 5.0]
+    tabs = [[Polygon([(x - 0.01, y - root / 2), (x + depth, y - tip / 2), (x + depth, y + tip / 2),
+                      (x - 0.01, y + root / 2)]) for y in ys] for x, ys in cuts]
+    out = []
+    for k in range(len(edges) - 1):
+        region = box(edges[k], -5.0, edges[k + 1], Y + 5.0)
+        if k < len(cuts):
+            for t in tabs[k]:
+                region = region.union(t)
+        if k > 0:
+            for t in tabs[k - 1]:
+                region = region.difference(t)
+        out.append(_drop_slivers(solid ^ so.prism([region], -60.0, H + 60.0)))
+    return out
 
 
 def _removal_notes(parts, six):
     out = ["Take out the clamp bolts."]
-    for p in sorted(parts, key=lambda p: p.removal_order):
+    for p in sorted({p.piece: p for p in parts}.values(), key=lambda p: p.removal_order):
         words = []
         for dx, dy, dz in p.moves:
             if dz:
                 words.append(f"{'up' if dz > 0 else 'down'} {abs(dz):.1f} mm")
             if dy:
                 words.append(f"{'back (+y)' if dy > 0 else 'forward (−y)'} {abs(dy):.1f} mm")
-        out.append(f"{p.removal_order}. {p.name}: " + ", then ".join(words))
+        out.append(f"{p.removal_order}. {p.piece}: " + ", then ".join(words))
     return out
 
 

@@ -598,7 +598,10 @@ class Arrangement:
     sections : tuple of dict
         Vertical sections: key, strand, hole centre, direction, layers.
     cut : tuple of (x0, x1, y)
-        The staircase y = f(x) between the halves (pieces split by it).
+        The staircase y = f(x) between the middle halves, through every vertical element.
+    cut_outer : tuple of (x0, x1, y)
+        The staircase between the top and between the bottom halves (six-piece): through
+        the rods only, stepping clear of the grooves; equal to ``cut`` for four pieces.
     rods : tuple of (rod id, (x, y))
         Rod axes through the block (six-piece), loose positions.
     rod_radius_mm, rod_z_mm : float, (z0, z1)
@@ -636,6 +639,7 @@ class Arrangement:
     plan_runs: tuple
     sections: tuple
     cut: tuple
+    cut_outer: tuple
     rods: tuple
     rod_radius_mm: float
     rod_z_mm: tuple

@@ -131,95 +131,108 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
         raise KnotError("no arrangement variant works for this knot: " + "; ".join(
             f"{v} {c:g} mm: {note}" for v, c, _, _, note in candidates), where="fixture.arrangement",
             fix="use thinner rods, a smaller channel_mm, or trace the knot with rounder cells")
-    if chosen is None:
-        # Nothing fits one plate: keep the most compact layout and say so; tiling the parts
-        # or one module per knot unit is the arrangement stage's call (DESIGN §5, §2).
-        chosen = min(laid, key=lambda r: r.area_mm2)
-    lam, loose_strands, loose = chosen.lam, chosen.strands, chosen.loose
-    plan, sections = chosen.plan, chosen.sections
+    # Nothing may fit one plate: then the most compact layout is kept and said so; tiling
+    # the parts or one module per knot unit is the arrangement stage's call (DESIGN §5, §2).
+    # A candidate whose tracks or motion fail gives way to the next.
+    def finish(chosen, tight, tight_strands, candidates):
+        """Tracks, motion and the Layout for one laid candidate."""
+        lam, loose_strands, loose = chosen.lam, chosen.strands, chosen.loose
+        plan, sections = chosen.plan, chosen.sections
 
-    # 4. tracks, 5. motion. The string's ends leave through eyelets at the loose
-    # strands' ends (to their weights) in both configurations.
-    ideal = dict(tight)
-    tracks, backoffs = [], []
-    if not passive:
-        tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
-    backoff_loss = 0.0
-    if backoffs:  # the rope length the backed-off rods give up, all together
-        ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
-        got, want = certify(ends, [tight[i] for i in sorted(tight)])[0], certify(ends, [ideal[i] for i in sorted(ideal)])[0]
-        if got is None or want is None:
-            raise KnotError("backing off the slider carriages loses the knot", where="fixture.slider_carriage_mm",
-                            fix="use smaller carriages or thinner rods")
-        backoff_loss = float(sum(p.length for p in got) - sum(p.length for p in want))
-    def run_motion(tight_now):
+        # 4. tracks, 5. motion. The string's ends leave through eyelets at the loose
+        # strands' ends (to their weights) in both configurations.
+        ideal = dict(tight)
+        tracks, backoffs = [], []
+        if not passive:
+            tracks, tight, backoffs = tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance)
+        backoff_loss = 0.0
+        if backoffs:  # the rope length the backed-off rods give up, all together
+            ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
+            got, want = certify(ends, [tight[i] for i in sorted(tight)])[0], certify(ends, [ideal[i] for i in sorted(ideal)])[0]
+            if got is None or want is None:
+                raise KnotError("backing off the slider carriages loses the knot", where="fixture.slider_carriage_mm",
+                                fix="use smaller carriages or thinner rods")
+            backoff_loss = float(sum(p.length for p in got) - sum(p.length for p in want))
+        def run_motion(tight_now):
+            try:
+                m = motion_report(diagram, rods, loose, tight_now, stationary, loose_strands, certify, material, fixture,
+                                  rod_unit)
+                return m, "by knot unit, deepest first" if len(set(rod_unit.values())) > 1 else "one group"
+            except KnotError as exc:
+                if len(set(rod_unit.values())) < 2:
+                    raise
+                # The ordered motion fails (rods meet, or the string loses the knot): all rods
+                # finish together instead, and the layout says why.
+                m = motion_report(diagram, rods, loose, tight_now, stationary, loose_strands, certify, material,
+                                  fixture, {i: 0 for i in rod_unit})
+                return m, f"one group: the ordered motion failed ({exc.what})"
+
+        sliders = ()
+        shared = None if passive else _shared_sliders(tracks, loose, tight, fixture, tolerance, rods.disc_radius_mm)
+        if passive:
+            # No tightening fixture (§4.2: pulling the ends suffices): the rods only describe
+            # the cells; there are no tracks and no rod motion to certify.
+            motion, order_note = _passive_motion(loose, tight, loose_strands, tight_strands, certify), \
+                "no tightening fixture: the string's ends are pulled"
+        elif shared is not None:
+            trial_tight, trial_tracks, groups = shared
+            try:
+                motion, order_note = run_motion(trial_tight)
+                tight, tracks, sliders = trial_tight, trial_tracks, groups
+            except KnotError:
+                shared = None
+        if not passive and shared is None:
+            motion, order_note = run_motion(tight)
+        tight_strands = [np.vstack([loose_s[:1], s, loose_s[-1:]]) for s, loose_s in zip(tight_strands, loose_strands)]
+        direct, _ = certify(tight_strands, [tight[i] for i in sorted(tight)])
+        # The motion must end where the design says; the trace stops being a valid string
+        # shape for the tight rods when shared sliders moved them off it, and then the
+        # motion's own (certified) end is the design.
+        for got, want in zip(motion.tight_paths, direct or ()):
+            if abs(got.length - want.length) > 1e-6 * max(1.0, want.length):
+                raise KnotError(f"the tightening motion ends in a different configuration than designed "
+                                f"({got.length:.1f} mm of rope instead of {want.length:.1f} mm)", where="fixture",
+                                fix="report this knot; try fixture.tight: reduce")
+        deviation = _hausdorff([p.sample(1.0) for p in motion.tight_paths], tight_strands)
+        if direct is None:  # the string shape for the tight rods is where the motion left it
+            tight_strands = [p.sample(0.5) for p in motion.tight_paths]
+        layout_rods = tuple(
+            LayoutRod(id=i, stationary=i in stationary, loose=tuple(map(float, loose[i])),
+                      tight=tuple(map(float, tight[i])), group=motion.group_of.get(i, -1),
+                      finish_t=motion.finish_of.get(i, 0.0), height_mm=float(fixture.get("rod_height_mm", 60.0)),
+                      tilt_deg=0.0)
+            for i in sorted(tight))
+        return Layout(
+            tight_mode=fixture.get("tight", "traced"), loose_scale=float(lam),
+            unit_centres=tuple(tuple(map(float, u.centre)) for u in units),
+            tight_strands=tuple(frozen(s) for s in tight_strands), loose_strands=tuple(frozen(s) for s in loose_strands),
+            rods=layout_rods, loose_paths=motion.loose_paths, tight_paths=tuple(motion.tight_paths),
+            loose_length_mm=float(sum(p.length for p in motion.loose_paths)),
+            tight_length_mm=float(sum(p.length for p in motion.tight_paths)),
+            pull_length_mm=float(sum(p.length for p in motion.loose_paths) - sum(p.length for p in motion.tight_paths)),
+            deviation_mm=float(deviation), constraints=tuple(constraint_report),
+            arrangement=chosen.variant, channel_mm=float(chosen.channel), fits_bed=bool(chosen.fits),
+            vertical_sections=tuple(sections), occlusion=plan.to_dict() if plan is not None else {},
+            occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),
+            candidates=tuple(candidates),
+            tracks=tuple(tracks), backoffs=tuple(backoffs), backoff_loss_mm=backoff_loss,
+            slot_conflicts=tuple(c for c in slot_conflicts(tracks, fixture, tolerance)
+                                 if not any(c[0] in g and c[1] in g for g in sliders)),
+            shared_sliders=tuple(tuple(g) for g in sliders), groups=motion.groups, order_note=order_note,
+            schedule=motion.schedule,
+            steps=motion.steps, tension=motion.tension, low_tension_rods=motion.low_tension_rods)
+
+    order = [chosen] if chosen is not None else sorted(laid, key=lambda r: r.area_mm2)
+    tight_planned = dict(tight)
+    for n, chosen in enumerate(order):
         try:
-            m = motion_report(diagram, rods, loose, tight_now, stationary, loose_strands, certify, material, fixture,
-                              rod_unit)
-            return m, "by knot unit, deepest first" if len(set(rod_unit.values())) > 1 else "one group"
+            return finish(chosen, dict(tight_planned), list(tight_strands), candidates)
         except KnotError as exc:
-            if len(set(rod_unit.values())) < 2:
+            if n == len(order) - 1:
                 raise
-            # The ordered motion fails (rods meet, or the string loses the knot): all rods
-            # finish together instead, and the layout says why.
-            m = motion_report(diagram, rods, loose, tight_now, stationary, loose_strands, certify, material,
-                              fixture, {i: 0 for i in rod_unit})
-            return m, f"one group: the ordered motion failed ({exc.what})"
-
-    sliders = ()
-    shared = None if passive else _shared_sliders(tracks, loose, tight, fixture, tolerance, rods.disc_radius_mm)
-    if passive:
-        # No tightening fixture (§4.2: pulling the ends suffices): the rods only describe
-        # the cells; there are no tracks and no rod motion to certify.
-        motion, order_note = _passive_motion(loose, tight, loose_strands, tight_strands, certify), \
-            "no tightening fixture: the string's ends are pulled"
-    elif shared is not None:
-        trial_tight, trial_tracks, groups = shared
-        try:
-            motion, order_note = run_motion(trial_tight)
-            tight, tracks, sliders = trial_tight, trial_tracks, groups
-        except KnotError:
-            shared = None
-    elif shared is None:
-        motion, order_note = run_motion(tight)
-    tight_strands = [np.vstack([loose_s[:1], s, loose_s[-1:]]) for s, loose_s in zip(tight_strands, loose_strands)]
-    direct, _ = certify(tight_strands, [tight[i] for i in sorted(tight)])
-    # The motion must end where the design says; the trace stops being a valid string
-    # shape for the tight rods when shared sliders moved them off it, and then the
-    # motion's own (certified) end is the design.
-    for got, want in zip(motion.tight_paths, direct or ()):
-        if abs(got.length - want.length) > 1e-6 * max(1.0, want.length):
-            raise KnotError(f"the tightening motion ends in a different configuration than designed "
-                            f"({got.length:.1f} mm of rope instead of {want.length:.1f} mm)", where="fixture",
-                            fix="report this knot; try fixture.tight: reduce")
-    deviation = _hausdorff([p.sample(1.0) for p in motion.tight_paths], tight_strands)
-    if direct is None:  # the string shape for the tight rods is where the motion left it
-        tight_strands = [p.sample(0.5) for p in motion.tight_paths]
-    layout_rods = tuple(
-        LayoutRod(id=i, stationary=i in stationary, loose=tuple(map(float, loose[i])),
-                  tight=tuple(map(float, tight[i])), group=motion.group_of.get(i, -1),
-                  finish_t=motion.finish_of.get(i, 0.0), height_mm=float(fixture.get("rod_height_mm", 60.0)),
-                  tilt_deg=0.0)
-        for i in sorted(tight))
-    return Layout(
-        tight_mode=fixture.get("tight", "traced"), loose_scale=float(lam),
-        unit_centres=tuple(tuple(map(float, u.centre)) for u in units),
-        tight_strands=tuple(frozen(s) for s in tight_strands), loose_strands=tuple(frozen(s) for s in loose_strands),
-        rods=layout_rods, loose_paths=motion.loose_paths, tight_paths=tuple(motion.tight_paths),
-        loose_length_mm=float(sum(p.length for p in motion.loose_paths)),
-        tight_length_mm=float(sum(p.length for p in motion.tight_paths)),
-        pull_length_mm=float(sum(p.length for p in motion.loose_paths) - sum(p.length for p in motion.tight_paths)),
-        deviation_mm=float(deviation), constraints=tuple(constraint_report),
-        arrangement=chosen.variant, channel_mm=float(chosen.channel), fits_bed=bool(chosen.fits),
-        vertical_sections=tuple(sections), occlusion=plan.to_dict() if plan is not None else {},
-        occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),
-        candidates=tuple(candidates),
-        tracks=tuple(tracks), backoffs=tuple(backoffs), backoff_loss_mm=backoff_loss,
-        slot_conflicts=tuple(c for c in slot_conflicts(tracks, fixture, tolerance)
-                             if not any(c[0] in g and c[1] in g for g in sliders)),
-        shared_sliders=tuple(tuple(g) for g in sliders), groups=motion.groups, order_note=order_note,
-        schedule=motion.schedule,
-        steps=motion.steps, tension=motion.tension, low_tension_rods=motion.low_tension_rods)
+            candidates = [c if (c[0], c[1]) != (chosen.variant, chosen.channel) else
+                          (c[0], c[1], c[2], False, f"{c[4]}; its tracks or motion fail: {exc.what}")
+                          for c in candidates]
 
 
 # ----------------------------------------------------------------------- helpers

@@ -57,13 +57,13 @@ class LooseSetup:
     def loose_for(self, variant: str, channel: float) -> LooseResult:
         """The loose layout for one candidate: λ, occlusion removal, bed check.
 
-        Six-piece: rods stand through the block, so each keeps a wall between its hole
-        and the channel. Spool: no channel; the string must only clear the rods, and the
+        Six-piece: rods stand through the block, so each keeps a wall between its hole (rod
+        plus sliding clearance) and the channel. Spool: no channel; the string must only clear the rods, and the
         cells must let a spool of ``fixture.spool_diameter_mm`` through (IncreaseCellSizes).
         """
         rods, wall, clearance = self.rods, self.wall, self.clearance
         if variant == "six-piece":
-            rod_gap, spacing = rods.rod_radius_mm + channel / 2 + wall, channel + wall
+            rod_gap, spacing = rods.rod_radius_mm + clearance + channel / 2 + wall, channel + wall
         elif variant == "four-piece":
             rod_gap, spacing = rods.disc_radius_mm, channel + wall
         else:
@@ -258,8 +258,9 @@ def _loose_scale(diagram, rods, frame, units, rod_unit, tight, stationary, tight
         if not _rods_clear(strands, loose, rod_gap):
             why[lam] = f"a rod nearer the string than {rod_gap:.1f} mm"
             return None
-        if spool and not _cells_pass(strands, spool / 2 + rods.disc_radius_mm - rods.rod_radius_mm, loose):
-            why[lam] = f"a cell without a rod too small for the {spool:g} mm spool"
+        if spool and not _cells_pass(strands, spool / 2 + rods.disc_radius_mm - rods.rod_radius_mm, loose,
+                                     rods.rod_radius_mm):
+            why[lam] = f"a cell too small for the {spool:g} mm spool beside its rods"
             return None
         paths, found = certify(strands, [loose[i] for i in sorted(loose)])
         if found is None:
@@ -289,19 +290,23 @@ def _loose_scale(diagram, rods, frame, units, rod_unit, tight, stationary, tight
     return hi, good[0], good[1]
 
 
-def _cells_pass(strands, radius, rods) -> bool:
-    """IncreaseCellSizes (thesis §4.3.3), simplified: every cell without a rod has room
-    for a disc of ``radius`` (the spool passed through it, string radius and clearance
-    included); a cell with a rod is held open by the rod and is threaded around it."""
+def _cells_pass(strands, radius, rods, rod_radius=0.0) -> bool:
+    """IncreaseCellSizes (thesis §4.3.3): every cell has room for a disc of ``radius``
+    (the spool passed through it, string radius and clearance included) beside the rods
+    standing in it — a re-grasp may have to pass the spool through any cell, rod or not
+    (the threading plan picks the roomier side of each under-pass)."""
     import shapely
 
     from pipeline.geom.planar import bounded_faces, inscribed_circle
 
-    points = [shapely.Point(p) for p in rods.values()]
+    discs = [shapely.Point(p).buffer(rod_radius, 32) for p in rods.values()]
     for face in bounded_faces(strands):
-        if any(face.contains(p) for p in points):
-            continue
-        if inscribed_circle(face, 1e-3 * math.sqrt(face.area))[1] < radius:
+        free = face
+        for d in discs:
+            if free.intersects(d):
+                free = free.difference(d)
+        pieces = [g for g in getattr(free, "geoms", [free]) if g.geom_type == "Polygon" and not g.is_empty]
+        if not pieces or max(inscribed_circle(g, 1e-3 * math.sqrt(g.area))[1] for g in pieces) < radius:
             return False
     return True
 

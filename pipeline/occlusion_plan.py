@@ -105,7 +105,9 @@ def occlusion_for(elements: Elements, loose_strands, with_rods: bool):
     allpts = np.vstack([np.asarray(s) for s in loose_strands])
     centre = tuple(map(float, (allpts.min(axis=0) + allpts.max(axis=0)) / 2))
     items = elements.sections + (elements.rods if with_rods else ())
-    plan = plan_occlusion(items, centre)
+    # max_stretch 8: feasibility is not always monotone in the stretch (forbidden discs
+    # cut windows into pieces), and a search capped at 4 missed plans at 2.9
+    plan = plan_occlusion(items, centre, max_stretch=8.0)
     block = max(plan.block_length_mm, lower_bound_block_length(items)) if items else 0.0
     by_key = {p.key: p for p in plan.placements}
     records = tuple({"cpath": idx, "from": a, "to": b, "position": list(by_key[e.key].position),

@@ -35,10 +35,12 @@ def arrangement_svg(arr, title: str) -> bytes:
     for rid, p in arr.rods:
         frame.circle(p, arr.rod_radius_mm, fill="#c0392b", stroke="#7b241c", width=stroke)
         frame.text((p[0], p[1] + arr.rod_radius_mm + font * 0.6), f"R{rid}", font * 0.7, fill="#7b241c")
-    steps = []
-    for x0, x1, y in arr.cut:
-        steps += [(max(x0, 0.0), y), (min(x1, X), y)]
-    frame.polyline(steps, "#7d3c98", stroke * 1.6, dash=f"{font * 0.5:.3f} {font * 0.3:.3f}")
+    cuts = [(arr.cut, "#7d3c98", 1.6)]
+    if arr.cut_outer != arr.cut:
+        cuts.insert(0, (arr.cut_outer, "#c39bd3", 2.8))
+    for cut, colour, width in cuts:
+        steps = [p for x0, x1, y in cut for p in ((max(x0, 0.0), y), (min(x1, X), y))]
+        frame.polyline(steps, colour, stroke * width, dash=f"{font * 0.5:.3f} {font * 0.3:.3f}")
     for x, y, d in arr.bolts:
         frame.circle((x, y), d / 2, stroke="#555555", width=stroke, fill="#dddddd")
     for key in arr.keys:
@@ -69,5 +71,5 @@ def arrangement_svg(arr, title: str) -> bytes:
                f"bends R {arr.bend_radius_mm:.1f} mm; channel {st['channel_length_total_mm'] / 10:.1f} cm, "
                f"{st['turns_90_equivalent']:.1f} turns (rig: 150 cm, 12 turns per 47 cm), "
                f"{st['air_inlets']} extra air inlets. Plan: top layer blue, bottom green, vertical holes black, "
-               f"rods red, cut purple. Below: elevation along +y, the string's x–z profile.")
+               f"rods red, cut between the middle halves purple (between the top and the bottom halves light purple). Below: elevation along +y, the string's x–z profile.")
     return frame.render(f"{title}: arrangement", caption, font)

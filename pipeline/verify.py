@@ -37,6 +37,11 @@ from pipeline.errors import CandidateRejected
 from pipeline.geom.channel import layer_of
 
 VOLUME_EPS_MM3 = 1e-3
+# Parts come back from float32 print-pose vertices (STL), so faces in contact overlap or
+# part by ~1e-5 mm over their whole area, and coplanar faces triangulated two ways leave
+# slivers. Such residue is measured by its mean thickness 2V/A (volume over half its
+# surface), which a real defect — a missing hole, a piece in a channel — far exceeds.
+SLIVER_MM = 0.005
 
 
 def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
@@ -67,7 +72,7 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
 
     # printable
     bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
-    pieces = {}
+    placed = {}
     for part in arr.parts:
         open_e, dup = so.edge_manifold_report(part.triangles)
         record(f"{part.name}: open or doubled edges", open_e + dup, 0, "edges", open_e + dup == 0)
@@ -89,25 +94,33 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
             fail(f"{part.name}: a wall {thin:.2f} mm thin (minimum {wall:g} mm) at ({xyz[0]:.1f}, {xyz[1]:.1f}, "
                  f"{xyz[2]:.1f}) mm in the assembly frame")
         checks.append((f"{part.name}: thinnest wall", _r(thin), _r(0.98 * wall), "mm"))
-        pieces[part.name] = so.apply(solid, np.asarray(part.assembly_transform))
+        placed[part.name] = so.apply(solid, np.asarray(part.assembly_transform))
 
-    # assembled
-    names = sorted(pieces)
-    worst = 0.0
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            worst = max(worst, so.overlap_volume(pieces[a], pieces[b]))
-    record("largest overlap of two pieces", worst, VOLUME_EPS_MM3, "mm³", worst <= VOLUME_EPS_MM3)
+    # assembled (tiles of one piece are glued into it: removal takes the piece). Parts
+    # come back from float32 print-pose vertices, so faces in contact may overlap by
+    # ~1e-5 mm; slivers of coplanar faces stay far below any real feature's 1 mm³.
     X, Y, H = arr.block_mm
+    worst, names_p = 0.0, sorted(placed)
+    for i, a in enumerate(names_p):
+        for b in names_p[i + 1:]:
+            worst = max(worst, _thickness(placed[a] ^ placed[b]))
+    record("overlap of two parts, mean thickness", worst, SLIVER_MM, "mm", worst <= SLIVER_MM)
+    by_piece = {}
+    for part in arr.parts:
+        by_piece.setdefault(part.piece, []).append(placed[part.name])
+    pieces = {name: so.union(tiles) for name, tiles in by_piece.items()}
+    for name, tiles in by_piece.items():  # its tiles meet at their joints (a chain)
+        if len(tiles) > 1:
+            far = max(min(a.min_gap(b, 1.0) for j, b in enumerate(tiles) if j != i) for i, a in enumerate(tiles))
+            record(f"{name}: gap at a tile joint", far, 0.01, "mm", far <= 0.01)
+    names = sorted(pieces)
     block = so.box(0, 0, 0, X, Y, H)
     together = so.union(list(pieces.values()))
     declared = so.union([so.from_arrays(v, t) for _, v, t in arr.voids]) ^ block
-    # coplanar faces triangulated two ways leave slivers far below any real feature's 1 mm³
-    residue = 0.01 + 1e-7 * X * Y * H
-    gap = ((block - together) - declared).volume()
-    record("block not filled by pieces or declared voids", gap, residue, "mm³", gap <= residue)
-    filled = (together ^ declared).volume()
-    record("declared voids filled by a piece", filled, residue, "mm³", filled <= residue)
+    gap = _thickness((block - together) - declared)
+    record("block not filled by pieces or declared voids, mean thickness", gap, SLIVER_MM, "mm", gap <= SLIVER_MM)
+    filled = _thickness(together ^ declared)
+    record("declared voids filled by a piece, mean thickness", filled, SLIVER_MM, "mm", filled <= SLIVER_MM)
 
     # the string's place
     capsules = string_capsules(arr, s)
@@ -134,34 +147,44 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
                r_eff >= arr.slider["min_bend_radius_mm"])
 
     # separation
-    order = sorted(arr.parts, key=lambda p: p.removal_order)
+    order = sorted({p.piece: p for p in arr.parts}.values(), key=lambda p: p.removal_order)
     remaining = dict(pieces)
     base = arr.rod_z_mm[0] if arr.rods else -math.inf
     step = s / 4
     for part in order:
-        moving = remaining.pop(part.name)
+        moving = remaining.pop(part.piece)
         for k, mv in enumerate(part.moves):
             mv = np.asarray(mv, dtype=np.float64)
             back = -mv
             hit = so.overlap_volume(moving, so.swept_union(capsules, back))
-            record(f"removal {part.removal_order}.{k + 1} ({part.name}): sweeps the string", hit, VOLUME_EPS_MM3,
+            record(f"removal {part.removal_order}.{k + 1} ({part.piece}): sweeps the string", hit, VOLUME_EPS_MM3,
                    "mm³", hit <= VOLUME_EPS_MM3)
             if rods:
                 hit = so.overlap_volume(moving, so.swept_union(rods, back))
-                record(f"removal {part.removal_order}.{k + 1} ({part.name}): sweeps a rod", hit, VOLUME_EPS_MM3,
+                record(f"removal {part.removal_order}.{k + 1} ({part.piece}): sweeps a rod", hit, VOLUME_EPS_MM3,
                        "mm³", hit <= VOLUME_EPS_MM3)
                 low = moving.bounding_box()[2] + min(0.0, float(mv[2]))
-                record(f"removal {part.removal_order}.{k + 1} ({part.name}): height over the base plane", low - base,
+                record(f"removal {part.removal_order}.{k + 1} ({part.piece}): height over the base plane", low - base,
                        0.0, "mm", low >= base - 1e-9)
             for other_name in sorted(remaining):
                 hit = sampled_collision(moving, remaining[other_name], mv, step)
-                record(f"removal {part.removal_order}.{k + 1} ({part.name}): meets {other_name}", hit,
-                       VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
+                record(f"removal {part.removal_order}.{k + 1} ({part.piece}): meets {other_name}", hit,
+                       SLIVER_MM, "mm", hit <= SLIVER_MM)
             moving = moving.translate(tuple(mv))
     min_gap = min_axis_gap(arr)
     thinnest = min(c[1] for c in checks if c[0].endswith("thinnest wall"))
     return Verification(variant=arr.variant, checks=tuple(checks), min_wall_mm=_r(thinnest),
                         min_axis_gap_mm=_r(min_gap))
+
+
+def _thickness(solid) -> float:
+    """Mean thickness 2V/A of a solid (mm); 0 when empty or below 1e-3 mm³."""
+    if solid.is_empty():
+        return 0.0
+    v = float(solid.volume())
+    if v < VOLUME_EPS_MM3:
+        return 0.0
+    return 2.0 * v / max(float(solid.surface_area()), 1e-12)
 
 
 def _r(x):
@@ -226,8 +249,9 @@ def _simplify(p, tol):
 
 
 def sampled_collision(moving, other, move, step: float) -> float:
-    """Largest overlap volume (mm³) of ``moving`` translated along ``move`` (sampled every
-    ``step`` mm, both ends included) with ``other``, cropped to where they can meet."""
+    """Largest overlap (mean thickness, mm; see SLIVER_MM) of ``moving`` translated along
+    ``move`` (sampled every ``step`` mm, both ends included) with ``other``, cropped to
+    where they can meet."""
     from pipeline.geom import solid as so
 
     a0 = np.array(moving.bounding_box())
@@ -248,8 +272,8 @@ def sampled_collision(moving, other, move, step: float) -> float:
     n = max(1, int(math.ceil(float(np.linalg.norm(move)) / step)))
     worst = 0.0
     for i in range(n + 1):
-        worst = max(worst, so.overlap_volume(moving_c.translate(tuple(move * (i / n))), other_c))
-        if worst > VOLUME_EPS_MM3:
+        worst = max(worst, _thickness(moving_c.translate(tuple(move * (i / n))) ^ other_c))
+        if worst > SLIVER_MM:
             break
     return worst
 

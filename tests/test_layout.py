@@ -104,18 +104,28 @@ def test_rods_on_one_slider_move_together(laid_out):
         assert all(np.allclose(shift, shifts[0], atol=1e-9) for shift in shifts)
 
 
+def _passive(spec):
+    return spec.fixture.get("tightening") == "none"
+
+
 def test_rope_length_never_increases(laid_out):
-    _, _, _, lay = laid_out
+    spec, _, _, lay = laid_out
     lengths = [length for _, length in lay.schedule]
     assert all(b <= a + 1e-6 for a, b in zip(lengths, lengths[1:]))
     assert lengths[0] == pytest.approx(lay.loose_length_mm)
     assert lengths[-1] == pytest.approx(lay.tight_length_mm)
     assert lay.pull_length_mm == pytest.approx(lay.loose_length_mm - lay.tight_length_mm)
-    assert lay.steps >= 24
+    if _passive(spec):  # pulling the ends: nothing moves the rods, so no steps to certify
+        assert lay.steps == 0 and len(lay.schedule) == 2 and lay.pull_length_mm >= 0
+    else:
+        assert lay.steps >= 24
 
 
 def test_every_rod_finishes_in_its_group(laid_out):
-    _, _, _, lay = laid_out
+    spec, _, _, lay = laid_out
+    if _passive(spec):
+        assert lay.groups == () and lay.tracks == () and all(r.group == -1 for r in lay.rods)
+        return
     for rod in lay.rods:
         if rod.stationary:
             assert rod.group == -1 and rod.loose == rod.tight

@@ -26,9 +26,9 @@ from pipeline.previews_spool import spool_svg
 from pipeline.rods import rods
 from pipeline.spool_plan import OUTSIDE, STEP_KINDS, SpoolPlan, spool_plan
 
-# Double coin's re-grasp at crossing 5 must go down in a cell with a rod that a 20 mm spool does not
-# fit (see test_default_spool_is_too_big_for_the_double_coin); these spools pass.
-SPOOLS = {"double-coin": 12.0, "shoelace": 20.0, "square-knot": 20.0}
+# The layouts are planned for the spool variant with the default 20 mm spool (their cells,
+# rod or not, let it through: IncreaseCellSizes), so the default spool passes everywhere.
+SPOOLS = {"double-coin": 20.0, "shoelace": 20.0, "square-knot": 20.0}
 KNOT_NAMES = sorted(SPOOLS)
 
 
@@ -42,6 +42,9 @@ def built():
     out = {}
     for name in KNOT_NAMES:
         spec = load_knot(name, KNOTS)
+        # (no rod motion: the plan needs only the loose layout, and the long motions of a
+        # spool-sized shoelace layout do not end where designed; see the layout note)
+        spec = dataclasses.replace(spec, fixture={**spec.fixture, "arrangement": "spool", "tightening": "none"})
         d = diagram(spec.drawing(), spec.tolerance)
         r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
         out[name] = (spec, d, layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance,
@@ -223,10 +226,14 @@ def test_regrasp_cells_flank_the_under_pass(planned):
     assert {c.cell: set(c.required_by) for c in plan.cells if c.required_by} == uses
 
 
-def test_default_spool_is_too_big_for_the_double_coin(built):
+def test_the_layout_makes_room_for_its_spool_and_no_more(built):
+    """The loose layout enlarges every cell for the spool it plans for (rods subtracted),
+    so that spool passes; one twice as large does not, and the error says which."""
     spec, d, lay = built["double-coin"]
+    plan = spool_plan(d, lay, spec.material, spec.fixture, spec.tolerance)
+    assert plan.min_clearance_mm >= spec.tolerance.clearance_mm
     with pytest.raises(KnotError) as err:
-        spool_plan(d, lay, spec.material, spec.fixture, spec.tolerance)
+        spool_plan(d, lay, spec.material, _with_spool(spec, 2 * spec.fixture["spool_diameter_mm"]), spec.tolerance)
     assert err.value.where == "fixture.spool_diameter_mm" and "spool" in err.value.fix
 
 

@@ -86,7 +86,7 @@ def build_route(strands, visits, visit_s, sections, *, channel_mm: float, bend_r
     Parameters
     ----------
     strands : list of (n, 2) float, mm
-        The loose strands in the arrangement frame.
+        The loose strands in the arrangement frame, densified (:func:`densify`).
     visits : list of list of str
         Per strand, its crossing tokens in order (``"3+"``: over at crossing 3).
     visit_s : list of list of float
@@ -110,7 +110,7 @@ def build_route(strands, visits, visit_s, sections, *, channel_mm: float, bend_r
     zl = {"top": float(z_top), "bottom": float(z_bottom)}
     runs, out_sections, plans, paths = [], [], [], []
     for k, pts in enumerate(strands):
-        pts = resample(np.asarray(pts, dtype=np.float64), 0.5)
+        pts = np.asarray(pts, dtype=np.float64)
         cum = cumulative_length(pts)
         total = float(cum[-1])
         mine = sorted((s for s in sections if s[0] == k), key=lambda s: _arc_of(pts, cum, s[2]))
@@ -162,6 +162,30 @@ def build_route(strands, visits, visit_s, sections, *, channel_mm: float, bend_r
         plans.append(_dedupe(plan))
         paths.append(_dedupe(np.vstack(path_parts)))
     return Route(tuple(runs), tuple(out_sections), tuple(plans), tuple(paths), zl)
+
+
+def densify(strands, spacing: float = 0.5) -> list:
+    """Strands resampled every ``spacing`` mm, with no crossing on a vertex.
+
+    Uniform resampling of a symmetric drawing can put a vertex of both passes exactly on
+    a crossing, which the exact crossing test rightly calls degenerate; such vertices
+    are dropped (each is interior to a straight-enough stretch at this spacing).
+    """
+    from pipeline.geom.topology import plane_crossings
+
+    out = [resample(np.asarray(s, dtype=np.float64), spacing) for s in strands]
+    for _ in range(8):
+        pc = plane_crossings(out, vertex_gap=1e-9, eps=1e-9)
+        bad = [h.point for h in pc.degenerate]
+        if not bad:
+            return out
+        for k, s in enumerate(out):
+            drop = np.zeros(len(s), dtype=bool)
+            for p in bad:
+                drop |= np.hypot(s[:, 0] - p[0], s[:, 1] - p[1]) < 1e-6
+            drop[0] = drop[-1] = False
+            out[k] = s[~drop]
+    raise ValueError("the densified strands keep a crossing on a vertex")
 
 
 def _arc_of(pts, cum, p) -> float:
