@@ -12,6 +12,10 @@ fixture:
   rod_height_mm: 60.0          # free length of a rod above the base
   slider_carriage_mm: 9.0      # slider carriage footprint: the 6.3 mm slot plus two 1.2 mm walls; carriages may not touch
   spool_diameter_mm: 20.0      # spool of the threading plan; cells it passes must let it through
+  # slider_diameter_mm / slider_length_mm: the leading slider the air pushes (default: a ball
+  # halfway between the string and the channel); bend_radius_mm: least bend (default 0.8 channel)
+  air_inlets: auto             # auto | on | off: extra air inlets (Fig 4.2) on strands over 2 spacings
+  air_inlet_spacing_mm: 200.0  # one extra air inlet per this much channel
   min_tension_ratio: 0.25      # below this share of the end tension, recommend a powered rod
 printer:
   bed_mm: [250, 210, 210]      # x, y, z build volume

@@ -647,7 +647,7 @@ class Arrangement:
     keys: tuple
     inlets: tuple
     parts: tuple
-    voids: tuple = field(repr=False)
+    voids: tuple = field(repr=False, metadata={"json": False})
     free_below_mm: float
     rods_straight_above_mm: float
     removal_notes: tuple

@@ -48,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
                        description="Compute (or read from the cache) one artifact and print it as JSON.")
     s.add_argument("name", help="knot name")
     s.add_argument("stage", help="an artifact: knot, material, fixture, printer, tolerance, or a stage name")
-    s.add_argument("--svg", metavar="FILE", help="also write the stage's preview drawing (rods, curve, layout) here")
+    s.add_argument("--svg", metavar="FILE", help="also write the stage's preview drawing (rods, curve, layout, arrangement) here")
 
     sub.add_parser("golden", parents=[common], help="rewrite tests/golden/ from fresh builds (make golden)",
                    description="Rebuild every knot and write its output hashes to tests/golden/.")
@@ -176,7 +176,8 @@ def cmd_show(args) -> int:
         values = {args.stage: roots_of(spec)[args.stage]}
     elif args.stage in STAGE_BY_NAME:
         # The drawings of rods and curve also need the artifact upstream of them.
-        extra = {"rods": ("diagram",), "curve": ("rods",)}.get(args.stage, ()) if getattr(args, "svg", None) else ()
+        extra = {"rods": ("diagram",), "curve": ("rods",), "arrangement": ("layout",)}.get(args.stage, ()) \
+            if getattr(args, "svg", None) else ()
         values = run_stages(spec, _workspace(args), args.stage, keep=(args.stage,) + extra).values
     else:
         raise KnotError(f"no artifact named {args.stage!r}",
@@ -204,8 +205,17 @@ def _write_preview(target, stage, values, spec):
     elif stage == "layout":
         data = previews.layout_svg(value, spec.title)
         Path(target).with_suffix(".pull.svg").write_bytes(previews.pull_svg(value, spec.title))
+    elif stage == "arrangement":
+        if value.variant == "spool":
+            from pipeline.previews_spool import spool_svg
+
+            data = spool_svg(value.spool, values["layout"], spec.title)
+        else:
+            from pipeline.previews_arrangement import arrangement_svg
+
+            data = arrangement_svg(value, spec.title)
     else:
-        raise KnotError(f"stage {stage!r} has no preview drawing", fix="use diagram, rods, curve or layout")
+        raise KnotError(f"stage {stage!r} has no preview drawing", fix="use diagram, rods, curve, layout or arrangement")
     Path(target).write_bytes(data)
 
 

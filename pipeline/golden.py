@@ -17,8 +17,11 @@ def golden_record(ws, name: str) -> dict:
     out = ws.out_dir(name)
     manifest = json.loads((out / "manifest.json").read_bytes())
     files = {rel: info["sha256"] for rel, info in manifest["files"].items()}
-    return {"name": name, "files": files, "summary": {"crossings": manifest["crossings"],
-                                                       "cells": manifest["cells"]}}
+    arr = manifest.get("arrangement", {})
+    summary = {"crossings": manifest["crossings"], "cells": manifest["cells"], "arrangement": arr.get("variant"),
+               "channel_mm": arr.get("channel_mm"), "block_mm": arr.get("block_mm"),
+               "parts": sorted(p["name"] for p in manifest.get("parts", []))}
+    return {"name": name, "files": files, "summary": summary}
 
 
 def write_golden(ws, folder: Path) -> list:
