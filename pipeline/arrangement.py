@@ -208,18 +208,18 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         frame={"axis_deg": axis, "offset": [float(lo[0]), float(lo[1])]},
         block_mm=(X, Y, float(dim["H"])), heights=heights, bend_radius_mm=float(R),
         slider={"diameter_mm": dim["slider_d"], "length_mm": dim["slider_l"], "min_bend_radius_mm": dim["r_slider"]},
-        string_path=tuple((diagram.strands[k].id, so_frozen(p)) for k, p in enumerate(final.path3d)),
-        plan_runs=tuple((r.strand, r.layer, so_frozen(r.points)) for r in final.runs),
+        string_path=tuple((diagram.strands[k].id, _frozen(p)) for k, p in enumerate(final.path3d)),
+        plan_runs=tuple((r.strand, r.layer, _frozen(r.points)) for r in final.runs),
         sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,
                         "to": s.to_layer} for s in sections),
         cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
         rod_z_mm=rod_z, bolts=m_solids["bolts"], keys=m_solids["keys"], inlets=m_solids["inlets"],
         parts=tuple(parts), voids=_declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
         rods_straight_above_mm=float(dim["lift"]) if six else 0.0,
-        removal_notes=tuple(_removal_notes(parts, six)), stats=stats, spool=None, notes=tuple(notes_r))
+        removal_notes=tuple(_removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))
 
 
-def so_frozen(a):
+def _frozen(a):
     from pipeline.geom.polyline import frozen
 
     return frozen(np.asarray(a, dtype=np.float64))
@@ -437,15 +437,14 @@ def _steps_clear_of_grooves(cut, elems, route, dim, rods, rod_hole, X, Y):
     for i in range(len(elems) - 1):
         (xa, ya, _, _, ins_a), (xb, yb, _, _, ins_b) = elems[i], elems[i + 1]
 
-        def room(x0, inside, sign):
+        def room(inside):
             # (flat half-width, forbidden band) of an element: sections may step inside
             if inside is not None:
-                rho = s / 2 + dim["clr"] + 0.2
-                return rho, (c / 2 - 0.3, c / 2 + wall)
+                return s / 2 + dim["clr"] + 0.2, (c / 2 - 0.3, c / 2 + wall)
             return rod_hole + wall, None
 
-        rho_a, band_a = room(xa, ins_a, 1)
-        rho_b, band_b = room(xb, ins_b, -1)
+        rho_a, band_a = room(ins_a)
+        rho_b, band_b = room(ins_b)
         lo, hi = xa + rho_a, xb - rho_b
         default = out[i][1]
         best = (math.inf, 0.0, default)
@@ -901,7 +900,7 @@ def _tiles(solid, cuts, X, Y, H):
     return out
 
 
-def _removal_notes(parts, six):
+def _removal_notes(parts):
     out = ["Take out the clamp bolts."]
     for p in sorted({p.piece: p for p in parts}.values(), key=lambda p: p.removal_order):
         words = []

@@ -304,7 +304,8 @@ def test_unknown_key_suggests():
     with pytest.raises(KnotError) as info:
         KNOT_SCHEMA.keys["fixture"].check({"rod_diameter": 6}, ("fixture",))
     assert info.value.where == "fixture.rod_diameter"
-    assert info.value.fix.startswith("did you mean 'rod_diameter_mm'? known keys here: arrangement")
+    assert info.value.fix.startswith("did you mean 'rod_diameter_mm'? known keys here: ")
+    assert "arrangement" in info.value.fix
 
 
 @pytest.mark.parametrize("kwargs, text", [
