@@ -81,7 +81,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
         return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
                            bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
                            rods=(), rod_radius_mm=float(fixture["rod_diameter_mm"]) / 2, rod_z_mm=(0.0, 0.0),
-                           bolts=(), keys=(), inlets=(), parts=(), voids=(), free_below_mm=0.0,
+                           bolts=(), keys=(), inlets=(), parts=(), tiles=(), voids=(), free_below_mm=0.0,
                            rods_straight_above_mm=0.0,
                            removal_notes=(), stats={}, spool=plan, notes=())
     try:
@@ -195,7 +195,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
 
     # 5. solids
     m_solids = _solids(final, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, material)
-    parts, notes_r = _parts(m_solids, dim, X, Y, six, printer, final, rods, rod_r + clr)
+    parts, notes_r, tiles = _parts(m_solids, dim, X, Y, six, printer, final, rods, rod_r + clr)
     stats = _stats(final, dim, m_solids)
     heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     free_below = dim["drop"] + 1.0
@@ -214,7 +214,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
                         "to": s.to_layer} for s in sections),
         cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
         rod_z_mm=rod_z, bolts=m_solids["bolts"], keys=m_solids["keys"], inlets=m_solids["inlets"],
-        parts=tuple(parts), voids=_declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
+        parts=tuple(parts), tiles=tiles, voids=_declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
         rods_straight_above_mm=float(dim["lift"]) if six else 0.0,
         removal_notes=tuple(_removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))
 
@@ -796,7 +796,7 @@ def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole):
                               vertices=verts, triangles=tris,
                               assembly_transform=tuple(tuple(round(float(v), 9) for v in row) for row in back),
                               removal_order=order, moves=mv, piece=name))
-    return parts, notes
+    return parts, notes, tuple((float(x), tuple(float(y) for y in ys)) for x, ys in cuts)
 
 
 TAB = (6.0, 9.0, 5.0)  # dovetail: root width, tip width, depth (mm)

@@ -613,6 +613,9 @@ class Arrangement:
     inlets : tuple of dict
         Channel ends on the block faces (strand, end, point, face) and extra air inlets.
     parts : tuple of Part
+    tiles : tuple of (x, (tab y, ...))
+        Where the pieces are cut into tiles for the bed (planes x = const) and the
+        dovetails across each joint; empty when every piece fits whole.
     voids : tuple of (name, vertices, triangles)
         The declared voids (channel, holes, clearances) as meshes in assembly pose, built
         from their own primitives: verify checks block − pieces equals their union.
@@ -647,6 +650,7 @@ class Arrangement:
     keys: tuple
     inlets: tuple
     parts: tuple
+    tiles: tuple
     voids: tuple = field(repr=False, metadata={"json": False})
     free_below_mm: float
     rods_straight_above_mm: float

@@ -41,6 +41,14 @@ def arrangement_svg(arr, title: str) -> bytes:
     for cut, colour, width in cuts:
         steps = [p for x0, x1, y in cut for p in ((max(x0, 0.0), y), (min(x1, X), y))]
         frame.polyline(steps, colour, stroke * width, dash=f"{font * 0.5:.3f} {font * 0.3:.3f}")
+    from pipeline.arrangement import TAB
+
+    root, tip, depth = TAB
+    for x, ys in arr.tiles:  # tile joints: a glued dovetail joint across the whole block
+        frame.polyline([(x, 0), (x, Y)], "#555555", stroke, dash=f"{font * 0.3:.3f} {font * 0.2:.3f}")
+        for y in ys:
+            frame.polyline([(x, y - root / 2), (x + depth, y - tip / 2), (x + depth, y + tip / 2), (x, y + root / 2)],
+                           "#555555", stroke, closed=True, fill="#dddddd")
     for x, y, d in arr.bolts:
         frame.circle((x, y), d / 2, stroke="#555555", width=stroke, fill="#dddddd")
     for key in arr.keys:
@@ -70,6 +78,9 @@ def arrangement_svg(arr, title: str) -> bytes:
     caption = (f"{title} — {arr.variant} arrangement fixture, {X:.0f} × {Y:.0f} × {H:.1f} mm, channel {c:g} mm, "
                f"bends R {arr.bend_radius_mm:.1f} mm; channel {st['channel_length_total_mm'] / 10:.1f} cm, "
                f"{st['turns_90_equivalent']:.1f} turns (rig: 150 cm, 12 turns per 47 cm), "
-               f"{st['air_inlets']} extra air inlets. Plan: top layer blue, bottom green, vertical holes black, "
-               f"rods red, cut between the middle halves purple (between the top and the bottom halves light purple). Below: elevation along +y, the string's x–z profile.")
+               f"{st['air_inlets']} extra air inlets"
+               + (f", printed as {len(arr.tiles) + 1} tiles per piece (dovetail joints dashed)" if arr.tiles else "")
+               + ". Plan: top layer blue, bottom green, vertical holes black, rods red, the cut between the "
+                 "middle halves purple (between the top and the bottom halves light purple). Below: elevation "
+                 "along +y, the string's x–z profile.")
     return frame.render(f"{title}: arrangement", caption, font)
