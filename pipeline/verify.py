@@ -135,6 +135,8 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
             record(f"{name}: rods inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
     _check_code(arr, diagram, fail)
     checks.append(("top view keeps the signed Gauss code, over passes on top", 1, 1, "bool"))
+    off = _bends_off_the_middle(arr)
+    record("string in the middle slab off a vertical hole's axis", off, 1e-6, "mm", off <= 1e-6)
     spacing = channel_spacing(arr, wall, tolerance.clearance_mm)
     for name, value, limit in spacing:
         record(name, value, limit, "mm", value >= limit - 1e-6)
@@ -335,6 +337,28 @@ def _check_code(arr, diagram, fail):
         for token, zk in zip(diagram.strands[k].visits, z):
             if abs(zk - heights[layer_of(token)]) > 1e-6:
                 fail(f"visit {token} of strand {diagram.strands[k].id} is not on its layer (z = {zk:.2f} mm)")
+
+
+def _bends_off_the_middle(arr) -> float:
+    """Largest plan distance (mm) from a hole's axis of the string path where it passes
+    through the middle slab: every segment reaching into the slab must run up a vertical
+    hole's axis, so 0 means each bend lies wholly in its grooved piece and the slab holds
+    only straight vertical runs (DESIGN §5)."""
+    h1, h2 = arr.heights["h1"], arr.heights["h2"]
+    axes = np.array([s["q"] for s in arr.sections]).reshape(-1, 2)
+    worst = 0.0
+    for _, path in arr.string_path:
+        p = np.asarray(path)
+        a, b = p[:-1], p[1:]
+        into = (np.maximum(a[:, 2], b[:, 2]) > h1 + 1e-9) & (np.minimum(a[:, 2], b[:, 2]) < h2 - 1e-9)
+        ends = np.vstack([a[into], b[into]])[:, :2]
+        if not len(ends):
+            continue
+        if not len(axes):
+            return math.inf
+        d = np.hypot(ends[:, None, 0] - axes[None, :, 0], ends[:, None, 1] - axes[None, :, 1]).min(axis=1)
+        worst = max(worst, float(d.max()))
+    return worst
 
 
 def channel_spacing(arr, wall: float, clearance: float) -> list:

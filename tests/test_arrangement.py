@@ -126,6 +126,24 @@ def test_string_path_top_view_keeps_the_signed_code(fixture_of):
     assert check_signed_code(plans, d.signed_code()).ok
 
 
+def test_the_middle_slab_holds_only_straight_vertical_runs(fixture_of):
+    from pipeline.verify import _bends_off_the_middle
+
+    _, _, _, arr = fixture_of
+    assert _bends_off_the_middle(arr) == 0.0
+    h1, h2 = arr.heights["h1"], arr.heights["h2"]
+    crossing = sum(1 for _, p in arr.string_path for a, b in zip(p[:-1], p[1:])
+                   if min(a[2], b[2]) <= h1 + 1e-9 and max(a[2], b[2]) >= h2 - 1e-9)
+    assert crossing == len(arr.sections)  # one straight run per vertical section
+    # a bend pushed up into the slab is caught
+    sid, path = arr.string_path[0]
+    bent = np.array(path)
+    k = int(np.argmax(bent[:, 2] >= h1 - 1e-9))  # the first point at the top of a bottom bend
+    bent[k - 1, 2] = (h1 + h2) / 2
+    moved = dataclasses.replace(arr, string_path=((sid, bent),) + tuple(arr.string_path[1:]))
+    assert _bends_off_the_middle(moved) > 0.1
+
+
 def test_string_path_runs_from_face_to_face(fixture_of):
     _, _, _, arr = fixture_of
     X, Y, _ = arr.block_mm
