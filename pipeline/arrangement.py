@@ -559,11 +559,15 @@ def _solids(route, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, ma
     rw, rl, rh = RIB
     for xs in (STRIP_MM / 2 + 1.0, X - STRIP_MM / 2 - 1.0):
         fy, fo = _f_at(cut, xs), _f_at(cut_outer, xs)
-        for yb in (5.0, Y - 5.0):
-            spot = Point(xs, yb).buffer(BOLT_DIAMETER_MM / 2 + dim["wall"])
-            if min(abs(yb - fy), abs(yb - fo)) > rl / 2 + BOLT_DIAMETER_MM / 2 + dim["wall"] + 1.0 and \
-                    not any(spot.intersects(t) for t in taken):
-                bolts.append((float(xs), float(yb), BOLT_DIAMETER_MM))
+        # a bolt near each corner: the first spot, walking in from the corner, that keeps
+        # clear of the channels and (a rib's half length further) of both cuts
+        for ys in (np.arange(5.0, Y / 3, 0.5), np.arange(Y - 5.0, 2 * Y / 3, -0.5)):
+            for yb in ys:
+                spot = Point(xs, yb).buffer(BOLT_DIAMETER_MM / 2 + dim["wall"])
+                if min(abs(yb - fy), abs(yb - fo)) > rl / 2 + BOLT_DIAMETER_MM / 2 + dim["wall"] + 1.0 and \
+                        not any(spot.intersects(t) for t in taken):
+                    bolts.append((float(xs), float(yb), BOLT_DIAMETER_MM))
+                    break
         rib = Polygon([(xs - rw / 2, fy - rl / 2), (xs + rw / 2, fy - rl / 2), (xs + rw / 2, fy + rl / 2),
                        (xs - rw / 2, fy + rl / 2)])
         if 0 < fy - rl / 2 and fy + rl / 2 < Y and not any(rib.buffer(clr + dim["wall"]).intersects(t) for t in taken):
