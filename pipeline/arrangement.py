@@ -22,7 +22,9 @@ y = f(x) through the centre of every vertical element: the vertical holes and th
 rods. The elements' x-intervals are disjoint (the layout's occlusion plan), so the
 steps sit between them and each half slides off along ∓y.
 
-Removal (the manifest's ``removal``): the clamp bolts first (hardware); then
+Removal (the manifest's ``removal``): the clamp bolts first (hardware), then the air
+accessories (:mod:`pipeline.air`: inlet fittings slide off along the string, manifold
+plates lift or drop off); then
 
 * four-piece: top +z; middle halves ∓y; bottom −z;
 * six-piece: top halves +z then ∓y past the rods; middle halves ∓y; bottom halves −z
@@ -44,7 +46,8 @@ from pipeline.artifacts import Arrangement, Part
 from pipeline.errors import CandidateRejected
 from pipeline.geom.channel import layer_of
 
-COLOURS = {"top": "#4f7cac", "middle-front": "#e0a030", "middle-back": "#c8553d", "bottom": "#5a9e6f",
+COLOURS = {"inlet-fitting": "#9a9a9a", "air-manifold-top": "#b0b0b0", "air-manifold-bottom": "#b0b0b0",
+           "top": "#4f7cac", "middle-front": "#e0a030", "middle-back": "#c8553d", "bottom": "#5a9e6f",
            "top-front": "#4f7cac", "top-back": "#7fa7d0", "bottom-front": "#5a9e6f", "bottom-back": "#8cc09b"}
 BOLT_DIAMETER_MM = 3.4  # M3 clearance
 RIB = (3.0, 12.0, 1.5)  # width (x), length (y), height (z) of an alignment rib, mm
@@ -195,11 +198,11 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
 
     # 5. solids
     m_solids = _solids(final, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, material)
-    parts, notes_r, tiles = _parts(m_solids, dim, X, Y, six, printer, final, rods, rod_r + clr)
-    stats = _stats(final, dim, m_solids)
-    heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     free_below = dim["drop"] + 1.0
     rod_z = (-free_below, -free_below + float(fixture.get("rod_height_mm", 60.0)))
+    parts, notes_r, tiles = _parts(m_solids, dim, X, Y, six, printer, final, rods, rod_r + clr, rod_z[1])
+    stats = _stats(final, dim, m_solids)
+    heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     if six and rod_z[1] < dim["H"] + dim["lift"]:
         raise ValueError(f"the rods ({fixture.get('rod_height_mm', 60.0):g} mm) end below the top halves' lift "
                          f"({dim['H'] + dim['lift'] + free_below:.1f} mm above the base needed)")
@@ -597,7 +600,8 @@ def _solids(route, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, ma
     bolt_solids = [so.prism([so.circle((x, y), d / 2)], -DELTA, H + DELTA) for x, y, d in bolts]
 
     # inlets: the channel's open ends, and extra air inlets along long runs
-    inlets, inlet_solids = _inlets(route, dim, material, fixture, X, Y, cut_outer if six else None)
+    inlets, inlet_solids = _inlets(route, dim, material, fixture, X, Y, cut_outer if six else None,
+                                   layers=("top",) if six else ("top", "bottom"))
 
     out = {"voids": {k: so.union(v) for k, v in voids.items()}, "through": so.union(through + bolt_solids),
            "rods": so.union(through), "bolt_solids": so.union(bolt_solids),
@@ -646,14 +650,15 @@ def _f_at(cut, x):
     return cut[-1][2] if x > cut[-1][1] else cut[0][2]
 
 
-def _inlets(route, dim, material, fixture, X, Y, cut=None):
+def _inlets(route, dim, material, fixture, X, Y, cut=None, layers=("top", "bottom")):
     """Open ends (inlet and outlet on the block's faces) and extra air inlets.
 
     Air inlets (thesis Fig 4.2) are holes narrower than the string and the slider, from
     the block's top face down into a top-layer run (or from the bottom face up into a
     bottom run), one every ``fixture.air_inlet_spacing_mm`` of channel; ``air_inlets:
     auto`` adds them to strands longer than twice that spacing. They keep R + c from a
-    run's bends and, when ``cut`` (a six-piece staircase) is given, a wall off the cut.
+    run's bends and, when ``cut`` (a six-piece staircase) is given, a wall off the cut;
+    only runs on ``layers`` get them (a six-piece fixture's rods fill the space below).
     """
     from shapely import LineString, Point
 
@@ -669,16 +674,21 @@ def _inlets(route, dim, material, fixture, X, Y, cut=None):
     out, solids = [], {"top": [], "bottom": []}
     for k, path in enumerate(route.path3d):
         p = np.asarray(path)
-        for end, point in (("inlet", p[0]), ("outlet", p[-1])):
+        for end, point, inner in (("inlet", p[0], p[1]), ("outlet", p[-1], p[-2])):
             face = ("x=0" if point[0] <= 0.5 else f"x={X:.1f}" if point[0] >= X - 0.5 else
                     "y=0" if point[1] <= 0.5 else f"y={Y:.1f}")
-            out.append({"strand": k, "kind": end, "point": [float(v) for v in point], "face": face})
+            out_dir = (point - inner)[:2] / max(float(np.hypot(*(point - inner)[:2])), 1e-12)
+            out.append({"strand": k, "kind": end, "point": [float(v) for v in point], "face": face,
+                        "direction": [float(v) for v in out_dir]})
         length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
         if mode == "off" or (mode == "auto" and length <= 2 * spacing):
             continue
         spots, along = [], 0.0  # (arc along the strand's channel, xy, layer)
         for r in (r for r in route.runs if r.strand == k):
             pts = np.asarray(r.points)
+            if r.layer not in layers:
+                along += float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()) + 2 * R
+                continue
             cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
             for q, sq in zip(pts, cum):
                 if R + c <= sq <= cum[-1] - R - c and \
@@ -769,22 +779,35 @@ def removal_moves(pieces, dim, X, Y, cut, six, cut_outer=None) -> dict:
     return {name: (i + 1, tuple(tuple(float(v) for v in mv) for mv in moves)) for i, (name, moves) in enumerate(plan)}
 
 
-def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole):
+def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
     """Parts in print pose with their assembly transforms and removal moves; a piece
-    larger than the bed prints as tiles (see :func:`tile_cuts`)."""
+    larger than the bed prints as tiles (see :func:`tile_cuts`). The air accessories
+    (:mod:`pipeline.air`) come off first."""
+    from pipeline import air
     from pipeline.geom import solid as so
 
     pieces = piece_solids(m, dim, X, Y, six)
     moves = removal_moves(pieces, dim, X, Y, m["cut"], six, m["cut_outer"])
     cuts, long_side_x = tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole)
+    fittings = air.inlet_fittings(m["inlets"], dim, X, Y)
+    plates = air.manifold_plates(m["inlets"], dim, X, Y, m["bolts"], rods, rod_hole, rod_top, cuts)
+    first = len(fittings) + len(plates)
+    order_of = {name: (order + first, mv) for name, (order, mv) in moves.items()}
+    flips = {name: name.startswith("top") for name in pieces}
+    solids = dict(pieces)
+    for k, (name, solid, mv) in enumerate(fittings):
+        order_of[name], flips[name], solids[name] = (k + 1, mv), False, solid
+    for k, (name, solid, mv, flip) in enumerate(plates):
+        order_of[name], flips[name], solids[name] = (len(fittings) + k + 1, mv), flip, solid
     parts, notes = [], []
     if cuts:
         notes.append(f"the block is {X:.0f} mm long: every piece prints as {len(cuts) + 1} tiles, joined by "
                      f"dovetails at x = " + ", ".join(f"{x:.1f}" for x, _ in cuts) + " mm (glue them)")
-    for name, solid in pieces.items():
-        tiles = _tiles(solid, cuts, X, Y, dim["H"]) if cuts else [solid]
+    for name, solid in solids.items():
+        tiled = cuts and not name.startswith("inlet-fitting")
+        tiles = _tiles(solid, cuts, X, Y, dim["H"]) if tiled else [solid]
         for k, tile in enumerate(tiles):
-            flip = name.startswith("top")
+            flip = flips[name]
             # print pose: the top pieces upside down (their flat top face on the bed);
             # the block's x along the bed's long side unless the tiles are too wide
             to_print = so.transform_matrix(rotation_deg_about_x=180.0 if flip else 0.0,
@@ -794,9 +817,10 @@ def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole):
             to_print[:3, 3] = (-x0, -y0, -z0)
             verts, tris = so.arrays(so.apply(tile, to_print))
             back = np.linalg.inv(to_print)
-            order, mv = moves[name]
-            role = "arrangement-" + name.split("-")[0]
-            parts.append(Part(name=name if len(tiles) == 1 else f"{name}-{k + 1}", role=role, colour=COLOURS[name],
+            order, mv = order_of[name]
+            role = ("arrangement-" + name.split("-")[0]) if name in pieces else name.rsplit("-", 1)[0] \
+                if name.startswith("inlet-fitting") else "air-manifold"
+            parts.append(Part(name=name if len(tiles) == 1 else f"{name}-{k + 1}", role=role, colour=COLOURS.get(name, COLOURS["inlet-fitting"]),
                               vertices=verts, triangles=tris,
                               assembly_transform=tuple(tuple(round(float(v), 9) for v in row) for row in back),
                               removal_order=order, moves=mv, piece=name))
@@ -837,19 +861,24 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     keep_out += [Point(i["point"][:2]).buffer(2 + wall) for i in m["inlets"] if i["kind"] == "air"]
     for cut in (m["cut"], m["cut_outer"]):  # a tab stays within one half
         keep_out.append(LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))]).buffer(wall))
-    # what a tile cut must not run along (closer than a wall, nearly parallel): every
-    # void's plan outline in any piece
-    voids = list(_groove_regions(route, dim, rods, rod_hole).values())
-    voids += [Point(s.q).buffer(c / 2) for s in route.sections]
-    voids += [Point(x, y).buffer(d / 2) for x, y, d in m["bolts"]]
-    voids += [Polygon([(k["centre"][0] - w / 2, k["centre"][1] - ln / 2), (k["centre"][0] + w / 2, k["centre"][1] - ln / 2),
-                       (k["centre"][0] + w / 2, k["centre"][1] + ln / 2), (k["centre"][0] - w / 2, k["centre"][1] + ln / 2)])
-              for k in m["keys"] for w, ln in [(k["size_mm"][0] + 2 * dim["clr"], k["size_mm"][1] + 2 * dim["clr"])]]
-    voids += [Point(i["point"][:2]).buffer(1.0) for i in m["inlets"] if i["kind"] == "air"]
-    for cut in (m["cut"], m["cut_outer"]):  # a tile cut along a step would leave a fin too
-        stair = [p for x0, x1, y in cut for p in ((x0, y), (x1, y))]
-        voids.append(LineString(stair).buffer(0.01))
-    voids = [unary_union(voids)]
+    # what a tile cut must not run along (closer than a wall, nearly parallel): the
+    # voids of each slab in plan, one region per slab (a groove of one layer is
+    # material in the others)
+    grooves = _groove_regions(route, dim, rods, rod_hole)
+    common = [Point(x, y).buffer(d / 2) for x, y, d in m["bolts"]]
+    # a tile cut along a step would leave a fin too (the steps are their own region: near
+    # a step the nearest edge would otherwise always be the step's)
+    stairs = unary_union([LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))]).buffer(0.01)
+                          for cut in (m["cut"], m["cut_outer"])])
+    slots = [Polygon([(k["centre"][0] - w / 2, k["centre"][1] - ln / 2), (k["centre"][0] + w / 2, k["centre"][1] - ln / 2),
+                      (k["centre"][0] + w / 2, k["centre"][1] + ln / 2), (k["centre"][0] - w / 2, k["centre"][1] + ln / 2)])
+             for k in m["keys"] for w, ln in [(k["size_mm"][0] + 2 * dim["clr"], k["size_mm"][1] + 2 * dim["clr"])]]
+    air = {layer: [Point(i["point"][:2]).buffer(1.0) for i in m["inlets"] if i["kind"] == "air" and i.get("layer") == layer]
+           for layer in ("top", "bottom")}
+    voids = [unary_union([grooves["top"]] + common + slots + air["top"]),
+             unary_union([Point(s.q).buffer(c / 2) for s in route.sections] + [Point(p).buffer(rod_hole) for _, p in rods]
+                         + common + slots),
+             unary_union([grooves["bottom"]] + common + slots + air["bottom"]), stairs]
     blocked = unary_union(keep_out)
     root, tip, depth = TAB
     cuts = []
@@ -911,6 +940,8 @@ def _removal_notes(parts):
         for dx, dy, dz in p.moves:
             if dz:
                 words.append(f"{'up' if dz > 0 else 'down'} {abs(dz):.1f} mm")
+            if dx:
+                words.append(f"{'right (+x)' if dx > 0 else 'left (−x)'} {abs(dx):.1f} mm")
             if dy:
                 words.append(f"{'back (+y)' if dy > 0 else 'forward (−y)'} {abs(dy):.1f} mm")
         out.append(f"{p.removal_order}. {p.piece}: " + ", then ".join(words))

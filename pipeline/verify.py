@@ -109,13 +109,15 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
     for part in arr.parts:
         by_piece.setdefault(part.piece, []).append(placed[part.name])
     pieces = {name: so.union(tiles) for name, tiles in by_piece.items()}
+    # the block is the fixture's pieces; the air accessories sit outside it
+    block_pieces = sorted({p.piece for p in arr.parts if p.role.startswith("arrangement-")})
     for name, tiles in by_piece.items():  # its tiles meet at their joints (a chain)
         if len(tiles) > 1:
             far = max(min(a.min_gap(b, 1.0) for j, b in enumerate(tiles) if j != i) for i, a in enumerate(tiles))
             record(f"{name}: gap at a tile joint", far, 0.01, "mm", far <= 0.01)
     names = sorted(pieces)
     block = so.box(0, 0, 0, X, Y, H)
-    together = so.union(list(pieces.values()))
+    together = so.union([pieces[n] for n in block_pieces])
     declared = so.union([so.from_arrays(v, t) for _, v, t in arr.voids]) ^ block
     gap = _thickness((block - together) - declared)
     record("block not filled by pieces or declared voids, mean thickness", gap, SLIVER_MM, "mm", gap <= SLIVER_MM)

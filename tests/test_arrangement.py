@@ -189,14 +189,14 @@ def test_pieces_and_voids_add_up_to_the_block(fixture_of):
     voids disjoint from them and from each other up to float32 residue)."""
     _, _, _, arr = fixture_of
     X, Y, H = arr.block_mm
-    pieces = sum(so.from_arrays(p.vertices, p.triangles).volume() for p in arr.parts)
+    pieces = sum(so.from_arrays(p.vertices, p.triangles).volume() for p in arr.parts if p.role.startswith("arrangement-"))
     voids = so.union([so.from_arrays(v, t) for _, v, t in arr.voids]).volume()
     assert pieces + voids == pytest.approx(X * Y * H, rel=1e-5)
 
 
 def test_removal_moves_match_the_separation_scheme(fixture_of):
     _, _, _, arr = fixture_of
-    moves = {p.piece: p.moves for p in arr.parts}
+    moves = {p.piece: p.moves for p in arr.parts if p.role.startswith("arrangement-")}
     for name, mv in moves.items():
         first = mv[0]
         if name.startswith("top"):
@@ -213,8 +213,9 @@ def test_removal_moves_match_the_separation_scheme(fixture_of):
 
 def test_six_piece_tiles_and_drive_interface(shoelace):
     spec, _, _, arr = shoelace
-    assert arr.variant == "six-piece" and len({p.piece for p in arr.parts}) == 6
-    assert len(arr.parts) > 6  # the shoelace block is longer than the bed: tiles
+    fixture_parts = [p for p in arr.parts if p.role.startswith("arrangement-")]
+    assert arr.variant == "six-piece" and len({p.piece for p in fixture_parts}) == 6
+    assert len(fixture_parts) > 6  # the shoelace block is longer than the bed: tiles
     assert arr.free_below_mm > arr.heights["h1"] - arr.heights["f"]
     assert arr.rods_straight_above_mm > 0
     assert arr.rod_z_mm[0] == pytest.approx(-arr.free_below_mm)
@@ -223,6 +224,43 @@ def test_six_piece_tiles_and_drive_interface(shoelace):
     for _, (x, y) in arr.rods:
         assert any(x0 <= x <= x1 and abs(y - f) < 1e-9 for x0, x1, f in arr.cut_outer)
     assert len(rod_xs) == len(arr.rods)
+
+
+def test_air_accessories(fixture_of):
+    """An inlet fitting per strand and, where the channel has extra air inlets, a
+    manifold plate whose grooves join every inlet hole to its tube socket; they come off
+    first, and the holes are narrower than the string and the slider."""
+    from functools import reduce
+
+    from shapely.geometry import Point, Polygon, box
+
+    spec, _, _, arr = fixture_of
+    parts = {p.name: p for p in arr.parts}
+    fittings = [p for p in arr.parts if p.role == "inlet-fitting"]
+    assert len(fittings) == len(arr.string_path)
+    holes = [i for i in arr.inlets if i["kind"] == "air"]
+    s = spec.material["string_diameter_mm"]
+    assert all(i["diameter_mm"] < min(s, arr.slider["diameter_mm"]) for i in holes)
+    accessories = [p for p in arr.parts if not p.role.startswith("arrangement-")]
+    first = max(p.removal_order for p in accessories)
+    assert all(p.removal_order > first for p in arr.parts if p.role.startswith("arrangement-"))
+    X, Y, H = arr.block_mm
+    for layer in ("top", "bottom"):
+        mine = [i for i in holes if i["layer"] == layer]
+        plate_parts = [p for p in arr.parts if p.piece == f"air-manifold-{layer}"]
+        assert bool(mine) == bool(plate_parts)
+        if not mine:
+            continue
+        plate = so.union([_assembled(p) for p in plate_parts])
+        z = H + 1.0 if layer == "top" else -1.0  # mid-groove
+        polys = [Polygon(q).buffer(0) for q in plate.slice(z).to_polygons() if len(q) > 2]
+        material = reduce(lambda a, b: a.symmetric_difference(b), polys)
+        free = box(-5.0, 0.0, X, Y).difference(material)
+        outside = [g for g in getattr(free, "geoms", [free]) if g.intersects(Point(-1.0, g.centroid.y))
+                   or g.bounds[0] < 0.0]
+        network = [g for g in outside if any(g.distance(Point(i["point"][:2])) < 1e-6 for i in mine)]
+        assert network and all(any(g.distance(Point(i["point"][:2])) < 1e-6 for g in network) for i in mine)
+    assert parts  # every accessory is a printed part checked by verify like the pieces
 
 
 def test_arrangement_is_deterministic(overhand):
@@ -265,7 +303,8 @@ def test_wrong_order_is_caught(overhand):
     """A middle half cannot leave while the top piece is on: its key sits in the top's
     blind slot."""
     spec, d, _, arr = overhand
-    bad = _with_moves(_with_moves(arr, "top", order=2), "middle-front", order=1)
+    order = {p.piece: p.removal_order for p in arr.parts}
+    bad = _with_moves(_with_moves(arr, "top", order=order["middle-front"]), "middle-front", order=order["top"])
     with pytest.raises(CandidateRejected, match="meets top"):
         _verify(spec, d, bad)
 

@@ -1,0 +1,143 @@
+"""Air supply of the arrangement fixture: inlet fittings and manifold plates.
+
+The thesis pushed the string through the channel with pressurised air behind a slider
+(§4.1); the Carrick bend needed extra air inlets along its runs fed by manifold plates
+(Fig 4.2). Both are printed accessories that come off before the fixture's pieces:
+
+* **inlet fitting**, one per strand, pressed against the block face at the channel's
+  inlet: a straight bore on the channel axis that the string's tail passes through
+  (string + 1 mm), and a hose barb on top for a 6/4 mm air tube whose 3 mm bore joins
+  the string bore; it slides off along the string;
+* **manifold plate** over the top face (and, four-piece only, under the bottom face) when
+  the channel has extra air inlets: grooves on the face that meets the block join every
+  inlet hole to a header that ends in a 4 mm tube socket at the block's x = 0 face. Clamp
+  bolts (and in a six-piece fixture the rods) pass through it; it lifts (or drops) off.
+
+In a six-piece fixture the rods stand through the space below the block too, so the
+channel gets extra air inlets only from the top (the arrangement stage places them so).
+All lengths in mm, assembly frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FITTING = {"depth": 12.0, "width": 16.0, "height": 16.0, "barb_od": 6.2, "barb_len": 8.0, "air_bore": 3.0}
+PLATE = {"thickness": 6.0, "groove_w": 3.0, "groove_d": 3.0, "socket_d": 4.1, "socket_len": 10.0}
+FACE_NORMALS = {"x=0": (-1.0, 0.0), "y=0": (0.0, -1.0)}
+
+
+def face_normal(face: str, X: float, Y: float):
+    if face in FACE_NORMALS:
+        return np.array(FACE_NORMALS[face])
+    return np.array([1.0, 0.0]) if face.startswith("x=") else np.array([0.0, 1.0])
+
+
+def inlet_fittings(inlets, dim, X, Y):
+    """(name, solid, moves) per strand inlet; see the module docstring."""
+    from pipeline.geom import solid as so
+
+    f, s = FITTING, dim["s"]
+    out = []
+    for inlet in (i for i in inlets if i["kind"] == "inlet"):
+        n = face_normal(inlet["face"], X, Y)
+        t = np.array([-n[1], n[0]])
+        p = np.asarray(inlet["point"], dtype=np.float64)
+        d = np.asarray(inlet.get("direction", n), dtype=np.float64)
+        # local frame: u along n (out of the face), v along the face, z up; the string bore
+        # follows the channel's own direction out of the face, v = u·tan θ
+        tan = float(np.clip((d @ t) / max(d @ n, 1e-6), -4.0, 4.0))
+        depth = f["depth"]
+        width = f["width"] + 2 * depth * abs(tan)
+        v_mid = depth / 2 * tan
+        body = so.box(0.0, -width / 2 + depth * tan / 2, -f["height"] / 2, depth, width / 2 + depth * tan / 2,
+                      f["height"] / 2)
+        barb = so.prism([so.circle((depth / 2, v_mid), f["barb_od"] / 2)], f["height"] / 2 - 0.5,
+                        f["height"] / 2 + f["barb_len"])
+        bore_len = depth * np.hypot(1.0, tan) + 2.0
+        string_bore = so.prism([so.circle((0.0, 0.0), (s + 1.0) / 2)], -depth - width, bore_len)  # oblique: start well back
+        string_bore = string_bore.rotate((0.0, 90.0, 0.0)).rotate((0.0, 0.0, float(np.degrees(np.arctan(tan)))))
+        air_bore = so.prism([so.circle((depth / 2, v_mid), f["air_bore"] / 2)], 0.0,
+                            f["height"] / 2 + f["barb_len"] + 1.0)
+        local = ((body + barb) - string_bore) - air_bore
+        m = np.array([[n[0], t[0], 0.0, p[0]], [n[1], t[1], 0.0, p[1]], [0.0, 0.0, 1.0, p[2]]])
+        solid = local.transform(m)
+        move = (float(20.0 * n[0]), float(20.0 * n[1]), 0.0)
+        out.append((f"inlet-fitting-{inlet['strand'] + 1}", solid, (move,)))
+    return out
+
+
+def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
+    """(name, solid, moves, flip) per plate; the header keeps clear of tile dovetails."""
+    from shapely.geometry import LineString
+    from shapely.ops import unary_union
+
+    from pipeline.geom import solid as so
+
+    p, H = PLATE, dim["H"]
+    out = []
+    for layer in ("top", "bottom"):
+        points = [np.asarray(i["point"][:2]) for i in inlets if i["kind"] == "air" and i.get("layer") == layer]
+        if not points:
+            continue
+        keep = p["groove_w"] / 2 + dim["wall"]
+        obstacles = [(np.asarray(q), rod_hole + keep) for _, q in rods]
+        obstacles += [(np.array([x, y]), d / 2 + keep) for x, y, d in bolts]
+        y_h = _header_y(points, Y, tiles, bolts, obstacles)
+        lines = [LineString([(-2.0, y_h), (max(q[0] for q in points), y_h)])]
+        for q in points:
+            spur = _spur(q, y_h, obstacles)
+            if spur is None:
+                raise ValueError(f"no way for a manifold groove from the air inlet at ({q[0]:.1f}, {q[1]:.1f}) mm "
+                                 f"to the header past the rods and bolts")
+            lines.append(spur)
+        grooves = unary_union([ln.buffer(p["groove_w"] / 2) for ln in lines])
+        t, g = p["thickness"], p["groove_d"]
+        if layer == "top":
+            z0, z1, gz0, gz1, zs = H, H + t, H - 1.0, H + g, H + g / 2
+        else:
+            z0, z1, gz0, gz1, zs = -t, 0.0, -g, 1.0, -g / 2
+        plate = so.box(0.0, 0.0, z0, X, Y, z1) - so.prism([grooves], gz0, gz1)
+        socket = so.prism([so.circle((0.0, 0.0), p["socket_d"] / 2)], -1.0, p["socket_len"])
+        socket = socket.rotate((0.0, 90.0, 0.0)).translate((0.0, y_h, zs))
+        holes = [so.prism([so.circle((x, y), d / 2)], z0 - 1, z1 + 1) for x, y, d in bolts]
+        holes += [so.prism([so.circle(q, rod_hole)], z0 - 1, z1 + 1) for _, q in rods]
+        plate = (plate - socket) - so.union(holes)
+        if layer == "top":
+            lift = (rod_top - H + 1.0) if rods else 10.0
+            moves = ((0.0, 0.0, float(lift)),)
+        else:
+            moves = ((0.0, 0.0, -10.0),)
+        out.append((f"air-manifold-{layer}", plate, moves, layer == "top"))
+    return out
+
+
+def _spur(q, y_h, obstacles):
+    """A groove from an air inlet to the header: straight across, or with a jog along x
+    first, keeping clear of every hole in ``obstacles`` ((centre, clearance) pairs)."""
+    from shapely.geometry import LineString, Point
+
+    for dx in (0.0, 6.0, -6.0, 12.0, -12.0, 18.0, -18.0, 24.0, -24.0):
+        pts = [(q[0], q[1])] + ([(q[0] + dx, q[1])] if dx else []) + [(q[0] + dx, y_h)]
+        if len(pts) == 2 and abs(pts[0][1] - pts[1][1]) < 1e-9:
+            return LineString([pts[0], (pts[0][0] + 0.01, pts[0][1])])
+        line = LineString(pts)
+        if all(line.distance(Point(c)) >= r for c, r in obstacles):
+            return line
+    return None
+
+
+def _header_y(points, Y, tiles, bolts, obstacles) -> float:
+    """A y for the header: clear of the dovetails at every tile joint, the bolts and the
+    holes it runs past, as near the inlets' middle as that allows."""
+    want = float(np.median([q[1] for q in points]))
+    blocked = []
+    for _, ys in tiles:
+        blocked += [(y - 9.0, y + 9.0) for y in ys]
+    blocked += [(y - 6.0, y + 6.0) for _, y, _ in bolts]
+    blocked += [(c[1] - r, c[1] + r) for c, r in obstacles]
+    for dy in np.arange(0.0, Y / 2, 0.5):
+        for y in (want + dy, want - dy):
+            if 6.0 < y < Y - 6.0 and not any(a < y < b for a, b in blocked):
+                return float(y)
+    return want
