@@ -695,11 +695,13 @@ def _inlets(route, dim, material, fixture, X, Y, cut=None, layers=("top", "botto
                         (cut_line is None or cut_line.distance(Point(q)) >= d_air / 2 + wall + 0.5):
                     spots.append((along + float(sq), q, r.layer))
             along += float(cum[-1]) + 2 * R
+        last = -np.inf
         for w in np.arange(spacing, length - spacing / 2, spacing):
-            pick = next((sp for sp in spots if sp[0] >= w), None)
+            # the first spot at or past this target, and half a spacing past the last one
+            pick = next((sp for sp in spots if sp[0] >= max(w, last + spacing / 2)), None)
             if pick is None:
                 break
-            _, xy, layer = pick
+            last, xy, layer = pick
             if layer == "top":
                 solids["top"].append(so.prism([so.circle(xy, d_air / 2, 16)], dim["zt"], dim["H"] + DELTA))
             else:

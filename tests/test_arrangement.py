@@ -241,6 +241,7 @@ def test_air_accessories(fixture_of):
     holes = [i for i in arr.inlets if i["kind"] == "air"]
     s = spec.material["string_diameter_mm"]
     assert all(i["diameter_mm"] < min(s, arr.slider["diameter_mm"]) for i in holes)
+    assert len({(round(i["point"][0], 3), round(i["point"][1], 3)) for i in holes}) == len(holes)  # no two share a hole
     accessories = [p for p in arr.parts if not p.role.startswith("arrangement-")]
     first = max(p.removal_order for p in accessories)
     assert all(p.removal_order > first for p in arr.parts if p.role.startswith("arrangement-"))
