@@ -44,7 +44,7 @@ import numpy as np
 
 from pipeline.artifacts import Arrangement, Part
 from pipeline.errors import CandidateRejected
-from pipeline.geom.channel import layer_of
+from pipeline.geom.polyline import frozen
 
 COLOURS = {"inlet-fitting": "#9a9a9a", "air-manifold-top": "#b0b0b0", "air-manifold-bottom": "#b0b0b0",
            "top": "#4f7cac", "middle-front": "#e0a030", "middle-back": "#c8553d", "bottom": "#5a9e6f",
@@ -181,7 +181,9 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     sections = final.sections
     rods = [(i, p - lo) for i, p in rods]
     # 3. the top view keeps the knot; each crossing's over pass is on the top layer
-    _check_top_view(final, ref, visits)
+    fault = ch.top_view_fault(final.path3d, ref, visits, final.layer_z, [st.id for st in diagram.strands])
+    if fault:
+        raise ValueError(f"the channel's {fault}")
 
     # 4. the cut y = f(x) through every vertical element
     # (half-widths as the layout's occlusion plan spaced them; see occlusion_plan)
@@ -211,8 +213,8 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         frame={"axis_deg": axis, "offset": [float(lo[0]), float(lo[1])]},
         block_mm=(X, Y, float(dim["H"])), heights=heights, bend_radius_mm=float(R),
         slider={"diameter_mm": dim["slider_d"], "length_mm": dim["slider_l"], "min_bend_radius_mm": dim["r_slider"]},
-        string_path=tuple((diagram.strands[k].id, _frozen(p)) for k, p in enumerate(final.path3d)),
-        plan_runs=tuple((r.strand, r.layer, _frozen(r.points)) for r in final.runs),
+        string_path=tuple((diagram.strands[k].id, frozen(p)) for k, p in enumerate(final.path3d)),
+        plan_runs=tuple((r.strand, r.layer, frozen(r.points)) for r in final.runs),
         sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,
                         "to": s.to_layer} for s in sections),
         cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
@@ -220,12 +222,6 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         parts=tuple(parts), tiles=tiles, voids=_declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
         rods_straight_above_mm=float(dim["lift"]) if six else 0.0,
         removal_notes=tuple(_removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))
-
-
-def _frozen(a):
-    from pipeline.geom.polyline import frozen
-
-    return frozen(np.asarray(a, dtype=np.float64))
 
 
 EXIT_TURNS_DEG = (0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90, 105, -105, 120, -120)
@@ -321,29 +317,6 @@ def _to_face(p, direction, X, Y):
             ts.append((lo_ - p[i]) / d[i])
     t = min(ts)
     return p + t * d
-
-
-def _check_top_view(route, ref, visits):
-    """The 3D path's top view has the input's signed Gauss code, and at every visit the
-    string is on its layer: the top one where it passes over, the bottom one under."""
-    from pipeline.geom.polyline import cumulative_length
-    from pipeline.geom.topology import check_signed_code
-
-    plans = []
-    for path in route.path3d:
-        p = np.asarray(path)
-        keep = np.ones(len(p), dtype=bool)
-        keep[1:] = np.hypot(*np.diff(p[:, :2], axis=0).T) > 1e-9
-        plans.append(p[keep])
-    got = check_signed_code([p[:, :2] for p in plans], ref)
-    if not got.ok:
-        raise ValueError(f"the channel's top view lost the knot ({got.reason})")
-    for k, (p, ss) in enumerate(zip(plans, got.visit_s)):
-        z = np.interp(ss, cumulative_length(p[:, :2]), p[:, 2])
-        for token, zk in zip(visits[k], z):
-            want = route.layer_z[layer_of(token)]
-            if abs(zk - want) > 1e-6:
-                raise ValueError(f"visit {token} of strand {k} is at z = {zk:.2f} mm, not on its layer ({want:.2f})")
 
 
 def _staircase(elems, X):
@@ -478,40 +451,36 @@ def _free_ends(cut, first, last, regions, wall, rho, X, Y):
     x_e, y_e = first[0], first[1]
     base = _fin_length([(0.0, y_e), (x_e - rho, y_e)], regions, wall)
     if base > 0 and x_e - rho > STRIP_MM + 4:
-        best = (base, None)
-        for ys in np.arange(lo_y, hi_y, 2.0):
-            for xs in np.arange(STRIP_MM + 3.0, x_e - rho, 1.0):
-                fin = (_fin_length([(0.0, ys), (xs, ys)], regions, wall) + _fin_length([(xs, ys), (xs, y_e)], regions, wall)
-                       + _fin_length([(xs, y_e), (x_e - rho, y_e)], regions, wall))
-                if fin < best[0] - 1e-9:
-                    best = (fin, (float(xs), float(ys)))
-                if best[0] == 0:
-                    break
-            if best[0] == 0:
-                break
-        if best[1] is not None:
-            xs, ys = best[1]
+        step = _end_step(base, lo_y, hi_y, np.arange(STRIP_MM + 3.0, x_e - rho, 1.0), regions, wall,
+                         lambda xs, ys: ([(0.0, ys), (xs, ys)], [(xs, ys), (xs, y_e)], [(xs, y_e), (x_e - rho, y_e)]))
+        if step is not None:
+            xs, ys = step
             x0, x1, y = out[0]
             out = [(x0, xs, ys), (xs, x1, y)] + out[1:]
     x_e, y_e = last[0], last[1]
     base = _fin_length([(x_e + rho, y_e), (X, y_e)], regions, wall)
     if base > 0 and X - (x_e + rho) > STRIP_MM + 4:
-        best = (base, None)
-        for ys in np.arange(lo_y, hi_y, 2.0):
-            for xs in np.arange(X - STRIP_MM - 3.0, x_e + rho, -1.0):
-                fin = (_fin_length([(xs, ys), (X, ys)], regions, wall) + _fin_length([(xs, y_e), (xs, ys)], regions, wall)
-                       + _fin_length([(x_e + rho, y_e), (xs, y_e)], regions, wall))
-                if fin < best[0] - 1e-9:
-                    best = (fin, (float(xs), float(ys)))
-                if best[0] == 0:
-                    break
-            if best[0] == 0:
-                break
-        if best[1] is not None:
-            xs, ys = best[1]
+        step = _end_step(base, lo_y, hi_y, np.arange(X - STRIP_MM - 3.0, x_e + rho, -1.0), regions, wall,
+                         lambda xs, ys: ([(xs, ys), (X, ys)], [(xs, y_e), (xs, ys)], [(x_e + rho, y_e), (xs, y_e)]))
+        if step is not None:
+            xs, ys = step
             x0, x1, y = out[-1]
             out = out[:-1] + [(x0, xs, y), (xs, x1, ys)]
     return out
+
+
+def _end_step(base, lo_y, hi_y, xs_range, regions, wall, segments):
+    """The (x, level) of a step at a free end of the cut with less fin than ``base``
+    (the first with none), or None; ``segments(x, level)`` gives the cut's three pieces."""
+    best = (base, None)
+    for ys in np.arange(lo_y, hi_y, 2.0):
+        for xs in xs_range:
+            fin = sum(_fin_length(seg, regions, wall) for seg in segments(xs, ys))
+            if fin < best[0] - 1e-9:
+                best = (fin, (float(xs), float(ys)))
+            if best[0] == 0:
+                return best[1]
+    return best[1]
 
 
 def cut_polygon(cut, Y):

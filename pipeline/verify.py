@@ -34,7 +34,6 @@ import numpy as np
 
 from pipeline.artifacts import Verification
 from pipeline.errors import CandidateRejected
-from pipeline.geom.channel import layer_of
 
 VOLUME_EPS_MM3 = 1e-3
 # Parts come back from float32 print-pose vertices (STL), so faces in contact overlap or
@@ -77,7 +76,8 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
         open_e, dup = so.edge_manifold_report(part.triangles)
         record(f"{part.name}: open or doubled edges", open_e + dup, 0, "edges", open_e + dup == 0)
         solid = so.from_arrays(part.vertices, part.triangles)
-        record(f"{part.name}: pieces in the mesh", len(solid.decompose()), 1, "volumes", len(solid.decompose()) == 1)
+        volumes = len(solid.decompose())
+        record(f"{part.name}: pieces in the mesh", volumes, 1, "volumes", volumes == 1)
         record(f"{part.name}: volume", solid.volume(), 0.0, "mm³", solid.volume() > 0)
         v = np.asarray(part.vertices, dtype=np.float64)
         lo, hi = v.min(axis=0), v.max(axis=0)
@@ -135,7 +135,13 @@ def verify(arrangement, diagram, material, tolerance, printer) -> Verification:
         if rod_solid is not None:
             hit = so.overlap_volume(pieces[name], rod_solid)
             record(f"{name}: rods inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
-    _check_code(arr, diagram, fail)
+    from pipeline.geom.channel import top_view_fault
+
+    fault = top_view_fault([p for _, p in arr.string_path], diagram.signed_code(),
+                           [st.visits for st in diagram.strands],
+                           {"top": arr.heights["zt"], "bottom": arr.heights["zb"]}, [st.id for st in diagram.strands])
+    if fault:
+        fail(f"the string path's {fault}")
     checks.append(("top view keeps the signed Gauss code, over passes on top", 1, 1, "bool"))
     off = _bends_off_the_middle(arr)
     record("string in the middle slab off a vertical hole's axis", off, 1e-6, "mm", off <= 1e-6)
@@ -318,27 +324,6 @@ def _min_wall(solid, tris, v, samples: int = 600) -> float:
                 best, where = dist, centre
             break
     return best, where
-
-
-def _check_code(arr, diagram, fail):
-    from pipeline.geom.polyline import cumulative_length
-    from pipeline.geom.topology import check_signed_code
-
-    plans = []
-    for _, path in arr.string_path:
-        p = np.asarray(path)
-        keep = np.ones(len(p), dtype=bool)
-        keep[1:] = np.hypot(*np.diff(p[:, :2], axis=0).T) > 1e-9
-        plans.append(p[keep])
-    got = check_signed_code([p[:, :2] for p in plans], diagram.signed_code())
-    if not got.ok:
-        fail(f"the string path's top view lost the knot ({got.reason})")
-    heights = {"top": arr.heights["zt"], "bottom": arr.heights["zb"]}
-    for k, (p, ss) in enumerate(zip(plans, got.visit_s)):
-        z = np.interp(ss, cumulative_length(p[:, :2]), p[:, 2])
-        for token, zk in zip(diagram.strands[k].visits, z):
-            if abs(zk - heights[layer_of(token)]) > 1e-6:
-                fail(f"visit {token} of strand {diagram.strands[k].id} is not on its layer (z = {zk:.2f} mm)")
 
 
 def _bends_off_the_middle(arr) -> float:

@@ -188,6 +188,42 @@ def densify(strands, spacing: float = 0.5) -> list:
     raise ValueError("the densified strands keep a crossing on a vertex")
 
 
+def top_view_fault(paths3d, reference, visits, layer_z, strand_ids) -> str | None:
+    """Why a 3D channel centreline does not tie the knot, or None when it does.
+
+    Its top view (vertical runs collapsed) must have the reference's signed Gauss code,
+    and at every visit the path must be at its layer's height: ``layer_z["top"]`` where
+    the code says over, ``layer_z["bottom"]`` where under (to 1e-6 mm).
+
+    Parameters
+    ----------
+    paths3d : list of (n, 3) float, mm
+    reference : per strand, the (label, over, handedness) of Diagram.signed_code()
+    visits : per strand, its tokens (``"3+"``) in order
+    layer_z : dict, mm
+    strand_ids : per strand, its name for the message
+    """
+    from pipeline.geom.topology import check_signed_code
+
+    plans = []
+    for path in paths3d:
+        p = np.asarray(path)
+        keep = np.ones(len(p), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(p[:, :2], axis=0).T) > 1e-9
+        plans.append(p[keep])
+    got = check_signed_code([p[:, :2] for p in plans], reference)
+    if not got.ok:
+        return f"top view lost the knot ({got.reason})"
+    for k, (p, ss) in enumerate(zip(plans, got.visit_s)):
+        z = np.interp(ss, cumulative_length(p[:, :2]), p[:, 2])
+        for token, zk in zip(visits[k], z):
+            want = layer_z[layer_of(token)]
+            if abs(zk - want) > 1e-6:
+                return (f"visit {token} of strand {strand_ids[k]} is at z = {zk:.2f} mm, not on its layer "
+                        f"({want:.2f} mm)")
+    return None
+
+
 def _arc_of(pts, cum, p) -> float:
     """Arc length of the point of the polyline nearest to p."""
     p = np.asarray(p, dtype=np.float64)
