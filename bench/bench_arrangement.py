@@ -14,6 +14,7 @@ from pipeline.diagram import diagram
 from pipeline.layout import layout
 from pipeline.loader import load_knot
 from pipeline.rods import rods
+from pipeline.export import encoded_parts
 from pipeline.verify import verify
 
 KNOTS = Path(__file__).resolve().parent.parent / "knots"
@@ -31,7 +32,7 @@ def main() -> bool:
         arr = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
         a = time.perf_counter() - start
         start = time.perf_counter()
-        report = verify(arr, d, spec.material, spec.tolerance, spec.printer)
+        report = verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer)
         v = time.perf_counter() - start
         good = a < t_arr and v < t_ver
         ok &= good

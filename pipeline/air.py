@@ -56,12 +56,16 @@ def inlet_fittings(inlets, dim, X, Y):
                         f["height"] / 2 + f["barb_len"])
         bore_len = depth * np.hypot(1.0, tan) + 2.0
         string_bore = so.prism([so.circle((0.0, 0.0), (s + 1.0) / 2)], -depth - width, bore_len)  # oblique: start well back
-        string_bore = string_bore.rotate((0.0, 90.0, 0.0)).rotate((0.0, 0.0, float(np.degrees(np.arctan(tan)))))
+        # about y by +90° (its axis onto +x), then about z by the bore's angle
+        about_y = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0]])
+        about_z = np.zeros((3, 4))
+        about_z[:, :3] = so.rotation_z(float(np.degrees(np.arctan(tan))))
+        string_bore = so.apply(so.apply(string_bore, about_y), about_z)
         air_bore = so.prism([so.circle((depth / 2, v_mid), f["air_bore"] / 2)], 0.0,
                             f["height"] / 2 + f["barb_len"] + 1.0)
         local = ((body + barb) - string_bore) - air_bore
         m = np.array([[n[0], t[0], 0.0, p[0]], [n[1], t[1], 0.0, p[1]], [0.0, 0.0, 1.0, p[2]]])
-        solid = local.transform(m)
+        solid = so.apply(local, m)
         move = (float(20.0 * n[0]), float(20.0 * n[1]), 0.0)
         out.append((f"inlet-fitting-{inlet['strand'] + 1}", solid, (move,)))
     return out
@@ -99,7 +103,8 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
             z0, z1, gz0, gz1, zs = -t, 0.0, -g, 1.0, -g / 2
         plate = so.box(0.0, 0.0, z0, X, Y, z1) - so.prism([grooves], gz0, gz1)
         socket = so.prism([so.circle((0.0, 0.0), p["socket_d"] / 2)], -1.0, p["socket_len"])
-        socket = socket.rotate((0.0, 90.0, 0.0)).translate((0.0, y_h, zs))
+        about_y = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, y_h], [-1.0, 0.0, 0.0, zs]])
+        socket = so.apply(socket, about_y)
         holes = [so.prism([so.circle((x, y), d / 2)], z0 - 1, z1 + 1) for x, y, d in bolts]
         holes += [so.prism([so.circle(q, rod_hole)], z0 - 1, z1 + 1) for _, q in rods]
         plate = (plate - socket) - so.union(holes)

@@ -42,6 +42,8 @@ import math
 
 import numpy as np
 
+from pipeline.geom.grid import GRID_MM
+
 from pipeline.artifacts import Arrangement, Part
 from pipeline.errors import CandidateRejected
 from pipeline.geom.polyline import frozen
@@ -139,6 +141,8 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     from shapely.ops import unary_union
 
     from pipeline.geom import channel as ch
+    from pipeline.geom.bends import bend_limited
+    from pipeline.geom.grid import snap
     from pipeline.geom.topology import check_signed_code
 
     dim = dimensions(layout, material, fixture, tolerance)
@@ -146,7 +150,16 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     six = layout.arrangement == "six-piece"
     axis = float(layout.occlusion.get("axis_deg", 0.0))
     rod_r = float(fixture["rod_diameter_mm"]) / 2
-    strands = ch.densify([_rot(s, axis) for s in layout.loose_strands])
+    # Geometry enters the fixture on the grid (pipeline.geom.grid): the layout's solvers
+    # leave last-bit noise of up to ~1e-10 mm, which must not reach buffers, booleans or
+    # the counts of samples along the channel.
+    # Kinks of the drawing become bends of radius ≥ R (a blown string snags on kinks);
+    # the vertical sections stay where the occlusion plan packed them.
+    holes = [[] for _ in layout.loose_strands]
+    for rec in layout.vertical_sections:
+        holes[diagram.cpaths[rec["cpath"]].strand].append(snap(_rot(rec["position"], axis)[0]))
+    strands = [snap(bend_limited(s, R, pins=holes[k]))
+               for k, s in enumerate(ch.densify([snap(_rot(s, axis)) for s in layout.loose_strands]))]
     ref = diagram.signed_code()
     code = check_signed_code(strands, ref)
     if not code.ok:
@@ -155,9 +168,9 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     secs = []
     for rec in layout.vertical_sections:
         cp = diagram.cpaths[rec["cpath"]]
-        secs.append((cp.strand, f"section {rec['from']}/{rec['to']}", _rot(rec["position"], axis)[0],
+        secs.append((cp.strand, f"section {rec['from']}/{rec['to']}", snap(_rot(rec["position"], axis)[0]),
                      rec["from"], rec["to"]))
-    rods = [(r.id, _rot(r.loose, axis)[0]) for r in layout.rods] if six else []
+    rods = [(r.id, snap(_rot(r.loose, axis)[0])) for r in layout.rods] if six else []
 
     def route(shift, extend=None):
         return ch.build_route([s - shift for s in strands], visits, code.visit_s,
@@ -171,8 +184,8 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     shapes += [Point(p).buffer(rod_r + clr) for _, p in rods]
     x0, y0, x1, y1 = unary_union(shapes).bounds
     edge = 2 * wall + 1.0
-    lo = np.array([x0 - edge - STRIP_MM, y0 - edge])
-    size = np.array([x1 - x0 + 2 * (edge + STRIP_MM), y1 - y0 + 2 * edge])
+    lo = snap([x0 - edge - STRIP_MM, y0 - edge])
+    size = snap([x1 - x0 + 2 * (edge + STRIP_MM), y1 - y0 + 2 * edge])
     X, Y = float(size[0]), float(size[1])
     # 2. the ends leave the block along their tangent, or turning gently away from
     # the other channels when the straight way passes too close
@@ -329,7 +342,7 @@ def _staircase(elems, X):
     """
     elems = sorted(elems, key=lambda e: (e[0], e[1]))
     for (xa, _, wa, ka, _), (xb, _, wb, kb, _) in zip(elems, elems[1:]):
-        if xa + wa > xb - wb + 1e-6:
+        if xa + wa > xb - wb + 2 * GRID_MM:  # planned exactly; each centre snapped by ≤ half a cell
             raise ValueError(f"{ka} and {kb} overlap along the cut axis ({xb - xa:.2f} mm apart, "
                              f"{wa + wb:.2f} mm needed)")
     if not elems:
@@ -756,6 +769,7 @@ def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
     (:mod:`pipeline.air`) come off first."""
     from pipeline import air
     from pipeline.geom import solid as so
+    from pipeline.geom.grid import snap
 
     pieces = piece_solids(m, dim, X, Y, six)
     moves = removal_moves(pieces, dim, X, Y, m["cut"], six, m["cut_outer"])
@@ -785,9 +799,9 @@ def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
                                            rotation_deg_about_z=0.0 if long_side_x else 90.0)
             placed = so.apply(tile, to_print)
             x0, y0, z0 = placed.bounding_box()[:3]
-            to_print[:3, 3] = (-x0, -y0, -z0)
+            to_print[:3, 3] = snap((-x0, -y0, -z0))
             verts, tris = so.arrays(so.apply(tile, to_print))
-            back = np.linalg.inv(to_print)
+            back = so.rigid_inverse(to_print)
             order, mv = order_of[name]
             role = ("arrangement-" + name.split("-")[0]) if name in pieces else name.rsplit("-", 1)[0] \
                 if name.startswith("inlet-fitting") else "air-manifold"

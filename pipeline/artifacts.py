@@ -664,10 +664,41 @@ class Arrangement:
 class Verification:
     """Stage ``verify``: the certificates the fixture passed (it raises when one fails).
 
-    ``checks`` holds (name, value, limit, unit) per check: each passed.
+    ``checks`` holds (name, value, limit, unit) per check: each passed. ``bends`` holds
+    (name, excess turning, ε, unit) per strand as measured on the written centreline
+    (:func:`pipeline.verify.written_bends`); reported, not yet a gate.
     """
 
     variant: str
     checks: tuple
     min_wall_mm: float
     min_axis_gap_mm: float
+    bends: tuple = ()
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """Stage ``export``: the bytes of every output file but the manifest, encoded before
+    ``verify`` so that verify judges what will be written (DESIGN §5).
+
+    Attributes
+    ----------
+    files : tuple of (str, bytes)
+        (path relative to ``build/<name>/``, bytes), sorted by path: ``parts/<part>.stl``,
+        ``string-path.json``, ``previews/<stage>.svg``.
+    parts : tuple of str
+        The part names, in the arrangement's order (``parts/<name>.stl``).
+    """
+
+    files: tuple = field(repr=False)
+    parts: tuple = ()
+
+    def file(self, rel: str) -> bytes:
+        """The bytes of one file (KeyError when absent)."""
+        for name, data in self.files:
+            if name == rel:
+                return data
+        raise KeyError(rel)
+
+    def to_dict(self):
+        return {"files": {rel: len(data) for rel, data in self.files}, "parts": list(self.parts)}

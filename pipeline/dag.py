@@ -86,11 +86,14 @@ STAGES = (
     Stage("arrangement", "pipeline.arrangement:arrangement",
           ("diagram", "layout", "knot", "material", "fixture", "tolerance", "printer"),
           "3D string path and the four or six arrangement pieces, or the spool plan (§4.1, §4.2, §4.3.1)"),
-    Stage("verify", "pipeline.verify:verify", ("arrangement", "diagram", "material", "tolerance", "printer"),
-          "printable, assembled, string in the channel, pieces come apart in order (DESIGN §5)"),
-    Stage("files", "pipeline.export:files",
-          ("knot", "material", "diagram", "rods", "curve", "layout", "arrangement", "verify"),
-          "every output file of build/<name>/ as bytes: parts, string path, previews, manifest"),
+    Stage("export", "pipeline.export:export", ("knot", "diagram", "rods", "curve", "layout", "arrangement"),
+          "the bytes of every output file but the manifest: STL parts, string path, previews"),
+    Stage("verify", "pipeline.verify:verify",
+          ("arrangement", "export", "diagram", "material", "tolerance", "printer"),
+          "on the STL bytes read back: printable, assembled, string in the channel, pieces come apart (DESIGN §5)"),
+    Stage("files", "pipeline.files:files",
+          ("knot", "material", "diagram", "rods", "curve", "layout", "arrangement", "export", "verify"),
+          "every output file of build/<name>/ as bytes: the encoded files and the manifest"),
 )
 STAGE_BY_NAME = {s.name: s for s in STAGES}
 

@@ -16,8 +16,11 @@ STRAND_COLOURS = ("#1f3b73", "#9b2d20", "#2e6b30", "#6b2e6b")
 
 
 def num(x: float) -> str:
-    """Fixed-precision number (0.001 mm), no negative zero."""
-    text = f"{x:.3f}".rstrip("0").rstrip(".")
+    """Fixed-precision number (0.001 mm) of the value on the grid, no negative zero
+    (:mod:`pipeline.geom.grid`: snapping first keeps last-bit noise from a rounding edge)."""
+    from pipeline.geom.grid import snap_float
+
+    text = f"{snap_float(x):.3f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
 
 
@@ -35,8 +38,11 @@ class Frame:
         return (p[0] - self.x0 + self.margin, self.y1 - p[1] + self.margin)
 
     def path_d(self, points, closed=False) -> str:
-        coords = [self.xy(p) for p in points]
-        d = "M" + " L".join(f"{num(x)} {num(y)}" for x, y in coords)
+        pairs = [f"{num(x)} {num(y)}" for x, y in (self.xy(p) for p in points)]
+        # a point repeated as written is dropped: whether two samples coincide exactly
+        # must not depend on the last bit of a sine
+        pairs = [q for k, q in enumerate(pairs) if k == 0 or q != pairs[k - 1]]
+        d = "M" + " L".join(pairs)
         return d + (" Z" if closed else "")
 
     def polyline(self, points, stroke, width, *, closed=False, fill="none", dash=None, extra=""):

@@ -20,6 +20,7 @@ from pipeline.geom.topology import check_signed_code
 from pipeline.layout import layout
 from pipeline.loader import load_knot
 from pipeline.rods import rods
+from pipeline.export import encoded_parts
 from pipeline.verify import verify
 
 
@@ -59,7 +60,7 @@ def _pieces(arr):
 
 
 def _verify(spec, d, arr):
-    return verify(arr, d, spec.material, spec.tolerance, spec.printer)
+    return verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer)
 
 
 # ------------------------------------------------------------------ closed forms

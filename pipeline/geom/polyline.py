@@ -5,7 +5,11 @@ A polyline is ``points : (n, 2) float`` (mm unless stated), n ≥ 2, open.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from pipeline.geom.grid import steps
 
 
 def as_points(points) -> np.ndarray:
@@ -106,6 +110,6 @@ def resample(points, spacing: float) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64)
     out = [pts[:1]]
     for a, b in zip(pts[:-1], pts[1:]):
-        n = max(1, int(np.ceil(np.hypot(*(b - a)) / spacing)))
+        n = steps(math.sqrt(float((b - a) @ (b - a))), spacing)  # counts decided on the grid
         out.append(a + np.arange(1, n + 1)[:, None] / n * (b - a))
     return np.vstack(out)

@@ -5,6 +5,12 @@ per turn) rather than through manifold3d's global circular-segment setting, so a
 part's triangles never depend on what some other code set. Meshes leave this module
 as plain arrays (float32 vertices, uint32 triangles), which pickle and hash stably.
 
+Every number that enters manifold3d here is first put on the declared grid
+(:mod:`pipeline.geom.grid`): polygon contours, heights, box corners, hull points,
+translations and transform matrices. A boolean of grid inputs uses only IEEE basic
+arithmetic, so its result is the same on every CPU; :func:`arrays` then snaps the
+result's vertices too and orders them canonically (the writer's grid).
+
 The convex sweep is DESIGN §5's exact removal test: a convex body K translated by
 a vector v sweeps exactly hull(K ∪ (K + v)). In the frame of a piece that moves by
 v, every string capsule and rod cylinder moves by −v, so one boolean of the union
@@ -17,7 +23,10 @@ import math
 
 import numpy as np
 
+from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_rotation
+
 CIRCLE_SEGMENTS = 32
+FIN_MM3 = 1e-3  # a component smaller than this is a boolean's residue (a fin), not a feature
 SPHERE_DIRECTIONS = None  # filled lazily: unit vectors of a capsule's end spheres
 
 
@@ -31,8 +40,8 @@ def circle(centre, radius: float, segments: int = CIRCLE_SEGMENTS) -> np.ndarray
     """(segments, 2) CCW polygon circumscribing the circle (mm): a hole cut from it
     is never smaller than the true circle."""
     k = np.arange(segments) * (2 * math.pi / segments)
-    r = radius / math.cos(math.pi / segments)
-    return np.column_stack([centre[0] + r * np.cos(k), centre[1] + r * np.sin(k)])
+    r = radius / math.cos(math.pi / segments) + GRID_MM  # still circumscribing once snapped
+    return snap(np.column_stack([centre[0] + r * np.cos(k), centre[1] + r * np.sin(k)]))
 
 
 def cross_section(polygons):
@@ -47,7 +56,7 @@ def cross_section(polygons):
             contours.extend(_contours(poly))
         else:
             contours.append(np.ascontiguousarray(poly, dtype=np.float64))
-    return m.CrossSection(contours, m.FillRule.Positive)
+    return m.CrossSection([np.ascontiguousarray(snap(c)) for c in contours], m.FillRule.Positive)
 
 
 def _contours(poly):
@@ -65,28 +74,14 @@ def prism(polygons, z0: float, z1: float):
     cs = cross_section(polygons)
     if cs.is_empty():
         return _m().Manifold()
+    z0, z1 = snap_float(z0), snap_float(z1)
     return cs.extrude(z1 - z0).translate((0.0, 0.0, z0))
 
 
 def box(x0, y0, z0, x1, y1, z1):
-    """Axis-aligned box between two corners (mm)."""
+    """Axis-aligned box between two corners (mm), on the grid."""
+    x0, y0, z0, x1, y1, z1 = (snap_float(v) for v in (x0, y0, z0, x1, y1, z1))
     return _m().Manifold.cube((x1 - x0, y1 - y0, z1 - z0)).translate((x0, y0, z0))
-
-
-def profile_on_line(profile_sz, origin, direction, width: float):
-    """Extrude a profile drawn in (s, z) across a width, placed along a plan direction.
-
-    The profile's s axis runs along ``direction`` from ``origin`` (plan point, mm), its
-    z axis is height; the solid spans ``width`` centred on the line. Used for the
-    channel's bends between a layer and a vertical hole.
-    """
-    m = _m()
-    cs = m.CrossSection([np.ascontiguousarray(profile_sz, dtype=np.float64)], m.FillRule.Positive)
-    solid = cs.extrude(width)  # (s, z, e), e in [0, width]
-    tx, ty = float(direction[0]), float(direction[1])
-    nx, ny = ty, -tx  # right normal: the map (s, z, e) -> plan keeps orientation (det +1)
-    ox, oy = float(origin[0]) - width / 2 * nx, float(origin[1]) - width / 2 * ny
-    return solid.transform(np.array([[tx, 0.0, nx, ox], [ty, 0.0, ny, oy], [0.0, 1.0, 0.0, 0.0]]))
 
 
 def _sphere_dirs():
@@ -123,14 +118,23 @@ def cylinder_points(centre_xy, radius: float, z0: float, z1: float, segments: in
 
 
 def hull(points):
-    return _m().Manifold.hull_points(np.ascontiguousarray(points, dtype=np.float64))
+    """Convex hull of points (mm), snapped to the grid first."""
+    return _m().Manifold.hull_points(np.ascontiguousarray(snap(points)))
+
+
+def translate(solid, move):
+    """``solid`` moved by ``move`` (mm), snapped to the grid."""
+    return solid.translate(tuple(float(v) for v in snap(move)))
 
 
 def swept_union(point_sets, move=(0.0, 0.0, 0.0)):
     """Union of hull(K ∪ (K + move)) over convex bodies K given by their point sets."""
     m = _m()
-    mv = np.asarray(move, dtype=np.float64)
-    hulls = [hull(np.vstack([pts, pts + mv])) for pts in point_sets]
+    mv = snap(move)
+    hulls = []
+    for pts in point_sets:
+        p = snap(pts)
+        hulls.append(hull(np.vstack([p, p + mv])))
     hulls = [h for h in hulls if not h.is_empty()]
     if not hulls:
         return m.Manifold()
@@ -156,11 +160,77 @@ def overlap_volume(a, b) -> float:
 
 
 def arrays(solid):
-    """(vertices float32 (n, 3), triangles uint32 (m, 3)) of a manifold."""
-    mesh = solid.to_mesh()
-    verts = np.ascontiguousarray(np.asarray(mesh.vert_properties, dtype=np.float32)[:, :3])
-    tris = np.ascontiguousarray(np.asarray(mesh.tri_verts, dtype=np.uint32))
-    return verts, tris
+    """(vertices float32 (n, 3), triangles uint32 (m, 3)) of a manifold, on the grid and
+    in canonical order: what is written (see :func:`canonical_mesh`)."""
+    return canonical_mesh(solid)
+
+
+def canonical_mesh(solid, rounds: int = 4):
+    """The writer's mesh of ``solid``: vertices on the grid, merged by position, in a
+    canonical order.
+
+    manifold3d keeps float64 positions, and a boolean leaves vertices a few ulps apart
+    that one float32 position would merge (an edge then shared by four triangles once a
+    slicer reads the file), and coplanar faces leave zero-volume fins. So: components
+    under ``FIN_MM3`` are dropped, vertices are snapped to the grid, vertices sharing a position merged and degenerate triangles
+    dropped, and the mesh rebuilt as a manifold (which collapses what snapping made
+    degenerate); repeated until every vertex is on the grid. Then vertices are sorted
+    by (x, y, z), each triangle rotated to start at its least index (orientation kept)
+    and triangles sorted, so the bytes depend only on the shape's triangles.
+
+    Returns
+    -------
+    vertices : (n, 3) float32, mm
+    triangles : (m, 3) uint32
+    """
+    m = _m()
+    if solid.is_empty():
+        return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
+    parts = solid.decompose()
+    kept = [p for p in parts if abs(p.volume()) >= FIN_MM3]
+    current = m.Manifold.compose(kept) if len(kept) != len(parts) else solid
+    if current.is_empty():
+        return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
+    for _ in range(rounds):
+        mesh = current.to_mesh64()
+        v = snap(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3])
+        t = np.asarray(mesh.tri_verts, dtype=np.int64)
+        v, t = _merge_positions(v, t)
+        rebuilt = m.Manifold(m.Mesh64(vert_properties=np.ascontiguousarray(v), tri_verts=t.astype(np.uint64)))
+        if rebuilt.is_empty():  # merging made it non-manifold: keep the snapped mesh as it was
+            break
+        back = np.asarray(rebuilt.to_mesh64().vert_properties, dtype=np.float64)[:, :3]
+        current = rebuilt
+        if np.array_equal(snap(back), back):
+            mesh = current.to_mesh64()
+            v = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+            t = np.asarray(mesh.tri_verts, dtype=np.int64)
+            break
+    return _canonical_order(v, t)
+
+
+def _merge_positions(v, t):
+    """Merge vertices with equal positions; drop triangles that repeat a vertex."""
+    uniq, inverse = np.unique(v, axis=0, return_inverse=True)
+    t = inverse.reshape(-1)[t]
+    keep = (t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 2] != t[:, 0])
+    return uniq, t[keep]
+
+
+def _canonical_order(v, t):
+    """Vertices sorted lexicographically (x, y, z), each triangle rotated to start at its
+    least index, triangles sorted; unused vertices dropped."""
+    used = np.unique(t)
+    v, t = v[used], np.searchsorted(used, t)
+    order = np.lexsort((v[:, 2], v[:, 1], v[:, 0]))
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    v, t = v[order], rank[t]
+    first = np.argmin(t, axis=1)
+    idx = (first[:, None] + np.arange(3)[None, :]) % 3
+    t = np.take_along_axis(t, idx, axis=1)
+    t = t[np.lexsort((t[:, 2], t[:, 1], t[:, 0]))]
+    return np.ascontiguousarray(v.astype(np.float32)), np.ascontiguousarray(t.astype(np.uint32))
 
 
 def from_arrays(vertices, triangles):
@@ -189,18 +259,58 @@ def edge_manifold_report(triangles) -> tuple:
     return int((~present).sum()), bad_dup
 
 
+STL_RECORD = np.dtype([("n", "<f4", 3), ("a", "<f4", 3), ("b", "<f4", 3), ("c", "<f4", 3), ("attr", "<u2")])
+
+
 def binary_stl(vertices, triangles) -> bytes:
-    """Binary STL bytes (80 zero header bytes, float32 normals and vertices, mm)."""
+    """Binary STL bytes (80 zero header bytes, float32 normals and vertices, mm).
+
+    Normals use elementwise IEEE operations only (no BLAS, no reductions whose order
+    could differ by CPU), so equal meshes give equal bytes everywhere."""
     v = np.asarray(vertices, dtype=np.float32)
     t = np.asarray(triangles, dtype=np.int64)
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-    nrm = np.cross((b - a).astype(np.float64), (c - a).astype(np.float64))
-    length = np.linalg.norm(nrm, axis=1)
-    nrm = np.where(length[:, None] > 0, nrm / np.where(length > 0, length, 1.0)[:, None], 0.0)
-    rec = np.zeros(len(t), dtype=[("n", "<f4", 3), ("a", "<f4", 3), ("b", "<f4", 3), ("c", "<f4", 3),
-                                   ("attr", "<u2")])
+    u, w = (b - a).astype(np.float64), (c - a).astype(np.float64)
+    nrm = np.stack([u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1], u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2],
+                    u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]], axis=1)
+    length = np.sqrt(nrm[:, 0] * nrm[:, 0] + nrm[:, 1] * nrm[:, 1] + nrm[:, 2] * nrm[:, 2])
+    nrm = np.where(length[:, None] > 0, nrm / np.where(length > 0, length, 1.0)[:, None], 0.0) + 0.0
+    rec = np.zeros(len(t), dtype=STL_RECORD)
     rec["n"], rec["a"], rec["b"], rec["c"] = nrm.astype(np.float32), a, b, c
     return bytes(80) + np.uint32(len(t)).tobytes() + rec.tobytes()
+
+
+def stl_triangles(data: bytes) -> np.ndarray:
+    """(m, 3, 3) float32 corner coordinates (mm) of binary STL bytes.
+
+    Raises
+    ------
+    ValueError
+        When the bytes are not a binary STL (too short, or a size that disagrees with
+        the triangle count in the header).
+    """
+    if len(data) < 84:
+        raise ValueError(f"not a binary STL: {len(data)} bytes, fewer than the 84-byte header")
+    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+    if len(data) != 84 + 50 * count:
+        raise ValueError(f"not a binary STL: {len(data)} bytes for {count} triangles "
+                         f"(expected {84 + 50 * count})")
+    rec = np.frombuffer(data, dtype=STL_RECORD, count=count, offset=84)
+    return np.stack([rec["a"], rec["b"], rec["c"]], axis=1)
+
+
+def read_stl(data: bytes):
+    """Binary STL bytes read back as a slicer reads them: vertices merged where their
+    float32 coordinates are identical (−0 and +0 alike), degenerate triangles kept.
+
+    Returns
+    -------
+    vertices : (n, 3) float32, mm
+    triangles : (m, 3) int64
+    """
+    corners = stl_triangles(data).reshape(-1, 3) + np.float32(0.0)
+    uniq, inverse = np.unique(corners, axis=0, return_inverse=True)
+    return uniq, inverse.reshape(-1, 3).astype(np.int64)
 
 
 def transform_matrix(rotation_deg_about_x: float = 0.0, rotation_deg_about_z: float = 0.0,
@@ -210,10 +320,32 @@ def transform_matrix(rotation_deg_about_x: float = 0.0, rotation_deg_about_z: fl
     rx = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
     rz = np.array([[math.cos(b), -math.sin(b), 0], [math.sin(b), math.cos(b), 0], [0, 0, 1]])
     out = np.eye(4)
-    out[:3, :3] = np.round(rz @ rx, 15)
-    out[:3, 3] = translate
+    out[:3, :3] = snap_rotation(rz @ rx)
+    out[:3, 3] = snap(translate)
     return out
 
 
+def rigid_inverse(matrix4) -> np.ndarray:
+    """Inverse of a 4×4 rigid motion [R t; 0 1]: [Rᵀ −Rᵀt; 0 1], in closed form (no
+    LAPACK, whose kernels differ by CPU)."""
+    m = np.asarray(matrix4, dtype=np.float64)
+    out = np.eye(4)
+    out[:3, :3] = m[:3, :3].T
+    out[:3, 3] = -(m[:3, :3].T @ m[:3, 3])
+    return out + 0.0
+
+
+def rotation_z(deg: float) -> np.ndarray:
+    """3×3 rotation about z by ``deg`` degrees, entries on the rotation grid."""
+    a = math.radians(deg)
+    return snap_rotation([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+
+
 def apply(solid, matrix4):
-    return solid.transform(np.ascontiguousarray(np.asarray(matrix4, dtype=np.float64)[:3, :4]))
+    """``solid`` transformed by a 4×4 (or 3×4) matrix: rotation entries on the rotation
+    grid, translation on the mm grid (manifold3d's own ``rotate`` takes sines of
+    arbitrary angles from the C library, which differ by CPU)."""
+    mat = np.asarray(matrix4, dtype=np.float64)[:3, :4].copy()
+    mat[:, :3] = snap_rotation(mat[:, :3])
+    mat[:, 3] = snap(mat[:, 3])
+    return solid.transform(np.ascontiguousarray(mat))

@@ -83,6 +83,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pipeline.geom.grid import steps
 from pipeline.geom.taut_discs import WORD_ARC_STEP, continuation, seg_dist
 from pipeline.geom.taut_sleeve import homotopy_word, point_geodesic
 
@@ -182,11 +183,11 @@ class TautPath:
         for pc in self.pieces:
             if isinstance(pc, Segment):
                 a, b = np.asarray(pc.start), np.asarray(pc.end)
-                n = max(1, math.ceil(pc.length / spacing))
+                n = steps(pc.length, spacing)
                 s = np.arange(1, n + 1)[:, None] / n
                 chunks.append(a + s * (b - a))
             else:
-                n = max(1, math.ceil(pc.length / spacing))
+                n = steps(pc.length, spacing)
                 ang = pc.start_angle + pc.sweep * np.arange(0, n + 1) / n
                 chunks.append(np.c_[pc.centre[0] + pc.radius * np.cos(ang), pc.centre[1] + pc.radius * np.sin(ang)])
         pts = np.vstack(chunks)

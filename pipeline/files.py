@@ -1,0 +1,153 @@
+"""Stage ``files``: every output file of ``build/<name>/`` as bytes.
+
+Pure: it returns ``{relative path: bytes}`` and the runner publishes the folder
+atomically. The encoded files come from the ``export`` stage (the very bytes verify
+read back); this stage adds ``manifest.json``, which lists every other file with its
+sha256 and size (DESIGN §4), every printed part (file, role, colour, volume and
+bounding box measured on the STL bytes, ``assembly_transform``, ``removal``) and the
+arrangement's numbers. Later stages add 3MF plates, the PDF sheet and the drive.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+
+from pipeline import __version__
+
+
+def files(knot, material, diagram, rods, curve, layout, arrangement, export, verify) -> dict:
+    """Output files for one knot.
+
+    Parameters
+    ----------
+    knot : KnotSpec
+    material : dict
+        ``string_diameter_mm`` goes to the manifest's top level.
+    diagram : Diagram
+    rods : RodSet
+    curve : Curve
+    layout : Layout
+    arrangement : Arrangement
+    export : Encoded
+        The encoded files (STL parts, string path, previews).
+    verify : Verification
+        Its presence is the certificate: verify raises when a check fails.
+
+    Returns
+    -------
+    dict of str → bytes
+    """
+    out = dict(export.files)
+    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out, arrangement, verify)
+    return out
+
+
+def stl_volume_bbox(data: bytes):
+    """(volume mm³, [[x, y, z] min, [x, y, z] max] mm) of binary STL bytes.
+
+    The volume is the divergence theorem's sum of a·(b × c)/6 over the triangles,
+    added with :func:`math.fsum` (correctly rounded, so no summation order or SIMD
+    width reaches the last digit)."""
+    import numpy as np
+
+    from pipeline.geom.solid import stl_triangles
+
+    tri = stl_triangles(data).astype(np.float64)  # (m, 3 corners, 3)
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    cross = np.stack([b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1], b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2],
+                      b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]], axis=1)
+    terms = a[:, 0] * cross[:, 0] + a[:, 1] * cross[:, 1] + a[:, 2] * cross[:, 2]
+    volume = math.fsum(terms.tolist()) / 6.0
+    pts = tri.reshape(-1, 3)
+    return volume, [[round(float(x), 4) for x in pts.min(axis=0)], [round(float(x), 4) for x in pts.max(axis=0)]]
+
+
+def _parts_manifest(arrangement, outputs) -> list:
+    out = []
+    for part in sorted(arrangement.parts, key=lambda p: p.name):
+        volume, bbox = stl_volume_bbox(outputs[f"parts/{part.name}.stl"])
+        out.append({"name": part.name, "file": f"parts/{part.name}.stl", "role": part.role, "colour": part.colour,
+                    "piece": part.piece, "volume_mm3": round(volume, 3), "bbox_mm": bbox,
+                    "assembly_transform": [list(row) for row in part.assembly_transform],
+                    "removal": {"order": part.removal_order, "moves": [list(m) for m in part.moves]}})
+    return out
+
+
+def _arrangement_manifest(arrangement, verify) -> dict:
+    a = arrangement
+    if a.variant == "spool":
+        plan = a.spool
+        return {"variant": "spool", "spool_diameter_mm": plan.spool_diameter_mm, "steps": len(plan.steps),
+                "regrasps": plan.regrasps, "route_length_mm": round(plan.route_length_mm, 3),
+                "min_spool_clearance_mm": round(plan.min_clearance_mm, 3) if plan.min_clearance_cell else None,
+                "threading": [{"step": st.index, "strand": st.strand, "kind": st.kind, "text": st.text}
+                              for st in plan.steps]}
+    return {"variant": a.variant, "channel_mm": a.channel_mm, "block_mm": [round(x, 3) for x in a.block_mm],
+            "heights_mm": a.heights, "bend_radius_mm": round(a.bend_radius_mm, 3), "slider": a.slider,
+            "free_below_mm": round(a.free_below_mm, 3), "rods_straight_above_mm": round(a.rods_straight_above_mm, 3),
+            "frame": a.frame, "channel": a.stats, "inlets": list(a.inlets),
+            "hardware": {"clamp_bolts": [{"at_mm": [round(x, 3), round(y, 3)], "size": "M3"} for x, y, _ in a.bolts]},
+            "tiles": [{"joint_x_mm": round(x, 3), "dovetails_y_mm": [round(y, 3) for y in ys]} for x, ys in a.tiles],
+            "removal_steps": list(a.removal_notes),
+            "verify": {"checks": len(verify.checks), "thinnest_wall_mm": verify.min_wall_mm,
+                       "smallest_axis_gap_mm": verify.min_axis_gap_mm,
+                       "bends": [{"what": n, "excess_rad": v, "epsilon_rad": e, "honoured": v <= e}
+                                 for n, v, e, _ in verify.bends]}}
+
+
+def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, arrangement, verify) -> bytes:
+    manifest = {
+        "name": knot.name,
+        "title": knot.title,
+        "generator": f"knotfix {__version__}",
+        "units": "mm",
+        "string_diameter_mm": material["string_diameter_mm"],
+        "crossings": len(diagram.crossings),
+        "cells": len(diagram.cells),
+        "rods": {"scale": round(rods.scale, 6), "placed": len(rods.placed), "kept": len(rods.rods),
+                 "doubled": [list(d) for d in rods.doubled], "shared": list(rods.shared),
+                 "stationary": [r.id for r in rods.rods if r.stationary],
+                 "rod_diameter_mm": 2 * rods.rod_radius_mm},
+        "rope_length_mm": {"traced": [round(x, 3) for x in rods.traced_length_mm],
+                           "taut": [round(x, 3) for x in curve.rope_length_mm]},
+        "layout": {
+            "arrangement": layout.arrangement, "channel_mm": layout.channel_mm, "fits_bed": layout.fits_bed,
+            "loose_scale": round(layout.loose_scale, 4), "loose_length_mm": round(layout.loose_length_mm, 3),
+            "tight_length_mm": round(layout.tight_length_mm, 3), "pull_length_mm": round(layout.pull_length_mm, 3),
+            "deviation_mm": round(layout.deviation_mm, 3), "vertical_elements": layout.occlusion_elements,
+            "forced_block_length_mm": round(layout.forced_block_length_mm, 3),
+            "constraints": [{"from": a, "to": b, "target_mm": t, "achieved_mm": round(x, 3),
+                             "error_pct": round(e, 3), "how": h} for a, b, t, x, e, h in layout.constraints],
+            "groups": [{"finish_t": round(t, 6), "rods": list(m)} for t, m in layout.groups],
+            "order": layout.order_note,
+            "low_tension_rods": list(layout.low_tension_rods),
+            "backoffs": [{"rod": i, "track_kept": round(k, 4)} for i, k in layout.backoffs],
+            "backoff_loss_mm": round(layout.backoff_loss_mm, 3),
+            "slot_conflicts": [{"rods": [a, b], "distance_mm": round(d, 3)} for a, b, d in layout.slot_conflicts],
+            "shared_sliders": [list(g) for g in layout.shared_sliders],
+            "candidates": [{"variant": v, "channel_mm": c, "fits_bed": f, "note": n}
+                           for v, c, _, f, n in layout.candidates],
+        },
+        "arrangement": _arrangement_manifest(arrangement, verify),
+        "files": {rel: {"sha256": hashlib.sha256(data).hexdigest(), "size": len(data)}
+                  for rel, data in sorted(outputs.items())},
+        "parts": _parts_manifest(arrangement, outputs),
+    }
+    return (json.dumps(_rounded(manifest), indent=2, sort_keys=True) + "\n").encode()
+
+
+MANIFEST_DECIMALS = 6
+
+
+def _rounded(value):
+    """Every float of the manifest to ``MANIFEST_DECIMALS`` (many are rounded coarser at
+    their source); a value's last bits are noise that must not reach the bytes."""
+    if isinstance(value, float):
+        return round(value, MANIFEST_DECIMALS) + 0.0
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_rounded(v) for v in value]
+    return value

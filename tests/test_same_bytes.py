@@ -1,0 +1,92 @@
+"""The same bytes on every CPU (DESIGN §5 "Output is deterministic").
+
+Another CPU is imitated on this one in three ways, each in a fresh process with a
+cold, private cache, and every output file must equal ``tests/golden/`` byte for byte:
+
+* last-bit noise: a seeded 30 % of numpy's and ``math``'s transcendental, ``sqrt``
+  and ``hypot`` results move one ulp (``tests/noise.py``), two seeds;
+* other BLAS kernels: ``OPENBLAS_CORETYPE`` set to an older and a newer core;
+* other numpy kernels: ``NPY_DISABLE_CPU_FEATURES`` set to every feature this
+  machine's numpy dispatches on, so only the baseline kernels run.
+
+The knots: the figure-eight and the double-coin (four pieces), the shoelace (six
+pieces in tiles).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO, copy_knots
+
+GOLDEN = REPO / "tests" / "golden"
+NOISE = REPO / "tests" / "noise.py"
+CASES = [("figure-eight", 1, "Prescott"), ("figure-eight", 2, "Haswell"),
+         ("double-coin", 1, "Haswell"), ("double-coin", 2, "Prescott"),
+         ("shoelace", 2, "Prescott")]
+
+
+def dispatched_features() -> str:
+    """The CPU features this machine's numpy picks kernels for at run time."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    return " ".join(f for f in __cpu_dispatch__ if __cpu_features__.get(f))
+
+
+def build(tmp_path, name, *, seed=0, env=None):
+    """Build ``name`` in a fresh process into a private folder; return its output folder."""
+    knots = copy_knots(tmp_path / "knots", [name])
+    full = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
+    full.update(env or {})
+    proc = subprocess.run([sys.executable, str(NOISE), "--seed", str(seed), "--knots-dir", str(knots),
+                           "--build-dir", str(tmp_path / "build"), name], cwd=REPO, env=full,
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return tmp_path / "build" / name
+
+
+def moved_files(out, name) -> list:
+    """Files whose bytes differ from the golden record, or that only one side has."""
+    expected = json.loads((GOLDEN / f"{name}.json").read_text())["files"]
+    got = {p.relative_to(out).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+           for p in sorted(out.rglob("*")) if p.is_file()}
+    if "manifest.json" not in expected:
+        got.pop("manifest.json", None)
+    return sorted(rel for rel in set(expected) | set(got) if expected.get(rel) != got.get(rel))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,seed,coretype", CASES)
+def test_last_bit_noise_leaves_the_bytes(tmp_path, name, seed, coretype):
+    out = build(tmp_path, name, seed=seed, env={"OPENBLAS_CORETYPE": coretype})
+    moved = moved_files(out, name)
+    assert not moved, f"{name} under one-ulp noise (seed {seed}, OpenBLAS {coretype}) moved {moved}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["figure-eight", "shoelace"])
+def test_baseline_numpy_kernels_leave_the_bytes(tmp_path, name):
+    features = dispatched_features()
+    if not features:
+        pytest.skip("this machine's numpy dispatches no kernel beyond its baseline")
+    out = build(tmp_path, name, env={"NPY_DISABLE_CPU_FEATURES": features})
+    moved = moved_files(out, name)
+    assert not moved, f"{name} with NPY_DISABLE_CPU_FEATURES={features!r} moved {moved}"
+
+
+def test_noise_really_moves_last_bits():
+    """The harness is live: after install(), sin and math.sin differ from the plain ones."""
+    code = ("import math, numpy as np, sys; sys.path.insert(0, 'tests'); import noise; "
+            "x = np.linspace(0.1, 3, 2000); a = np.sin(x).copy(); b = [math.sin(v) for v in x[:200]]; "
+            "noise.install(7); c = np.sin(x); d = [math.sin(v) for v in x[:200]]; "
+            "n = int((a != c).sum()); m = sum(p != q for p, q in zip(b, d)); "
+            "assert 300 < n < 900 and 20 < m < 100, (n, m); "
+            "assert np.all(np.abs(a - c) <= np.spacing(np.abs(a))), 'more than one ulp'")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
