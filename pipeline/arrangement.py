@@ -115,12 +115,16 @@ def dimensions(layout, material, fixture, tolerance) -> dict:
                          f"than the channel ({c:g} mm)")
     r_slider = slider_min_radius(c, d, length)
     R = max(float(fixture.get("bend_radius_mm", 0.8 * c)), r_slider, c / 2 + 0.5)
-    f, m = 2 * wall, 3 * wall
-    zb = f + c / 2
+    from pipeline.geom.grid import snap_float
+
+    # heights on the grid, so the block, its layers and every boolean agree exactly
+    R = snap_float(R)
+    f, m = snap_float(2 * wall), snap_float(3 * wall)
+    zb = snap_float(f + c / 2)
     h1 = zb + R
     h2 = h1 + m
     zt = h2 + R
-    H = zt + c / 2 + f
+    H = snap_float(zt + c / 2 + f)
     return {"c": c, "s": s, "wall": wall, "clr": tolerance.clearance_mm, "R": R, "r_slider": r_slider, "slider_d": d, "slider_l": length,
             "f": f, "m": m, "zb": zb, "h1": h1, "h2": h2, "zt": zt, "H": H,
             "lift": R + c / 2 + 1.0, "drop": R + c / 2 + 1.0}

@@ -58,11 +58,12 @@ def export(knot, diagram, rods, curve, layout, arrangement) -> Encoded:
 
 
 def encoded_parts(arrangement) -> Encoded:
-    """Only the parts' STL bytes of an arrangement (what ``verify`` reads), for callers
-    that check an arrangement without its previews."""
+    """What ``verify`` reads of an arrangement — the parts' STL bytes and
+    ``string-path.json`` — for callers that check an arrangement without its previews."""
     from pipeline.geom.solid import binary_stl
 
-    files = tuple(sorted((f"parts/{p.name}.stl", binary_stl(p.vertices, p.triangles)) for p in arrangement.parts))
+    files = [(f"parts/{p.name}.stl", binary_stl(p.vertices, p.triangles)) for p in arrangement.parts]
+    files = tuple(sorted(files + [("string-path.json", string_path_bytes(arrangement))]))
     return Encoded(files=files, parts=tuple(p.name for p in arrangement.parts))
 
 
