@@ -1,7 +1,7 @@
 """The ``knotfix`` command line (also ``python -m pipeline``).
 
-Commands: ``build``, ``check``, ``list``, ``show``, ``golden``. A user error prints a
-short message (file, line, what, fix) and exits with status 2, no traceback.
+Commands: ``build``, ``check``, ``list``, ``show``, ``diff``, ``golden``. A user error
+prints a short message (file, line, what, fix) and exits with status 2, no traceback.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="knotfix", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Design fixtures that tie a knot with no sensing (after W. Wang, 2016).",
-        epilog=f"stages:\n{stage_lines}\n\nexit status: 0 ok, 2 bad input (the message says where and how to fix)")
+        epilog=f"stages:\n{stage_lines}\n\nexit status: 0 ok, 2 bad input (the message says where and how to fix); "
+               "diff: 1 when a part moved")
     p.add_argument("--knots-dir", default="knots", help="the knot library (default: knots)")
     p.add_argument("--build-dir", default="build", help="outputs and cache (default: build)")
     # The same options after the command name (knotfix build x --build-dir y) as well.
@@ -50,6 +51,33 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("stage", help="an artifact: knot, material, fixture, printer, tolerance, or a stage name")
     s.add_argument("--svg", metavar="FILE", help="also write the stage's preview drawing (rods, curve, layout, arrangement) here")
 
+    d = sub.add_parser(
+        "diff", help="what changed between two STL files or two build folders (exit 1: a part moved)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Compare two STL files, or two build folders (e.g. a committed copy of build/overhand and a "
+                    "fresh one).\nPer part (STL, matched by its path in the folder): volume change (mm³), bounding-"
+                    "box change per axis (mm),\ntriangle-count change and the symmetric Hausdorff distance (mm) "
+                    "between the surfaces. Other files are\ncompared byte for byte and listed as added, removed "
+                    "or changed.",
+        epilog="Hausdorff: every surface is sampled (area-weighted rows at most --spacing apart, every vertex\n"
+               "included; deterministic) and each sample's distance to the other surface is exact (point-triangle).\n"
+               "The printed H is the largest of these both ways: H <= true distance <= H + 1.12 x spacing, and H is\n"
+               "exact when the farthest point is a vertex (moved vertices, translated faces). Identical bytes: 0.\n\n"
+               "tolerance: a part is within --tol when its Hausdorff distance and each bounding-box coordinate moved\n"
+               "by at most tol (mm) and its volume by at most tol x its surface area (mm3). Triangle counts are\n"
+               "reported, not judged.\n\n"
+               "exit status: 0 the same parts, all within tolerance (other files may differ and are listed;\n"
+               "with --strict any byte change of any file gives 1); 1 a part beyond tolerance, added or removed;\n"
+               "2 bad input (missing path, not a binary STL, a file against a folder)")
+    d.add_argument("a", metavar="A", help="the old STL file or build folder (e.g. committed/overhand)")
+    d.add_argument("b", metavar="B", help="the new one (e.g. build/overhand)")
+    d.add_argument("--tol", type=float, default=1e-3, metavar="MM",
+                   help="tolerance in mm (default 0.001 = 1 µm; see below)")
+    d.add_argument("--spacing", type=float, default=0.5, metavar="MM",
+                   help="Hausdorff sample spacing in mm (default 0.5)")
+    d.add_argument("--strict", action="store_true", help="exit 1 on any byte change of any file")
+    d.add_argument("--json", action="store_true", help="print the comparison as JSON instead of the table")
+
     sub.add_parser("golden", parents=[common], help="rewrite tests/golden/ from fresh builds (make golden)",
                    description="Rebuild every knot and write its output hashes to tests/golden/.")
     return p
@@ -59,7 +87,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"build": cmd_build, "check": cmd_check, "list": cmd_list, "show": cmd_show,
-                "golden": cmd_golden}[args.command](args)
+                "diff": cmd_diff, "golden": cmd_golden}[args.command](args)
     except KnotError as exc:
         print(exc.render(), file=sys.stderr)
         return EXIT_USER_ERROR
@@ -217,6 +245,18 @@ def _write_preview(target, stage, values, spec):
     else:
         raise KnotError(f"stage {stage!r} has no preview drawing", fix="use diagram, rods, curve, layout or arrangement")
     Path(target).write_bytes(data)
+
+
+def cmd_diff(args) -> int:
+    from pipeline.diff import diff_paths, format_report, report_json
+
+    report = diff_paths(args.a, args.b, tol=args.tol, spacing=args.spacing, strict=args.strict)
+    if args.json:
+        json.dump(report_json(report), sys.stdout, indent=1, sort_keys=True, ensure_ascii=False)
+        print()
+    else:
+        sys.stdout.write(format_report(report))
+    return report.exit_code
 
 
 def cmd_golden(args) -> int:
