@@ -315,6 +315,12 @@ def test_stats_changes_name_what_moved():
     assert stats_changes(old, old) == []
 
 
+def test_cli_help_states_the_estimate_and_the_exit_codes():
+    done = run_cli("diff", "--help")
+    assert done.returncode == 0 and "usage: knotfix diff" in done.stdout
+    assert "H + 1.12 x spacing" in done.stdout and "exit status: 0" in done.stdout and "--strict" in done.stdout
+
+
 # --------------------------------------------------------------------- one real build
 
 
@@ -347,3 +353,4 @@ def test_real_channel_change(tmp_path):
     shutil.copytree(old, tmp_path / "committed" / "overhand")
     copy = diff_paths(tmp_path / "committed" / "overhand", old)
     assert copy.exit_code == 0 and copy.identical
+
