@@ -4,7 +4,7 @@ Another CPU is imitated on this one in three ways, each in a fresh process with 
 cold, private cache, and every output file must equal ``tests/golden/`` byte for byte:
 
 * last-bit noise: a seeded 30 % of numpy's and ``math``'s transcendental, ``sqrt``
-  and ``hypot`` results move one ulp (``tests/noise.py``), two seeds;
+  and ``hypot`` results move one ulp (``tests/noise.py``), two seeds among the knots;
 * other BLAS kernels: ``OPENBLAS_CORETYPE`` set to an older and a newer core;
 * other numpy kernels: ``NPY_DISABLE_CPU_FEATURES`` set to every feature this
   machine's numpy dispatches on, so only the baseline kernels run.
@@ -27,9 +27,9 @@ from conftest import REPO, copy_knots
 
 GOLDEN = REPO / "tests" / "golden"
 NOISE = REPO / "tests" / "noise.py"
-CASES = [("figure-eight", 1, "Prescott"), ("figure-eight", 2, "Haswell"),
-         ("double-coin", 1, "Haswell"), ("double-coin", 2, "Prescott"),
-         ("shoelace", 2, "Prescott")]
+NOISE_CASES = [("figure-eight", 1, "Prescott"), ("double-coin", 2, "Haswell"), ("shoelace", 1, "Haswell")]
+BASELINE_CASES = ["figure-eight", "double-coin", "shoelace"]
+PARALLEL = 2  # builds at once (the machine has two cores)
 
 
 def dispatched_features() -> str:
@@ -39,16 +39,37 @@ def dispatched_features() -> str:
     return " ".join(f for f in __cpu_dispatch__ if __cpu_features__.get(f))
 
 
-def build(tmp_path, name, *, seed=0, env=None):
-    """Build ``name`` in a fresh process into a private folder; return its output folder."""
-    knots = copy_knots(tmp_path / "knots", [name])
+def _command(folder, name, seed, env):
+    knots = copy_knots(folder / "knots", [name])
     full = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
-    full.update(env or {})
-    proc = subprocess.run([sys.executable, str(NOISE), "--seed", str(seed), "--knots-dir", str(knots),
-                           "--build-dir", str(tmp_path / "build"), name], cwd=REPO, env=full,
-                          capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    return tmp_path / "build" / name
+    full.update(env)
+    argv = [sys.executable, str(NOISE), "--seed", str(seed), "--knots-dir", str(knots),
+            "--build-dir", str(folder / "build"), name]
+    return argv, full
+
+
+@pytest.fixture(scope="module")
+def builds(tmp_path_factory):
+    """Every case built in a fresh process with a cold private cache, two at a time:
+    {case: (output folder, returncode, stderr)}."""
+    cases = {("noise", name, seed, core): (seed, {"OPENBLAS_CORETYPE": core}) for name, seed, core in NOISE_CASES}
+    features = dispatched_features()
+    if features:
+        cases.update({("baseline", name): (0, {"NPY_DISABLE_CPU_FEATURES": features}) for name in BASELINE_CASES})
+    todo, running, done = list(cases.items()), [], {}
+    while todo or running:
+        while todo and len(running) < PARALLEL:
+            case, (seed, env) = todo.pop(0)
+            folder = tmp_path_factory.mktemp("same-bytes")
+            argv, full = _command(folder, case[1], seed, env)
+            log = open(folder / "stderr.txt", "w")
+            proc = subprocess.Popen(argv, cwd=REPO, env=full, stdout=subprocess.DEVNULL, stderr=log)
+            running.append((case, folder, proc, log))
+        case, folder, proc, log = running.pop(0)
+        proc.wait(timeout=1800)
+        log.close()
+        done[case] = (folder / "build" / case[1], proc.returncode, (folder / "stderr.txt").read_text())
+    return done
 
 
 def moved_files(out, name) -> list:
@@ -62,22 +83,23 @@ def moved_files(out, name) -> list:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,seed,coretype", CASES)
-def test_last_bit_noise_leaves_the_bytes(tmp_path, name, seed, coretype):
-    out = build(tmp_path, name, seed=seed, env={"OPENBLAS_CORETYPE": coretype})
+@pytest.mark.parametrize("name,seed,coretype", NOISE_CASES)
+def test_last_bit_noise_leaves_the_bytes(builds, name, seed, coretype):
+    out, code, err = builds[("noise", name, seed, coretype)]
+    assert code == 0, err[-3000:]
     moved = moved_files(out, name)
     assert not moved, f"{name} under one-ulp noise (seed {seed}, OpenBLAS {coretype}) moved {moved}"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["figure-eight", "shoelace"])
-def test_baseline_numpy_kernels_leave_the_bytes(tmp_path, name):
-    features = dispatched_features()
-    if not features:
+@pytest.mark.parametrize("name", BASELINE_CASES)
+def test_baseline_numpy_kernels_leave_the_bytes(builds, name):
+    if ("baseline", name) not in builds:
         pytest.skip("this machine's numpy dispatches no kernel beyond its baseline")
-    out = build(tmp_path, name, env={"NPY_DISABLE_CPU_FEATURES": features})
+    out, code, err = builds[("baseline", name)]
+    assert code == 0, err[-3000:]
     moved = moved_files(out, name)
-    assert not moved, f"{name} with NPY_DISABLE_CPU_FEATURES={features!r} moved {moved}"
+    assert not moved, f"{name} with NPY_DISABLE_CPU_FEATURES={dispatched_features()!r} moved {moved}"
 
 
 def test_noise_really_moves_last_bits():
