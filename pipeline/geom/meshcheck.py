@@ -1,0 +1,1287 @@
+"""Mesh checks on STL bytes as written and read back (DESIGN §5, "What is written is what
+was verified"). Pure numpy/scipy; no manifold3d, no trimesh.
+
+A slicer or trimesh does not see the solid a part was made from: it sees float32
+triangle corners, and welds corners whose coordinates are identical. These checks judge
+exactly that:
+
+* :func:`read_binary_stl` — the bytes → vertices merged by identical float32 position;
+* :func:`mesh_report` — edge use, orientation, components through shared edges, volume
+  per component, zero-volume fins;
+* :func:`self_intersections` — pairs of triangles that meet other than at their shared
+  vertices and edges, decided with exact orientation predicates;
+* :func:`min_wall_thickness` — the thinnest wall between opposing faces, exact per pair
+  of faces (not sampled);
+* :func:`turning_excess` — bends of a centreline judged by how far it turns over every
+  stretch of its length.
+
+Units are mm (lengths), mm² (areas), mm³ (volumes) and radians. Vertices are
+``(n, 3)`` float32 as read from an STL (other dtypes are rounded to float32 where a
+check needs exact arithmetic, see :func:`self_intersections`), triangles ``(m, 3)``
+integer indices, counter-clockwise seen from outside (outward normals, right-hand rule).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+# ----------------------------------------------------------------------------- reading
+
+_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+assert _RECORD.itemsize == 50
+
+
+def read_binary_stl(data, *, with_dropped: bool = False):
+    """Triangles of a binary STL, corners merged by identical float32 position.
+
+    Two corners become one vertex exactly when their three float32 coordinates are
+    equal as numbers (so ``-0.0`` and ``0.0`` merge, and nothing else that differs in
+    a bit does) — what trimesh's ``merge_vertices`` does at its default 8 decimals for
+    every coordinate above 0.125 mm in magnitude, and what manifold3d's import does.
+    The stored facet normals and attribute words are ignored (slicers recompute them).
+
+    Parameters
+    ----------
+    data : bytes-like
+        The whole file: an 80-byte header, a little-endian uint32 triangle count m,
+        then m records of 50 bytes (normal, three corners, attribute).
+    with_dropped : bool
+        Also return the number of triangles dropped as degenerate.
+
+    Returns
+    -------
+    vertices : (n, 3) float32
+        Distinct corner positions in lexicographic (x, y, z) order (deterministic).
+    triangles : (k, 3) int64
+        Indices into ``vertices``, in file order, with the triangles whose merged
+        corners repeat an index (zero area by construction) left out.
+    dropped : int
+        Only with ``with_dropped``: how many triangles were left out (m − k).
+
+    Raises
+    ------
+    ValueError
+        If the data is shorter than the header, its length disagrees with the
+        declared count (truncated, trailing bytes, or an ASCII STL), or a coordinate
+        is NaN or infinite.
+    """
+    buf = memoryview(data).cast("B")
+    size = buf.nbytes
+    if size < 84:
+        raise ValueError(f"not a binary STL: {size} bytes, fewer than the 84 of its header and triangle count")
+    m = int.from_bytes(buf[80:84], "little")
+    need = 84 + 50 * m
+    if size != need:
+        ascii_hint = " (it starts with 'solid': an ASCII STL?)" if bytes(buf[:5]).lower() == b"solid" else ""
+        raise ValueError(f"not a valid binary STL: the header declares {m} triangles, i.e. {need} bytes, but the "
+                         f"data has {size} bytes{ascii_hint}")
+    rec = np.frombuffer(buf, dtype=_RECORD, count=m, offset=84)
+    corners = np.ascontiguousarray(rec["corners"].reshape(-1, 3), dtype=np.float32)
+    if not np.isfinite(corners).all():
+        bad = int(np.flatnonzero(~np.isfinite(corners).all(axis=1))[0]) // 3
+        raise ValueError(f"not a valid binary STL: triangle {bad} has a NaN or infinite coordinate")
+    vertices, inverse = _merge_identical(corners)
+    tri = inverse.reshape(-1, 3)
+    repeated = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
+    tri = np.ascontiguousarray(tri[~repeated])
+    if with_dropped:
+        return vertices, tri, int(repeated.sum())
+    return vertices, tri
+
+
+def _merge_identical(points):
+    """(unique rows in lexicographic order, inverse (k,) int64) of float32 (k, 3) points,
+    rows equal as numbers (−0.0 == 0.0) counting as one."""
+    p = points + np.float32(0.0)  # −0.0 + 0.0 = +0.0: one bit pattern per value
+    if len(p) == 0:
+        return np.zeros((0, 3), dtype=np.float32), np.zeros(0, dtype=np.int64)
+    order = np.lexsort((p[:, 2], p[:, 1], p[:, 0]))
+    s = p[order]
+    new = np.empty(len(s), dtype=bool)
+    new[0] = True
+    new[1:] = np.any(s[1:] != s[:-1], axis=1)
+    gid = np.cumsum(new) - 1
+    inverse = np.empty(len(p), dtype=np.int64)
+    inverse[order] = gid
+    return np.ascontiguousarray(s[new]), inverse
+
+
+# ----------------------------------------------------------------------------- topology
+
+
+@dataclass(frozen=True)
+class MeshReport:
+    """What :func:`mesh_report` found (counts, volumes in mm³, areas in mm², points in mm).
+
+    Edge classes are disjoint: an undirected edge is *open* when one triangle uses it,
+    *non-manifold* when more than two do, *misoriented* when exactly two use it in the
+    same direction. Components are connected through edges used by exactly two
+    triangles (so two solids touching along an edge, or a fin hinged on one, count
+    apart); they are listed in the order of their lowest triangle index.
+    """
+
+    vertices: int
+    triangles: int
+    open_edges: int
+    nonmanifold_edges: int
+    misoriented_edges: int
+    max_edge_use: int
+    degenerate_triangles: int
+    dropped_triangles: int
+    components: int
+    volumes_mm3: tuple
+    areas_mm2: tuple
+    fins: int
+    volume_mm3: float
+    open_edge_at: tuple | None = None
+    nonmanifold_edge_at: tuple | None = None
+    misoriented_edge_at: tuple | None = None
+    fin_at: tuple | None = None
+
+    @property
+    def is_ok(self) -> bool:
+        """Every edge in exactly two triangles with opposite directions, one component of
+        positive volume, no degenerate or dropped triangle."""
+        return (self.triangles > 0 and self.open_edges == 0 and self.nonmanifold_edges == 0
+                and self.misoriented_edges == 0 and self.degenerate_triangles == 0 and self.dropped_triangles == 0
+                and self.components == 1 and self.fins == 0 and self.volume_mm3 > 0)
+
+    def problems(self) -> list:
+        """Human-readable list of what breaks :attr:`is_ok` (empty when it holds)."""
+        out = []
+
+        def at(p):
+            return "" if p is None else f" (one at {p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f} mm)"
+
+        if self.triangles == 0:
+            out.append("no triangles")
+        if self.open_edges:
+            out.append(f"{self.open_edges} open edges{at(self.open_edge_at)}")
+        if self.nonmanifold_edges:
+            out.append(f"{self.nonmanifold_edges} edges in more than two triangles (up to {self.max_edge_use})"
+                       f"{at(self.nonmanifold_edge_at)}")
+        if self.misoriented_edges:
+            out.append(f"{self.misoriented_edges} edges used twice in one direction{at(self.misoriented_edge_at)}")
+        if self.degenerate_triangles:
+            out.append(f"{self.degenerate_triangles} zero-area triangles")
+        if self.dropped_triangles:
+            out.append(f"{self.dropped_triangles} triangles with two corners at one position (dropped)")
+        if self.components != 1 and self.triangles:
+            out.append(f"{self.components} components")
+        if self.fins:
+            out.append(f"{self.fins} zero-volume components (fins){at(self.fin_at)}")
+        if self.triangles and self.volume_mm3 <= 0:
+            out.append(f"volume {self.volume_mm3:.6g} mm³ is not positive")
+        return out
+
+
+def _edges(triangles, n_vertices):
+    """Directed edges of each triangle: rows 3f + k for edge k of triangle f.
+
+    Returns (key of the undirected edge (3m,) int64, forward (3m,) bool: lower index first,
+    lo (3m,), hi (3m,))."""
+    t = np.asarray(triangles, dtype=np.int64)
+    d0 = t.reshape(-1)
+    d1 = np.roll(t, -1, axis=1).reshape(-1)
+    lo, hi = np.minimum(d0, d1), np.maximum(d0, d1)
+    return lo * np.int64(n_vertices) + hi, d0 < d1, lo, hi
+
+
+def mesh_report(vertices, triangles, *, dropped: int = 0, fin_volume_mm3: float = 1e-3,
+                fin_thickness_mm: float = 0.005, degenerate_area_mm2: float = 1e-10) -> MeshReport:
+    """Edge, orientation, component and volume report of a triangle mesh.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    triangles : (m, 3) int
+        Indices into ``vertices``; a triangle that repeats an index counts as degenerate
+        and takes no part in edges or components.
+    dropped : int
+        Triangles already left out by the reader (``read_binary_stl(..., with_dropped=True)``),
+        carried into the report.
+    fin_volume_mm3, fin_thickness_mm : float
+        A component is a *fin* when its |volume| is below ``fin_volume_mm3`` or its mean
+        thickness 2|V|/A (volume over half its area) is below ``fin_thickness_mm`` — a
+        double-sided sheet encloses nothing.
+    degenerate_area_mm2 : float
+        Triangles with area at most this are degenerate.
+
+    Returns
+    -------
+    MeshReport
+
+    Notes
+    -----
+    O(m log m) (one sort of the 3m edges, one sparse connected-components pass). Signed
+    volumes are Σ a·(b × c)/6 over each component's triangles, about the mesh's box centre.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    m = len(t)
+    if m == 0:
+        return MeshReport(len(v), 0, 0, 0, 0, 0, 0, int(dropped), 0, (), (), 0, 0.0)
+    if t.min() < 0 or t.max() >= len(v):
+        raise ValueError(f"triangle indices must lie in [0, {len(v)}), got [{t.min()}, {t.max()}]")
+    rep = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 2] == t[:, 0])
+    origin = (v.min(axis=0) + v.max(axis=0)) / 2 if len(v) else np.zeros(3)
+    a, b, c = v[t[:, 0]] - origin, v[t[:, 1]] - origin, v[t[:, 2]] - origin
+    cr = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(cr, axis=1)
+    degenerate = rep | (area <= degenerate_area_mm2)
+    six_vol = np.einsum("ij,ij->i", a, np.cross(b, c))
+
+    key, fwd, lo, hi = _edges(t, len(v))
+    valid = np.repeat(~rep, 3)
+    order = np.flatnonzero(valid)[np.argsort(key[valid], kind="stable")]
+    ks = key[order]
+    start = np.ones(len(ks), dtype=bool)
+    start[1:] = ks[1:] != ks[:-1]
+    gid = np.cumsum(start) - 1
+    uses = np.bincount(gid)
+    forward = np.bincount(gid, weights=fwd[order].astype(np.float64)).astype(np.int64)
+    first = np.flatnonzero(start)  # position in `order` of each undirected edge's first use
+    open_e = uses == 1
+    nonman = uses > 2
+    misor = (uses == 2) & (forward != 1)
+
+    def edge_at(mask):
+        if not mask.any():
+            return None
+        row = order[first[np.flatnonzero(mask)[0]]]
+        return tuple(float(x) for x in (v[lo[row]] + v[hi[row]]) / 2)
+
+    # components through edges used by exactly two triangles
+    two = np.flatnonzero(uses == 2)
+    f0 = order[first[two]] // 3
+    f1 = order[first[two] + 1] // 3
+    graph = coo_matrix((np.ones(len(two), dtype=np.int8), (f0, f1)), shape=(m, m))
+    ncomp, labels = connected_components(graph, directed=False)
+    _, first_tri = np.unique(labels, return_index=True)
+    rank = np.empty(ncomp, dtype=np.int64)
+    rank[np.argsort(first_tri, kind="stable")] = np.arange(ncomp)
+    labels = rank[labels]
+    # a triangle that repeats an index is not part of any component
+    live = ~rep
+    labels_live = labels[live]
+    comp_ids = np.unique(labels_live)
+    remap = np.full(ncomp, -1, dtype=np.int64)
+    remap[comp_ids] = np.arange(len(comp_ids))
+    lab = remap[labels_live]
+    k = len(comp_ids)
+    vols = np.bincount(lab, weights=six_vol[live], minlength=k) / 6.0
+    areas = np.bincount(lab, weights=area[live], minlength=k)
+    thick = np.where(areas > 0, 2.0 * np.abs(vols) / np.where(areas > 0, areas, 1.0), 0.0)
+    fin = (np.abs(vols) < fin_volume_mm3) | (thick < fin_thickness_mm)
+    fin_at = None
+    if fin.any():
+        f = int(np.flatnonzero(live)[np.flatnonzero(lab == np.flatnonzero(fin)[0])[0]])
+        fin_at = tuple(float(x) for x in v[t[f]].mean(axis=0))
+    return MeshReport(
+        vertices=int(len(v)),
+        triangles=m,
+        open_edges=int(open_e.sum()),
+        nonmanifold_edges=int(nonman.sum()),
+        misoriented_edges=int(misor.sum()),
+        max_edge_use=int(uses.max()) if len(uses) else 0,
+        degenerate_triangles=int(degenerate.sum()),
+        dropped_triangles=int(dropped),
+        components=int(k),
+        volumes_mm3=tuple(float(x) for x in vols),
+        areas_mm2=tuple(float(x) for x in areas),
+        fins=int(fin.sum()),
+        volume_mm3=float(six_vol[live].sum() / 6.0),
+        open_edge_at=edge_at(open_e),
+        nonmanifold_edge_at=edge_at(nonman),
+        misoriented_edge_at=edge_at(misor),
+        fin_at=fin_at,
+    )
+
+
+def stl_report(data, **kwargs) -> MeshReport:
+    """:func:`mesh_report` of binary STL bytes as :func:`read_binary_stl` reads them."""
+    v, t, dropped = read_binary_stl(data, with_dropped=True)
+    return mesh_report(v, t, dropped=dropped, **kwargs)
+
+
+# ----------------------------------------------------------------------------- exact predicates
+#
+# Orientation signs are decided exactly: a float64 evaluation whose sign is certain
+# by Shewchuk's static error bound (errboundA, "Adaptive precision floating-point
+# arithmetic and fast robust geometric predicates", 1997), and, where it is not,
+# exact integer arithmetic on the coordinates (every float32 is an integer multiple
+# of 2**-149). The inputs are float64 arrays holding float32 values.
+
+_EPS = 2.0 ** -53
+_O3_BOUND = (7.0 + 56.0 * _EPS) * _EPS
+_O2_BOUND = (3.0 + 16.0 * _EPS) * _EPS
+_INT = np.frompyfunc(int, 1, 1)
+
+
+def _exact(*arrays):
+    """The arrays as object arrays of Python ints, all scaled by one power of two so that
+    every float32 value becomes an integer exactly (2**149 would do for any; the least
+    exponent present keeps the integers short)."""
+    xs = [np.asarray(x, dtype=np.float64) for x in arrays]
+    nz = np.concatenate([np.abs(x[x != 0]) for x in xs])
+    if not len(nz):
+        return [np.zeros(x.shape, dtype=object) for x in xs]
+    _, e = np.frexp(nz)
+    scale = 2.0 ** min(149, max(0, 24 - int(e.min())))
+    return [_INT(x * scale) for x in xs]
+
+
+def _signs(values) -> np.ndarray:
+    return np.array([(x > 0) - (x < 0) for x in values], dtype=np.int8)
+
+
+def orient3d(a, b, c, d) -> np.ndarray:
+    """Exact sign of det[b − a, c − a, d − a] for (k, 3) float32-valued points.
+
+    +1 when d lies on the side of plane abc that (b − a) × (c − a) points to, −1 on
+    the other side, 0 when the four points are coplanar. Returns (k,) int8.
+    """
+    a, b, c, d = (np.asarray(x, dtype=np.float64).reshape(-1, 3) for x in (a, b, c, d))
+    u, v, w = b - a, c - a, d - a
+    m1, m2 = v[:, 1] * w[:, 2], v[:, 2] * w[:, 1]
+    m3, m4 = v[:, 2] * w[:, 0], v[:, 0] * w[:, 2]
+    m5, m6 = v[:, 0] * w[:, 1], v[:, 1] * w[:, 0]
+    det = u[:, 0] * (m1 - m2) + u[:, 1] * (m3 - m4) + u[:, 2] * (m5 - m6)
+    perm = (np.abs(u[:, 0]) * (np.abs(m1) + np.abs(m2)) + np.abs(u[:, 1]) * (np.abs(m3) + np.abs(m4))
+            + np.abs(u[:, 2]) * (np.abs(m5) + np.abs(m6)))
+    s = np.sign(det).astype(np.int8)
+    unsure = np.flatnonzero((np.abs(det) <= _O3_BOUND * perm) & (perm > 0))
+    if len(unsure):
+        A, B, C, D = _exact(a[unsure], b[unsure], c[unsure], d[unsure])
+        U, W, X = B - A, C - A, D - A
+        e = (U[:, 0] * (W[:, 1] * X[:, 2] - W[:, 2] * X[:, 1]) + U[:, 1] * (W[:, 2] * X[:, 0] - W[:, 0] * X[:, 2])
+             + U[:, 2] * (W[:, 0] * X[:, 1] - W[:, 1] * X[:, 0]))
+        s[unsure] = _signs(e)
+    return s
+
+
+def orient2d(a, b, c) -> np.ndarray:
+    """Exact sign of (b − a) × (c − a) for (k, 2) float32-valued points: +1 counter-
+    clockwise, −1 clockwise, 0 collinear. Returns (k,) int8."""
+    a, b, c = (np.asarray(x, dtype=np.float64).reshape(-1, 2) for x in (a, b, c))
+    left = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1])
+    right = (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    det = left - right
+    s = np.sign(det).astype(np.int8)
+    unsure = np.flatnonzero((np.abs(det) <= _O2_BOUND * (np.abs(left) + np.abs(right))) & ((left != 0) | (right != 0)))
+    if len(unsure):
+        A, B, C = _exact(a[unsure], b[unsure], c[unsure])
+        e = (B[:, 0] - A[:, 0]) * (C[:, 1] - A[:, 1]) - (B[:, 1] - A[:, 1]) * (C[:, 0] - A[:, 0])
+        s[unsure] = _signs(e)
+    return s
+
+
+_KEEP = np.array([[1, 2], [2, 0], [0, 1]])
+
+
+def _drop_axis(points, axis) -> np.ndarray:
+    """(k, 2): each row of (k, 3) ``points`` without its coordinate ``axis[k]``."""
+    return np.take_along_axis(points, _KEEP[axis], axis=1)
+
+
+def _dominant(normal) -> np.ndarray:
+    return np.argmax(np.abs(normal), axis=1)
+
+
+def _all3(x) -> np.ndarray:
+    """Row-wise all() of a (k, 3) bool array (faster than a reduction over a short axis)."""
+    return x[:, 0] & x[:, 1] & x[:, 2]
+
+
+def _max3(x) -> np.ndarray:
+    return np.maximum(np.maximum(x[:, 0], x[:, 1]), x[:, 2])
+
+
+def _min3(x) -> np.ndarray:
+    return np.minimum(np.minimum(x[:, 0], x[:, 1]), x[:, 2])
+
+
+def _same(*signs) -> np.ndarray:
+    """True where the signs are all ≥ 0 or all ≤ 0."""
+    return np.logical_and.reduce([s >= 0 for s in signs]) | np.logical_and.reduce([s <= 0 for s in signs])
+
+
+# ----------------------------------------------------------------------------- broad phase
+
+
+def _spread(x):
+    """Spread the low 16 bits of uint64 x to every third bit (for Morton codes)."""
+    x = x & np.uint64(0xFFFF)
+    x = (x | (x << np.uint64(16))) & np.uint64(0x0000FF0000FF)
+    x = (x | (x << np.uint64(8))) & np.uint64(0x00F00F00F00F)
+    x = (x | (x << np.uint64(4))) & np.uint64(0x0C30C30C30C3)
+    x = (x | (x << np.uint64(2))) & np.uint64(0x249249249249)
+    return x
+
+
+class _Tree(NamedTuple):
+    order: np.ndarray  # item at each leaf (the first n leaves; the rest are empty)
+    boxes: list  # per level, from the leaves up: (lo, hi), (2**(L-k), 3) each
+    normals: list | None  # per level: (least, greatest) normal components, or None
+
+
+def _tree(lo, hi, normals=None, size: int | None = None) -> _Tree:
+    """A bounding-volume hierarchy over boxes: a complete binary tree over the boxes in
+    Morton order of their centres (after the normal's dominant axis and sign, when
+    normals are given, so that faces turned one way share subtrees), built bottom-up,
+    with ``size`` (a power of two ≥ n) leaves."""
+    n = len(lo)
+    c = (lo + hi) / 2
+    c0, c1 = c.min(axis=0), c.max(axis=0)
+    q = np.floor((c - c0) / np.where(c1 > c0, c1 - c0, 1.0) * 65535.0).astype(np.uint64)
+    key = (_spread(q[:, 0]) << np.uint64(2)) | (_spread(q[:, 1]) << np.uint64(1)) | _spread(q[:, 2])
+    if normals is not None:
+        ax = np.argmax(np.abs(normals), axis=1)
+        side = normals[np.arange(n), ax] > 0
+        key = key | ((ax * 2 + side).astype(np.uint64) << np.uint64(50))
+    order = np.lexsort((np.arange(n), key))
+    size = size or 1 << max(0, int(math.ceil(math.log2(max(n, 1)))))
+
+    def padded(x, fill):
+        out = np.full((size, 3), fill)
+        out[:n] = x[order]
+        return out
+
+    def up(levels):
+        while len(levels[-1][0]) > 1:
+            a, b = levels[-1]
+            levels.append((np.minimum(a[0::2], a[1::2]), np.maximum(b[0::2], b[1::2])))
+        return levels
+
+    boxes = up([(padded(lo, np.inf), padded(hi, -np.inf))])
+    nl = None if normals is None else up([(padded(normals, np.inf), padded(normals, -np.inf))])
+    return _Tree(order, boxes, nl)
+
+
+def _overlap_pairs(lo, hi, normals=None, normal_bound: float = 0.0, other=None):
+    """Pairs of closed boxes that overlap.
+
+    Without ``other``: pairs (i < j) among the boxes (lo, hi) — and, with ``normals``
+    ((n, 3) unit), only pairs whose normals can be opposed: |n_i + n_j| ≤
+    ``normal_bound`` in every axis. With ``other = (lo2, hi2)``: pairs (i, j) of a box
+    of the first set and a box of the second.
+
+    Each set goes into a bounding-volume hierarchy (:func:`_tree`), and the trees are
+    traversed together level by level, all vectorised: a pair of nodes is kept when
+    their boxes (and normal ranges) can hold a qualifying pair. Adapts to dense and
+    sparse regions alike; every qualifying pair comes out once, in no set order.
+    """
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    empty = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    n = len(lo)
+    if other is None and n < 2 or other is not None and (n == 0 or len(other[0]) == 0):
+        return empty
+    m = n if other is None else len(other[0])
+    size = 1 << max(1, int(math.ceil(math.log2(max(n, m)))))
+    ta = _tree(lo, hi, normals, size)
+    tb = ta if other is None else _tree(np.asarray(other[0], dtype=np.float64),
+                                       np.asarray(other[1], dtype=np.float64), None, size)
+    fa = fb = np.zeros(1, dtype=np.int64)
+    for k in range(len(ta.boxes) - 1, 0, -1):
+        if other is None:
+            same = fa == fb
+            s_, da, db = fa[same] * 2, fa[~same] * 2, fb[~same] * 2
+            fa = np.concatenate([s_, s_, s_ + 1, da, da, da + 1, da + 1])
+            fb = np.concatenate([s_, s_ + 1, s_ + 1, db, db + 1, db, db + 1])
+        else:
+            da, db = fa * 2, fb * 2
+            fa = np.concatenate([da, da, da + 1, da + 1])
+            fb = np.concatenate([db, db + 1, db, db + 1])
+        alo, ahi = ta.boxes[k - 1]
+        blo, bhi = tb.boxes[k - 1]
+        ok = _all3((alo[fa] <= bhi[fb]) & (blo[fb] <= ahi[fa]))
+        if ta.normals is not None:
+            nlo, nhi = ta.normals[k - 1]
+            ok &= _all3((nlo[fa] + nlo[fb] <= normal_bound) & (nhi[fa] + nhi[fb] >= -normal_bound))
+        if k == 1 and other is None:
+            ok &= fa != fb
+        fa, fb = fa[ok], fb[ok]
+    i, j = ta.order[fa], tb.order[fb]
+    if other is None:
+        return np.minimum(i, j), np.maximum(i, j)
+    return i, j
+
+
+# ----------------------------------------------------------------------------- self-intersections
+
+
+def self_intersections(vertices, triangles, limit: int = 1000, *, chunk: int = 200_000) -> np.ndarray:
+    """Pairs of triangles that meet anywhere other than at the vertices and edges they share.
+
+    Two triangles with no common vertex intersect when they share any point (touching
+    counts). Two that share one vertex intersect when they share another point too; two
+    that share an edge, only when they are coplanar with their third corners on the same
+    side of it (folded flat onto each other); two with the same three vertices always do.
+    Triangles whose corners are collinear have no plane and are skipped (:func:`mesh_report`
+    counts them).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+        Rounded to float32 (the STL's own precision); the decisions are then exact.
+    triangles : (m, 3) int
+    limit : int
+        Return at most this many pairs; the search stops once it has them.
+    chunk : int
+        Candidate pairs tested per vectorised batch (bounds memory).
+
+    Returns
+    -------
+    (k, 2) int64
+        Triangle index pairs (i < j) in lexicographic order, k ≤ ``limit`` — the first
+        ``limit`` of all such pairs in that order.
+
+    Notes
+    -----
+    Broad phase: overlapping bounding boxes, found by a bounding-volume hierarchy
+    (:func:`_overlap_pairs`). Narrow phase: the
+    orientation-predicate formulation of Guigue & Devillers, "Fast and robust
+    triangle-triangle overlap test using orientation predicates", J. Graphics Tools
+    8(1), 2003: a triangle whose three corners lie strictly on one side of the other's
+    plane misses it; otherwise two non-coplanar triangles meet exactly when an edge of
+    one meets the other, and segment pq meets triangle abc exactly when p and q are not
+    strictly on one side of abc's plane and the signs of [pqab], [pqbc], [pqca] agree
+    (zeros allowed) — a segment lying in the other's plane is left to the remaining
+    edges, which then decide. Coplanar pairs are decided in 2D (edge crossings and
+    containment). Every sign is exact (:func:`orient3d`, :func:`orient2d`), so touching,
+    shared and coplanar cases are decided without tolerance, unlike Möller's interval
+    test (1997), which needs an epsilon there. Cost: the box pass is O(m log m + p) for
+    p candidate pairs, the narrow phase at most 15 orientation determinants per pair,
+    vectorised (about a second per million candidate pairs; a clean mesh of m triangles
+    has ~10 m candidates, most of them neighbours sharing a vertex).
+    """
+    v32 = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
+    v = v32.astype(np.float64)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if len(t) < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    p0, p1, p2 = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    rep = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 2] == t[:, 0])
+    flat = rep.copy()
+    live = np.flatnonzero(~rep)
+    if len(live):
+        q0, q1, q2 = p0[live], p1[live], p2[live]
+        col = np.ones(len(live), dtype=bool)
+        for ax in range(3):
+            keep = np.full(len(live), ax)
+            col &= orient2d(_drop_axis(q0, keep), _drop_axis(q1, keep), _drop_axis(q2, keep)) == 0
+        flat[live[col]] = True
+    ok = np.flatnonzero(~flat)
+    ci, cj = _overlap_pairs(np.minimum(np.minimum(p0, p1), p2)[ok], np.maximum(np.maximum(p0, p1), p2)[ok])
+    key = np.sort(ok[ci] * np.int64(len(t)) + ok[cj])
+    ci, cj = key // len(t), key % len(t)
+    found = []
+    count = 0
+    for s in range(0, len(ci), chunk):
+        i, j = ci[s:s + chunk], cj[s:s + chunk]
+        hit = _meet(v, t[i], t[j])
+        if hit.any():
+            found.append(np.column_stack([i[hit], j[hit]]))
+            count += int(hit.sum())
+            if count >= limit:
+                break
+    if not found:
+        return np.zeros((0, 2), dtype=np.int64)
+    return np.ascontiguousarray(np.vstack(found)[:limit])
+
+
+def _meet(v, ti, tj) -> np.ndarray:
+    """(k,) bool: do triangles ti[k] and tj[k] ((k, 3) indices) meet other than at
+    shared vertices and edges (see :func:`self_intersections`)."""
+    eq = ti[:, :, None] == tj[:, None, :]
+    shared = eq.sum(axis=(1, 2))
+    out = shared == 3
+    for n, fn in ((2, _meet_edge), (1, _meet_vertex), (0, _meet_apart)):
+        g = np.flatnonzero(shared == n)
+        if len(g):
+            out[g] = fn(v, ti[g], tj[g], eq[g])
+    return out
+
+
+def _meet_edge(v, ti, tj, eq):
+    r = np.arange(len(ti))
+    k1 = np.argmin(eq.any(axis=2), axis=1)  # the corner of ti that tj lacks
+    k2 = np.argmin(eq.any(axis=1), axis=1)
+    a, b, c = v[ti[r, (k1 + 1) % 3]], v[ti[r, (k1 + 2) % 3]], v[ti[r, k1]]
+    d = v[tj[r, k2]]
+    out = np.zeros(len(ti), dtype=bool)
+    # only a fold (d on c's side of ab, the dihedral angle under 60°) can be coplanar with
+    # both on one side; a plain float test is safe for the rest, as coplanar same-side
+    # triangles have (b − a)×(c − a) and (b − a)×(d − a) exactly parallel
+    n1, n2 = np.cross(b - a, c - a), np.cross(b - a, d - a)
+    fold = np.einsum("ij,ij->i", n1, n2) > 0.5 * np.linalg.norm(n1, axis=1) * np.linalg.norm(n2, axis=1)
+    g = np.flatnonzero(fold)
+    cop = g[orient3d(a[g], b[g], c[g], d[g]) == 0]
+    if len(cop):
+        ax = _dominant(np.cross(b[cop] - a[cop], c[cop] - a[cop]))
+        pa, pb, pc, pd = (_drop_axis(x[cop], ax) for x in (a, b, c, d))
+        s1, s2 = orient2d(pa, pb, pc), orient2d(pa, pb, pd)
+        out[cop] = (s1 == s2) & (s1 != 0)
+    return out
+
+
+def _meet_vertex(v, ti, tj, eq):
+    r = np.arange(len(ti))
+    flat = eq.reshape(len(ti), 9).argmax(axis=1)
+    i1, j1 = flat // 3, flat % 3
+    o, a, b = v[ti[r, i1]], v[ti[r, (i1 + 1) % 3]], v[ti[r, (i1 + 2) % 3]]
+    c, d = v[tj[r, (j1 + 1) % 3]], v[tj[r, (j1 + 2) % 3]]
+    out = np.zeros(len(ti), dtype=bool)
+    live = np.flatnonzero(~_wedges_apart(o, a, b, c, d))
+    if not len(live):
+        return out
+    res = _meet_vertex_exact(o[live], a[live], b[live], c[live], d[live])
+    out[live] = res
+    return out
+
+
+def _meet_vertex_exact(o, a, b, c, d):
+    out = np.zeros(len(o), dtype=bool)
+    sc, sd = orient3d(o, a, b, c), orient3d(o, a, b, d)
+    cop = (sc == 0) & (sd == 0)
+    # not coplanar: the triangles meet beyond o exactly when edge ab meets the other
+    # triangle or edge cd meets this one (the intersection is a segment from o whose
+    # far end lies on one of those two edges)
+    g = np.flatnonzero(~cop & ~(sc * sd > 0))
+    if len(g):
+        sa, sb = orient3d(o[g], c[g], d[g], a[g]), orient3d(o[g], c[g], d[g], b[g])
+        keep = ~(sa * sb > 0)
+        g, sa, sb = g[keep], sa[keep], sb[keep]
+        if len(g):
+            O, A, B, C, D = o[g], a[g], b[g], c[g], d[g]
+            abcd = orient3d(A, B, C, D)
+            ab = (sa * sb <= 0) & _same(orient3d(A, B, O, C), abcd, orient3d(A, B, D, O))
+            cd = (sc[g] * sd[g] <= 0) & _same(orient3d(C, D, O, A), abcd, orient3d(C, D, B, O))
+            out[g] = ab | cd
+    # coplanar: the two corners' wedges at o overlap beyond o exactly when a side of one
+    # lies in the other (closed wedges, each narrower than a half-plane)
+    g = np.flatnonzero(cop)
+    if len(g):
+        ax = _dominant(np.cross(a[g] - o[g], b[g] - o[g]))
+        O, A, B, C, D = (_drop_axis(x[g], ax) for x in (o, a, b, c, d))
+        w1, w2 = orient2d(O, A, B), orient2d(O, C, D)
+        x1, x2, x3, x4 = orient2d(O, A, C), orient2d(O, C, B), orient2d(O, A, D), orient2d(O, D, B)
+        c_in = (x1 * w1 >= 0) & (x2 * w1 >= 0)
+        d_in = (x3 * w1 >= 0) & (x4 * w1 >= 0)
+        a_in = (-x1 * w2 >= 0) & (x3 * w2 >= 0)
+        b_in = (x2 * w2 >= 0) & (-x4 * w2 >= 0)
+        out[g] = c_in | d_in | a_in | b_in
+    return out
+
+
+def _wedges_apart(o, a, b, c, d) -> np.ndarray:
+    """(k,) bool, a float test that is only ever True when it is safe: seen along the
+    dominant axis of triangle oab's normal, the corners of oab and ocd at o (both
+    narrower than a half-plane) are apart by a clear margin, so the triangles share no
+    point but o. (A direction common to both triangles would be seen inside both.)"""
+    ax = _dominant(np.cross(a - o, b - o))
+    O, A, B, C, D = (_drop_axis(x, ax) - _drop_axis(o, ax) for x in (o, a, b, c, d))
+
+    def cr(p, q):
+        return p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
+
+    def norm(p):
+        return np.hypot(p[:, 0], p[:, 1])
+
+    def outside(p, e1, e2):  # p clearly outside the corner (e1, e2), or in its opposite
+        w = cr(e1, e2)
+        s1, s2 = cr(e1, p) * np.sign(w), cr(p, e2) * np.sign(w)
+        tol = 1e-9 * norm(p) * np.maximum(norm(e1), norm(e2))
+        return (s1 < -tol) | (s2 < -tol)
+
+    w2 = cr(C, D)
+    ok2 = np.abs(w2) > 1e-9 * norm(C) * norm(D)  # ocd seen as a proper corner
+    return (np.abs(cr(A, B)) > 0) & ok2 & outside(C, A, B) & outside(D, A, B) & outside(A, C, D) & outside(B, C, D)
+
+
+def _separated(P, Q) -> np.ndarray:
+    """(k,) bool, a float test that is only ever True when it is safe: triangles P and Q
+    ((k, 3, 3)) lie apart along one of the axes n_P, n_Q, n_P × (edges of P), n_Q ×
+    (edges of Q) by more than any rounding (any axis separates when the intervals do; the
+    axes need not be exact). Decides coplanar neighbours on flat faces, which would
+    otherwise need exact arithmetic."""
+    o = P[:, 0]
+    p, q = P - o[:, None, :], Q - o[:, None, :]
+    size = np.maximum(np.abs(p).reshape(-1, 9).max(axis=1), np.abs(q).reshape(-1, 9).max(axis=1))
+    size = np.maximum(size, _max3(np.abs(o)))
+    n1 = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n2 = np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+    out = np.zeros(len(P), dtype=bool)
+    live = np.arange(len(P))
+    specs = [(n1, None, 0), (n2, None, 0)] + [(n, x, k) for n, x in ((n1, p), (n2, q)) for k in range(3)]
+    for n, x, k in specs:
+        a = n[live] if x is None else np.cross(n[live], x[live, (k + 1) % 3] - x[live, k])
+        pp, qq = p[live], q[live]
+        sp = pp[:, :, 0] * a[:, None, 0] + pp[:, :, 1] * a[:, None, 1] + pp[:, :, 2] * a[:, None, 2]
+        sq = qq[:, :, 0] * a[:, None, 0] + qq[:, :, 1] * a[:, None, 1] + qq[:, :, 2] * a[:, None, 2]
+        tol = 1e-12 * size[live] * np.sqrt(a[:, 0] ** 2 + a[:, 1] ** 2 + a[:, 2] ** 2)
+        sep = (_max3(sp) < _min3(sq) - tol) | (_max3(sq) < _min3(sp) - tol)
+        out[live[sep]] = True
+        live = live[~sep]
+        if not len(live):
+            break
+    return out
+
+
+def _meet_apart(v, ti, tj, eq=None):
+    out = np.zeros(len(ti), dtype=bool)
+    live = np.flatnonzero(~_separated(v[ti], v[tj]))
+    if len(live):
+        out[live] = _meet_apart_exact(v[ti[live]], v[tj[live]])
+    return out
+
+
+def _meet_apart_exact(P, Q):
+    out = np.zeros(len(P), dtype=bool)
+    sp = np.column_stack([orient3d(Q[:, 0], Q[:, 1], Q[:, 2], P[:, e]) for e in range(3)])
+    live = ~(_all3(sp > 0) | _all3(sp < 0))
+    g = np.flatnonzero(live)
+    if not len(g):
+        return out
+    P, Q, sp = P[g], Q[g], sp[g]
+    sq = np.column_stack([orient3d(P[:, 0], P[:, 1], P[:, 2], Q[:, f]) for f in range(3)])
+    live = ~(_all3(sq > 0) | _all3(sq < 0))
+    cop = _all3(sq == 0)
+    nc = np.flatnonzero(live & ~cop)
+    if len(nc):
+        p, q, a, b = P[nc], Q[nc], sp[nc], sq[nc]
+        M = np.empty((len(nc), 3, 3), dtype=np.int8)
+        for e in range(3):
+            for f in range(3):
+                M[:, e, f] = orient3d(p[:, e], p[:, (e + 1) % 3], q[:, f], q[:, (f + 1) % 3])
+        hit = np.zeros(len(nc), dtype=bool)
+        for e in range(3):
+            s0, s1 = a[:, e], a[:, (e + 1) % 3]
+            hit |= ~((s0 == 0) & (s1 == 0)) & (s0 * s1 <= 0) & _same(M[:, e, 0], M[:, e, 1], M[:, e, 2])
+            s0, s1 = b[:, e], b[:, (e + 1) % 3]
+            hit |= ~((s0 == 0) & (s1 == 0)) & (s0 * s1 <= 0) & _same(M[:, 0, e], M[:, 1, e], M[:, 2, e])
+        out[g[nc]] = hit
+    cp = np.flatnonzero(cop)
+    if len(cp):
+        p, q = P[cp], Q[cp]
+        ax = _dominant(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+        p2 = [_drop_axis(p[:, k], ax) for k in range(3)]
+        q2 = [_drop_axis(q[:, k], ax) for k in range(3)]
+        A = np.empty((len(cp), 3, 3), dtype=np.int8)  # A[e, k]: q_k against edge e of p
+        B = np.empty((len(cp), 3, 3), dtype=np.int8)  # B[f, k]: p_k against edge f of q
+        for e in range(3):
+            for k in range(3):
+                A[:, e, k] = orient2d(p2[e], p2[(e + 1) % 3], q2[k])
+                B[:, e, k] = orient2d(q2[e], q2[(e + 1) % 3], p2[k])
+        hit = np.zeros(len(cp), dtype=bool)
+        for k in range(3):
+            hit |= _same(A[:, 0, k], A[:, 1, k], A[:, 2, k]) | _same(B[:, 0, k], B[:, 1, k], B[:, 2, k])
+        for e in range(3):
+            for f in range(3):
+                o1, o2 = A[:, e, f], A[:, e, (f + 1) % 3]
+                o3, o4 = B[:, f, e], B[:, f, (e + 1) % 3]
+                hit |= (o1 * o2 <= 0) & (o3 * o4 <= 0) & ~((o1 == 0) & (o2 == 0))
+        out[g[cp]] = hit
+    return out
+
+
+# ----------------------------------------------------------------------------- wall thickness
+
+
+class Wall(NamedTuple):
+    """The thinnest wall :func:`min_wall_thickness` found (mm)."""
+
+    thickness_mm: float  # inf: no opposing faces within the search distance
+    at: tuple | None  # the point on the first face
+    opposite: tuple | None  # the point it faces, ``thickness_mm`` along its inward normal
+    triangles: tuple | None  # (first face, opposite face) triangle indices
+    thin_pairs: int  # ordered face pairs with a confirmed wall thinner than min_wall
+    pairs: int  # ordered pairs of opposing faces measured exactly
+
+
+def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: float = 1.5,
+                       opposed_dot: float = -0.9) -> Wall:
+    """Thinnest wall between opposing faces of a closed, outward-oriented mesh.
+
+    The wall at a point x of a face A is the distance from x along A's inward normal to
+    the first face it meets, when that face B opposes A (unit normals with n_A·n_B <
+    ``opposed_dot``; −0.9 is within ~26° of anti-parallel). Faces meeting at a wider
+    angle — an acute wedge where a channel leaves a face obliquely — form a corner, not
+    a wall, and are not measured; two opposing faces that share an edge (a blade) have
+    a wall that goes to zero at that edge.
+
+    For each ordered pair (A, B) of opposing faces within ``search_factor · min_wall``
+    the minimum is exact: the depth of B below A along n_A is affine over the part of A
+    whose normal line meets B (A ∩ B projected onto A's plane, a convex polygon), so it is
+    least at a vertex of that polygon — a corner of A inside B's projection, a corner of
+    B's projection inside A, or a crossing of their edges — and all 15 are evaluated.
+    That point counts only if the inward ray from it meets no other face first (a ray
+    cast against A's neighbours); if the best vertex is hidden, the least visible one
+    is taken. So a sliver wall of any size, anywhere, is found — there is no sampling.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    triangles : (m, 3) int
+        Closed and consistently oriented (check :func:`mesh_report` first; on a broken
+        mesh the result is a best effort).
+    min_wall : float
+        The minimum wall (mm). Walls up to ``search_factor · min_wall`` are measured;
+        thicker ones are not, and a part without any reports ``inf``.
+    search_factor, opposed_dot : float
+
+    Returns
+    -------
+    Wall
+        ``thickness_mm`` (0 where opposing faces touch), where, which faces, and how many
+        ordered face pairs are thinner than ``min_wall``.
+
+    Notes
+    -----
+    Cost: a bounding-volume hierarchy pairs faces near in space and opposed in normal
+    (:func:`_opposed_pairs`), then O(1) vectorised work per opposing pair, and a ray cast
+    (a second hierarchy pass) per pair thinner than ``min_wall`` and per pair tried until
+    one is visible.
+    """
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    reach = float(search_factor) * float(min_wall)
+    none = Wall(math.inf, None, None, None, 0, 0)
+    if len(t) < 2:
+        return none
+    p0, p1, p2 = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    cr = np.cross(p1 - p0, p2 - p0)
+    dbl = np.linalg.norm(cr, axis=1)
+    ok = np.flatnonzero(dbl > 1e-12)
+    nrm = cr / np.where(dbl > 0, dbl, 1.0)[:, None]
+    lo = np.minimum(np.minimum(p0, p1), p2)
+    hi = np.maximum(np.maximum(p0, p1), p2)
+    fa, fb = _opposed_pairs(lo, hi, ok, nrm, reach, opposed_dot, len(t))
+    if not len(fa):
+        return none
+    # a lower bound on each pair's depth: fb's shallowest corner below fa's plane
+    z = np.stack([np.einsum("ij,ij->i", v[t[fb, c]] - p0[fa], nrm[fa]) for c in range(3)], axis=1)
+    lb = np.maximum(-_max3(z), 0.0)
+    cand = np.flatnonzero((_min3(z) < 0) & (lb < reach))
+    order = cand[np.lexsort((fb[cand], fa[cand], lb[cand]))]
+    near_faces = _segment_neighbours(lo[ok], hi[ok], ok)
+    best, best_at = math.inf, None
+    thin = measured = pos = 0
+    step = 4096
+    # branch and bound: exact depths in order of the bound, while the bound is below the
+    # best visible wall so far or below min_wall (every thin pair is counted)
+    while pos < len(order) and (lb[order[pos]] < best or lb[order[pos]] < min_wall):
+        batch = order[pos:pos + step]
+        pos += len(batch)
+        step *= 2
+        depth, x, _ = _opposed_depth(v, t, nrm, fa[batch], fb[batch])
+        measured += len(batch)
+        keep = np.flatnonzero((depth < reach) & ((depth < best) | (depth < min_wall)))
+        if not len(keep):
+            continue
+        batch, depth, x = batch[keep], depth[keep], x[keep]
+        val, pts = _visible_depth(v, t, nrm, fa[batch], fb[batch], depth, x, near_faces)
+        thin += int((val < min_wall).sum())
+        k = int(np.lexsort((fb[batch], fa[batch], val))[0])
+        if val[k] < best:
+            best = float(val[k])
+            best_at = (pts[k], int(fa[batch[k]]), int(fb[batch[k]]))
+    if best_at is None:
+        return Wall(math.inf, None, None, None, 0, measured)
+    x, a, b = best_at
+    y = x - best * nrm[a]
+    return Wall(best, tuple(float(c) for c in x), tuple(float(c) for c in y), (a, b), thin, measured)
+
+
+def _opposed_depth(v, t, nrm, fa, fb, *, every=False):
+    """Least depth (mm) of face fb below face fa along fa's inward normal, over the part of
+    fa whose normal line meets fb.
+
+    Returns (depth (k,) — inf where fb's projection misses fa or lies wholly on fa's
+    outer side, 0 where fb reaches fa —, point (k, 3) on fa where it is least, and with
+    ``every`` the 15 candidate depths (k, 15) and points (k, 15, 3), inf where invalid).
+    """
+    k = len(fa)
+    a0 = v[t[fa, 0]]
+    e1 = v[t[fa, 1]] - a0
+    e2 = v[t[fa, 2]] - a0
+    n = nrm[fa]
+    u = e1 / np.sqrt(_dot(e1, e1))[:, None]
+    w = np.cross(n, u)
+    zero = np.zeros(k)
+    ax, ay = [zero, _dot(e1, u), _dot(e2, u)], [zero, zero, _dot(e2, w)]  # fa in its plane
+    bx, by, bz = [], [], []  # fb's corners: in fa's plane, and height above it
+    for c in range(3):
+        r = v[t[fb, c]] - a0
+        bx.append(_dot(r, u))
+        by.append(_dot(r, w))
+        bz.append(_dot(r, n))
+    best = np.full(k, np.inf)
+    bpx, bpy = zero.copy(), zero.copy()
+    if every:
+        cols = list(_depth_candidates(ax, ay, bx, by, bz))
+        depth = np.stack([c[0] for c in cols], axis=1)
+        finite = np.isfinite(depth)
+        inward = np.where(finite, depth, -np.inf).max(axis=1) > 0
+        depth = np.where(finite & inward[:, None], np.maximum(depth, 0.0), np.inf)
+        PX, PY = np.stack([c[1] for c in cols], axis=1), np.stack([c[2] for c in cols], axis=1)
+        arg = np.argmin(depth, axis=1)
+        rows = np.arange(k)
+        best = depth[rows, arg]
+        x3 = a0 + PX[rows, arg][:, None] * u + PY[rows, arg][:, None] * w
+        all3 = a0[:, None, :] + PX[..., None] * u[:, None, :] + PY[..., None] * w[:, None, :]
+        return best, x3, (depth, all3)
+    # only pairs whose boxes overlap in fa's plane can have a depth
+    sel = np.flatnonzero((_min3s(bx) <= _max3s(ax)) & (_min3s(ax) <= _max3s(bx))
+                         & (_min3s(by) <= ay[2]) & (_max3s(by) >= 0))
+    if len(sel) < k:
+        ax, ay = [x[sel] for x in ax], [y[sel] for y in ay]
+        bx, by, bz = [x[sel] for x in bx], [y[sel] for y in by], [z[sel] for z in bz]
+    deepest = np.full(len(sel), -np.inf)
+    low, lx, ly = np.full(len(sel), np.inf), np.zeros(len(sel)), np.zeros(len(sel))
+    for d, x, y in _depth_candidates(ax, ay, bx, by, bz):
+        deepest = np.maximum(deepest, np.where(np.isfinite(d), d, -np.inf))
+        better = d < low
+        low = np.where(better, d, low)
+        lx = np.where(better, x, lx)
+        ly = np.where(better, y, ly)
+    inward = deepest > 0  # some of fb lies on fa's inner side
+    best[sel] = np.where(inward, np.maximum(low, 0.0), np.inf)
+    bpx[sel], bpy[sel] = lx, ly
+    return best, a0 + bpx[:, None] * u + bpy[:, None] * w, None
+
+
+def _dot(x, y):
+    return x[:, 0] * y[:, 0] + x[:, 1] * y[:, 1] + x[:, 2] * y[:, 2]
+
+
+def _min3s(a):
+    return np.minimum(np.minimum(a[0], a[1]), a[2])
+
+
+def _max3s(a):
+    return np.maximum(np.maximum(a[0], a[1]), a[2])
+
+
+def _depth_candidates(ax, ay, bx, by, bz, tol=1e-9):
+    """The 15 candidate points of :func:`_opposed_depth`, as (depth, x, y) columns in fa's
+    plane frame (inf depth where a candidate does not exist)."""
+    # fa's corners inside fb's projection: depth interpolated over fb
+    dx1, dy1, dx2, dy2 = bx[1] - bx[0], by[1] - by[0], bx[2] - bx[0], by[2] - by[0]
+    det = dx1 * dy2 - dy1 * dx2
+    det = np.where(det != 0, det, np.inf)
+    for i in range(3):
+        rx, ry = ax[i] - bx[0], ay[i] - by[0]
+        l1 = (rx * dy2 - ry * dx2) / det
+        l2 = (dx1 * ry - dy1 * rx) / det
+        l0 = 1 - l1 - l2
+        inside = (l0 >= -tol) & (l1 >= -tol) & (l2 >= -tol)
+        yield np.where(inside, -(l0 * bz[0] + l1 * bz[1] + l2 * bz[2]), np.inf), ax[i], ay[i]
+    # fb's projected corners inside fa
+    deta = ax[1] * ay[2]
+    deta = np.where(deta != 0, deta, np.inf)
+    for j in range(3):
+        m1 = (bx[j] * ay[2] - by[j] * ax[2]) / deta
+        m2 = (ax[1] * by[j]) / deta
+        m0 = 1 - m1 - m2
+        inside = (m0 >= -tol) & (m1 >= -tol) & (m2 >= -tol)
+        yield np.where(inside, -bz[j], np.inf), bx[j], by[j]
+    # crossings of fa's edge i (P + s·R) with fb's projected edge j (Q + s'·S)
+    for i in range(3):
+        Px, Py = ax[i], ay[i]
+        Rx, Ry = ax[(i + 1) % 3] - Px, ay[(i + 1) % 3] - Py
+        for j in range(3):
+            Qx, Qy = bx[j], by[j]
+            Sx, Sy = bx[(j + 1) % 3] - Qx, by[(j + 1) % 3] - Qy
+            den = Rx * Sy - Ry * Sx
+            good = np.abs(den) > 1e-12 * np.hypot(Rx, Ry) * np.hypot(Sx, Sy)
+            den = np.where(good, den, 1.0)
+            qx, qy = Qx - Px, Qy - Py
+            s1 = (qx * Sy - qy * Sx) / den
+            s2 = (qx * Ry - qy * Rx) / den
+            good &= (s1 >= -tol) & (s1 <= 1 + tol) & (s2 >= -tol) & (s2 <= 1 + tol)
+            yield np.where(good, -((1 - s2) * bz[j] + s2 * bz[(j + 1) % 3]), np.inf), Px + s1 * Rx, Py + s1 * Ry
+
+
+def _opposed_pairs(lo, hi, ids, nrm, reach: float, opposed_dot: float, n_tri: int):
+    """Ordered triangle pairs (A, B), both orders, sorted, among triangles ``ids``, with
+    opposing normals (n_A·n_B < ``opposed_dot``) and boxes within ``reach`` of each other
+    in every axis.
+
+    The hierarchy (:func:`_overlap_pairs`) prunes on the normals too: two unit normals
+    with n_A·n_B < d have |n_A + n_B| ≤ √(2 + 2d) in every axis, so the many near pairs on
+    one surface are never formed.
+    """
+    bound = math.sqrt(max(2.0 + 2.0 * float(opposed_dot), 0.0)) * (1 + 1e-9) + 1e-12
+    i, j = _overlap_pairs(lo[ids] - reach / 2, hi[ids] + reach / 2, nrm[ids], bound)
+    a, b = ids[i], ids[j]
+    keep = np.einsum("ij,ij->i", nrm[a], nrm[b]) < opposed_dot
+    a, b = a[keep], b[keep]
+    key = np.sort(np.concatenate([a * np.int64(n_tri) + b, b * np.int64(n_tri) + a]))
+    return key // n_tri, key % n_tri
+
+
+def _segment_neighbours(lo, hi, ids):
+    """A function (x (k, 3), y (k, 3)) → (row, face): for each segment xy, the triangles
+    ``ids`` (boxes lo, hi) whose box meets the segment's box."""
+
+    def near(x, y):
+        i, j = _overlap_pairs(np.minimum(x, y), np.maximum(x, y), other=(lo, hi))
+        return i, ids[j]
+
+    return near
+
+
+def _visible_depth(v, t, nrm, fa, fb, depth, x, near_faces):
+    """Least depth of each pair at a point whose inward ray meets no other face first,
+    given the least depth and its point from :func:`_opposed_depth`.
+
+    Returns (depth (k,) — inf when every candidate point is hidden —, point (k, 3)).
+    """
+    hidden = _hidden(v, t, nrm, fa, fb, x, depth, near_faces)
+    out, pts = depth.copy(), x.copy()
+    h = np.flatnonzero(hidden)
+    if len(h):
+        _, _, (dd, xx) = _opposed_depth(v, t, nrm, fa[h], fb[h], every=True)
+        kk, jj = np.nonzero(np.isfinite(dd))
+        hid = _hidden(v, t, nrm, fa[h][kk], fb[h][kk], xx[kk, jj], dd[kk, jj], near_faces)
+        cand = np.where(hid, np.inf, dd[kk, jj])
+        best = np.full(len(h), np.inf)
+        np.minimum.at(best, kk, cand)
+        out[h] = best
+        for q in np.flatnonzero(np.isfinite(best)):
+            sel = np.flatnonzero((kk == q) & (cand == best[q]))[0]
+            pts[h[q]] = xx[q, jj[sel]]
+    return out, pts
+
+
+def _hidden(v, t, nrm, fa, fb, x, depth, near_faces, tol=1e-5):
+    """(k,) bool: does the ray from x[k] along −n(fa[k]) meet a face other than fb[k]
+    strictly between ``tol`` and ``depth[k] − tol`` (Möller–Trumbore)?"""
+    k = len(fa)
+    out = np.zeros(k, dtype=bool)
+    live = np.flatnonzero(np.isfinite(depth) & (depth > 2 * tol))
+    if not len(live):
+        return out
+    row, face = near_faces(x[live], x[live] - depth[live, None] * nrm[fa[live]])
+    row = live[row]
+    keep = face != fb[row]
+    row, face = row[keep], face[keep]
+    d = -nrm[fa[row]]
+    o = x[row]
+    q0 = v[t[face, 0]]
+    e1 = v[t[face, 1]] - q0
+    e2 = v[t[face, 2]] - q0
+    pv = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, pv)
+    good = np.abs(det) > 1e-12 * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    inv = 1.0 / np.where(good, det, 1.0)
+    sv = o - q0
+    bu = np.einsum("ij,ij->i", sv, pv) * inv
+    qv = np.cross(sv, e1)
+    bv = np.einsum("ij,ij->i", d, qv) * inv
+    dist = np.einsum("ij,ij->i", e2, qv) * inv
+    hit = good & (bu >= 0) & (bv >= 0) & (bu + bv <= 1) & (dist > tol) & (dist < depth[row] - tol)
+    out[row[hit]] = True
+    return out
+
+
+# ----------------------------------------------------------------------------- turning
+
+
+class Turning(NamedTuple):
+    """The worst stretch :func:`turning_excess` found (radians, mm)."""
+
+    excess_rad: float  # max over stretches of (turn − ℓ/R) − ε; > 0 means too sharp
+    at: tuple | None  # the point halfway along the worst stretch
+    turn_rad: float  # how far the tangent turns over it
+    length_mm: float  # its length ℓ, between its first and last turning vertex
+    span: tuple | None  # (first, last) turning vertex, indices into the input points
+    eps_rad: float  # the allowance ε used
+    radius_mm: float  # the largest R' the polyline honours, with ε taken at R' (inf: ≥ 100 R)
+
+
+def polygon_allowance(chord_mm: float, radius_mm: float, arc_rad: float = 2 * math.pi) -> float:
+    """ε (rad) that a polyline needs when its vertices lie exactly on a circle of radius R
+    with chords up to c, for stretches within an arc of ``arc_rad``.
+
+    A chord c subtends α = 2 asin(c / 2R); the tangent turns by (α_a + α_b)/2 at a vertex
+    between chords a and b. A stretch from vertex i to vertex j (ℓ the chords between)
+    turns Σ α over its inner chords plus half the two outer ones, so turn − ℓ/R =
+    (α_first + α_last)/2 + Σ_inner (α − 2 sin(α/2)) ≤ α + Φ (1 − 2 sin(α/2)/α) for chords
+    up to c and total angle Φ (as (α − 2 sin(α/2))/α grows with α). For c = 0.5, R = 6:
+    ε = 0.08336 + 0.00182 rad. A 32-gon (c = 2R sin(π/32)) needs 2π/32 + 0.0063 rad.
+    """
+    x = min(1.0, float(chord_mm) / (2.0 * float(radius_mm)))
+    alpha = 2.0 * math.asin(x)
+    if alpha == 0.0:
+        return 0.0
+    return alpha + float(arc_rad) * (1.0 - 2.0 * math.sin(alpha / 2) / alpha)
+
+
+def turning_excess(points, radius_mm: float, chord_mm: float, *, eps_rad: float | None = None) -> Turning:
+    """How much sharper than radius R a polyline centreline bends anywhere.
+
+    Over any stretch between two of its vertices, a curve of curvature at most 1/R turns
+    its tangent by at most ℓ/R, ℓ the stretch's length; a polyline sampling such a curve
+    with chords up to c may turn ε more (:func:`polygon_allowance`). This returns the
+    largest (turn − ℓ/R) − ε over all stretches, so a kink shows its full angle (ℓ = 0)
+    however long its segments, and a tight arc its turning beyond ℓ/R.
+
+    Parameters
+    ----------
+    points : (n, 2) or (n, 3) float
+        The centreline (mm), open; repeated points are ignored. In the plane the turn of
+        a stretch is the net signed turning of its tangent (so an S-bend does not add
+        up); in space it is the angle between the tangents before and after the stretch.
+    radius_mm : float
+        The least bend radius R.
+    chord_mm : float
+        The longest chord with which the centreline samples its arcs (its resolution);
+        sets ε. Use the sampling step of the curve, not its longest segment: a long
+        straight run next to a kink is not an arc.
+    eps_rad : float, optional
+        ε itself, overriding ``chord_mm``.
+
+    Returns
+    -------
+    Turning
+        Also ``radius_mm``: the largest radius R' for which the polyline passes, with ε
+        taken for the same chord at R' (or ``eps_rad``), found by bisection (the excess
+        grows with R'); inf when it passes at 100·R. A single 90° vertex judged for 0.5 mm
+        chords, for instance, reads as 0.44 mm, the radius whose ε is a quarter turn.
+
+    Notes
+    -----
+    O(n) in the plane (prefix sums and a running minimum); O(n·w) in space, w the number
+    of vertices within πR of arc (longer stretches cannot exceed, as the angle between
+    two tangents is at most π).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] not in (2, 3):
+        raise ValueError(f"points must be (n, 2) or (n, 3), got shape {p.shape}")
+    R = float(radius_mm)
+    if not R > 0:
+        raise ValueError(f"radius_mm must be positive, got {radius_mm}")
+    eps = polygon_allowance(chord_mm, R) if eps_rad is None else float(eps_rad)
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-9
+    idx = np.flatnonzero(keep)
+    q = p[idx]
+    if len(q) < 3:
+        return Turning(-eps, None, 0.0, 0.0, None, eps, math.inf)
+    d = np.diff(q, axis=0)
+    seg = np.linalg.norm(d, axis=1)
+    tan = d / seg[:, None]
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    pos = cum[1:-1]  # arc length of turning vertex k (point k + 1)
+    if q.shape[1] == 2:
+        phi = np.arctan2(tan[:-1, 0] * tan[1:, 1] - tan[:-1, 1] * tan[1:, 0], np.einsum("ij,ij->i", tan[:-1], tan[1:]))
+
+        def worst(r):
+            return _worst_planar(phi, pos, r)
+    else:
+
+        def worst(r):
+            return _worst_spatial(tan, pos, r)
+
+    val, i, j, turn = worst(R)
+    length = float(pos[j] - pos[i])
+    at = tuple(float(x) for x in _point_at(q, cum, (pos[i] + pos[j]) / 2))
+    r_star = _largest_radius(worst, R, chord_mm, eps_rad) if eps_rad is None or val - eps > 0 else math.inf
+    return Turning(float(val - eps), at, float(turn), length, (int(idx[i + 1]), int(idx[j + 1])), eps, r_star)
+
+
+def _largest_radius(worst, R, chord_mm, eps_rad):
+    """The largest R' with max (turn − ℓ/R') ≤ ε(R') (ε from the chord at R', or fixed),
+    by bisection in log R' (the excess grows with R'); inf if it holds at 100·R."""
+
+    def fails(r):
+        eps = polygon_allowance(chord_mm, r) if eps_rad is None else float(eps_rad)
+        return worst(r)[0] - eps > 0
+
+    lo, hi = 0.0, float(R)
+    if not fails(hi):
+        while True:
+            lo, hi = hi, 2 * hi
+            if hi > 100 * R:
+                return math.inf
+            if fails(hi):
+                break
+    else:
+        lo = hi
+        while lo > 1e-9 * R and fails(lo):
+            lo /= 2
+        if fails(lo):
+            return 0.0
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        if fails(mid):
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-9 * hi:
+            break
+    return lo
+
+
+def _point_at(q, cum, s):
+    k = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(q) - 2))
+    seg = cum[k + 1] - cum[k]
+    f = 0.0 if seg <= 0 else (s - cum[k]) / seg
+    return q[k] + f * (q[k + 1] - q[k])
+
+
+def _worst_planar(phi, pos, R):
+    """max over i ≤ j of |Σ_{i..j} φ| − (pos_j − pos_i)/R: (value, i, j, turn)."""
+    best = (-math.inf, 0, 0, 0.0)
+    S = np.cumsum(phi)
+    S_before = S - phi
+    for sgn in (1.0, -1.0):
+        F = sgn * S - pos / R  # at the window's last vertex j
+        G = sgn * S_before - pos / R  # at its first vertex i
+        run = np.minimum.accumulate(G)
+        arg = _running_argmin(G)
+        val = F - run
+        j = int(np.argmax(val))
+        if val[j] > best[0]:
+            i = int(arg[j])
+            best = (float(val[j]), i, j, float(sgn * (S[j] - S_before[i])))
+    return best
+
+
+def _running_argmin(x):
+    """(n,) index of the first minimum of x[:k + 1] for each k."""
+    run = np.minimum.accumulate(x)
+    new = np.concatenate([[True], run[1:] < run[:-1]])
+    first = np.where(new, np.arange(len(x)), 0)
+    return np.maximum.accumulate(first)
+
+
+def _worst_spatial(tan, pos, R):
+    """max over i ≤ j with pos_j − pos_i ≤ πR of angle(tan_i, tan_{j+1}) − (pos_j − pos_i)/R."""
+    n = len(pos)
+    best = (-math.inf, 0, 0, 0.0)
+    reach = math.pi * R
+    for w in range(n):
+        i = np.arange(n - w)
+        j = i + w
+        ell = pos[j] - pos[i]
+        live = ell <= reach
+        if not live.any():
+            break
+        a, b = tan[i], tan[j + 1]
+        ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
+        val = np.where(live, ang - ell / R, -np.inf)
+        k = int(np.argmax(val))
+        if val[k] > best[0]:
+            best = (float(val[k]), int(i[k]), int(j[k]), float(ang[k]))
+    return best
