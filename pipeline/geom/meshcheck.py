@@ -449,9 +449,14 @@ def _tree(lo, hi, normals=None, size: int | None = None) -> _Tree:
     order = np.lexsort((np.arange(n), key))
     size = size or 1 << max(0, int(math.ceil(math.log2(max(n, 1)))))
 
-    def padded(x, fill):
-        out = np.full((size, 3), fill)
-        out[:n] = x[order]
+    def padded(x, fill):  # float32, rounded outwards (a box only grows)
+        out = np.full((size, 3), fill, dtype=np.float32)
+        x32 = x[order].astype(np.float32)
+        if fill > 0:  # lower corners
+            x32 = np.where(x32.astype(np.float64) > x[order], np.nextafter(x32, np.float32(-np.inf)), x32)
+        else:
+            x32 = np.where(x32.astype(np.float64) < x[order], np.nextafter(x32, np.float32(np.inf)), x32)
+        out[:n] = x32
         return out
 
     def up(levels):
@@ -489,7 +494,7 @@ def _overlap_pairs(lo, hi, normals=None, normal_bound: float = 0.0, other=None):
     ta = _tree(lo, hi, normals, size)
     tb = ta if other is None else _tree(np.asarray(other[0], dtype=np.float64),
                                        np.asarray(other[1], dtype=np.float64), None, size)
-    fa = fb = np.zeros(1, dtype=np.int64)
+    fa = fb = np.zeros(1, dtype=np.int32 if size < 2 ** 30 else np.int64)
     for k in range(len(ta.boxes) - 1, 0, -1):
         if other is None:
             same = fa == fb
@@ -505,7 +510,8 @@ def _overlap_pairs(lo, hi, normals=None, normal_bound: float = 0.0, other=None):
         ok = _all3((alo[fa] <= bhi[fb]) & (blo[fb] <= ahi[fa]))
         if ta.normals is not None:
             nlo, nhi = ta.normals[k - 1]
-            ok &= _all3((nlo[fa] + nlo[fb] <= normal_bound) & (nhi[fa] + nhi[fb] >= -normal_bound))
+            # (float32 sums: a margin well above their rounding keeps this a superset)
+            ok &= _all3((nlo[fa] + nlo[fb] <= normal_bound + 1e-5) & (nhi[fa] + nhi[fb] >= -normal_bound - 1e-5))
         if k == 1 and other is None:
             ok &= fa != fb
         fa, fb = fa[ok], fb[ok]
@@ -583,10 +589,14 @@ def self_intersections(vertices, triangles, limit: int = 1000, *, chunk: int = 2
     ci, cj = _overlap_pairs(np.minimum(np.minimum(p0, p1), p2)[ok], np.maximum(np.maximum(p0, p1), p2)[ok])
     key = np.sort(ok[ci] * np.int64(len(t)) + ok[cj])
     ci, cj = key // len(t), key % len(t)
+    planes = _planes(v, t)
     found = []
     count = 0
     for s in range(0, len(ci), chunk):
         i, j = ci[s:s + chunk], cj[s:s + chunk]
+        # most candidates lie clearly apart: a cheap float test that is safe (see _planes)
+        near = np.flatnonzero(~_clearly_apart(planes, v, t, i, j))
+        i, j = i[near], j[near]
         hit = _meet(v, t[i], t[j])
         if hit.any():
             found.append(np.column_stack([i[hit], j[hit]]))
@@ -596,6 +606,65 @@ def self_intersections(vertices, triangles, limit: int = 1000, *, chunk: int = 2
     if not found:
         return np.zeros((0, 2), dtype=np.int64)
     return np.ascontiguousarray(np.vstack(found)[:limit])
+
+
+class _Planes(NamedTuple):
+    n: np.ndarray  # (m, 3) normal (b − a) × (c − a)
+    off: np.ndarray  # (m,) n · a
+    edge: np.ndarray  # (m, 3, 3) edge k's outward normal in the plane, e_k × n
+    edge_off: np.ndarray  # (m, 3) its value on the edge
+    tol_n: np.ndarray  # (m,) margins that exceed any rounding of a projection
+    tol_e: np.ndarray  # (m, 3)
+
+
+def _planes(v, t) -> _Planes:
+    """Per triangle: its plane and its three edge lines as separating axes."""
+    p = v[t]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    edge = np.stack([np.cross(p[:, (k + 1) % 3] - p[:, k], n) for k in range(3)], axis=1)
+    size = float(np.abs(v).max()) if len(v) else 1.0
+    off = _dot(n, p[:, 0])
+    edge_off = np.stack([_dot(edge[:, k], p[:, k]) for k in range(3)], axis=1)
+    tol_n = 1e-12 * size * np.sqrt(_dot(n, n))
+    tol_e = 1e-12 * size * np.sqrt(np.einsum("mkj,mkj->mk", edge, edge))
+    return _Planes(n, off, edge, edge_off, tol_n, tol_e)
+
+
+def _clearly_apart(pl: _Planes, v, t, i, j) -> np.ndarray:
+    """(k,) bool, a float test that is only ever True when it is safe: triangles i and j
+    share no vertex and lie apart beyond rounding along one of their planes' normals or
+    one of their edges' outward normals in their planes (separating axes; an axis need
+    not be exact to separate, only the projections must be beyond their error)."""
+    ti, tj = t[i], t[j]
+    adjacent = np.zeros(len(i), dtype=bool)
+    for a in range(3):
+        for b in range(3):
+            adjacent |= ti[:, a] == tj[:, b]
+    out = np.zeros(len(i), dtype=bool)
+    live = np.flatnonzero(~adjacent)
+    # corners as (x, y, z) columns of each triangle, for the live pairs
+    cp = [[v[ti[live, c], d] for d in range(3)] for c in range(3)]
+    cq = [[v[tj[live, c], d] for d in range(3)] for c in range(3)]
+    tests = [(0, None), (1, None)] + [(0, k) for k in range(3)] + [(1, k) for k in range(3)]
+    for side, k in tests:
+        own = (i if side == 0 else j)[live]
+        other = cq if side == 0 else cp
+        if k is None:
+            ax, off, tol = pl.n[own], pl.off[own], pl.tol_n[own]
+        else:
+            ax, off, tol = pl.edge[own, k], pl.edge_off[own, k], pl.tol_e[own, k]
+        h = [ax[:, 0] * c[0] + ax[:, 1] * c[1] + ax[:, 2] * c[2] - off for c in other]
+        sep = _min3s(h) > tol
+        if k is None:
+            sep |= _max3s(h) < -tol
+        out[live[sep]] = True
+        keep = ~sep
+        live = live[keep]
+        if not len(live):
+            break
+        cp = [[x[keep] for x in c] for c in cp]
+        cq = [[x[keep] for x in c] for c in cq]
+    return out
 
 
 def _meet(v, ti, tj) -> np.ndarray:
