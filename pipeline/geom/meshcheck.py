@@ -15,6 +15,9 @@ exactly that:
 * :func:`turning_excess` — bends of a centreline judged by how far it turns over every
   stretch of its length.
 
+Each is deterministic (no randomness, stable sorts, ties broken by index) and
+vectorised; none loops in Python over triangles.
+
 Units are mm (lengths), mm² (areas), mm³ (volumes) and radians. Vertices are
 ``(n, 3)`` float32 as read from an STL (other dtypes are rounded to float32 where a
 check needs exact arithmetic, see :func:`self_intersections`), triangles ``(m, 3)``
@@ -564,10 +567,14 @@ def self_intersections(vertices, triangles, limit: int = 1000, *, chunk: int = 2
     edges, which then decide. Coplanar pairs are decided in 2D (edge crossings and
     containment). Every sign is exact (:func:`orient3d`, :func:`orient2d`), so touching,
     shared and coplanar cases are decided without tolerance, unlike Möller's interval
-    test (1997), which needs an epsilon there. Cost: the box pass is O(m log m + p) for
-    p candidate pairs, the narrow phase at most 15 orientation determinants per pair,
-    vectorised (about a second per million candidate pairs; a clean mesh of m triangles
-    has ~10 m candidates, most of them neighbours sharing a vertex).
+    test (1997), which needs an epsilon there. Before them, a float separating-axis test
+    (:func:`_clearly_apart`) and a corner test (:func:`_wedges_apart`) that only ever
+    answer "apart" when rounding cannot matter settle most pairs — coplanar neighbours on
+    flat faces among them, which would otherwise need exact arithmetic.
+
+    Cost: O(m log m) for the hierarchy plus about 2 µs (one core) per candidate pair.
+    Parts have 10–25 candidate pairs per triangle (flat faces cut into slivers have many):
+    0.4 s for the figure-eight's 6k-triangle pieces, 5 s for 100k triangles.
     """
     v32 = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
     v = v32.astype(np.float64)
@@ -893,8 +900,9 @@ def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: f
     least at a vertex of that polygon — a corner of A inside B's projection, a corner of
     B's projection inside A, or a crossing of their edges — and all 15 are evaluated.
     That point counts only if the inward ray from it meets no other face first (a ray
-    cast against A's neighbours); if the best vertex is hidden, the least visible one
-    is taken. So a sliver wall of any size, anywhere, is found — there is no sampling.
+    cast, Möller–Trumbore, against every face whose box meets the ray's); if the best
+    vertex is hidden, the least visible one is taken. So a sliver wall of any size,
+    anywhere, is found — there is no sampling.
 
     Parameters
     ----------
@@ -916,9 +924,12 @@ def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: f
     Notes
     -----
     Cost: a bounding-volume hierarchy pairs faces near in space and opposed in normal
-    (:func:`_opposed_pairs`), then O(1) vectorised work per opposing pair, and a ray cast
-    (a second hierarchy pass) per pair thinner than ``min_wall`` and per pair tried until
-    one is visible.
+    (:func:`_opposed_pairs`); pairs are then measured exactly in order of a lower bound
+    (branch and bound: until the bound passes both the best visible wall and min_wall),
+    about 4 µs each, with a ray cast (a second hierarchy pass) for those that could set
+    the result or are thin. 0.03 s for the figure-eight's pieces, 0.3 s for a 100k-
+    triangle part, 2 s for a 66k-triangle one with half a million opposing face pairs
+    within the search distance.
     """
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
