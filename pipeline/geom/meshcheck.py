@@ -1134,12 +1134,12 @@ def _visible_depth(v, t, nrm, fa, fb, depth, x, near_faces):
         kk, jj = np.nonzero(np.isfinite(dd))
         hid = _hidden(v, t, nrm, fa[h][kk], fb[h][kk], xx[kk, jj], dd[kk, jj], near_faces)
         cand = np.where(hid, np.inf, dd[kk, jj])
-        best = np.full(len(h), np.inf)
-        np.minimum.at(best, kk, cand)
-        out[h] = best
-        for q in np.flatnonzero(np.isfinite(best)):
-            sel = np.flatnonzero((kk == q) & (cand == best[q]))[0]
-            pts[h[q]] = xx[q, jj[sel]]
+        o = np.lexsort((jj, cand, kk))  # per pair, its least visible candidate first
+        first = o[np.concatenate([[True], kk[o][1:] != kk[o][:-1]])]
+        out[h] = np.inf
+        out[h[kk[first]]] = cand[first]
+        seen = np.isfinite(cand[first])
+        pts[h[kk[first[seen]]]] = xx[kk[first[seen]], jj[first[seen]]]
     return out, pts
 
 

@@ -390,6 +390,19 @@ def test_a_face_seen_past_an_oblique_one_is_not_a_wall():
     assert mc.min_wall_thickness(v, t, 1.2).thickness_mm == math.inf
 
 
+def test_a_partly_hidden_pair_takes_its_least_visible_vertex():
+    below = [[0, 0, 0], [0, 0.5, 0], [0.5, 0, 0]]
+    above = [[0, 0, 1], [0.5, 0, 1.05], [0, 0.5, 1]]  # tilted: 1 mm deep at x = 0, 1.05 at x = 0.5
+    slope = [[-1, -0.1, 0.15], [0.2, -0.1, 0.15], [0.2, 0.6, 0.85], [-1, 0.6, 0.85]]  # hides x < 0.2
+    v = np.array(below + above + slope, dtype=np.float32)
+    t = np.array([[0, 1, 2], [3, 4, 5], [6, 7, 8], [6, 8, 9]])
+    assert mc.min_wall_thickness(v, t[:2], 1.2).thickness_mm == pytest.approx(1.0, abs=1e-6)
+    w = mc.min_wall_thickness(v, t, 1.2)
+    # measured from either face, at a vertex of the overlap whose ray passes x ≥ 0.2
+    assert 1.02 < w.thickness_mm <= 1.05 / math.cos(math.atan(0.1)) + 1e-6
+    assert min(w.at[0], w.opposite[0]) >= 0.2 - 1e-6
+
+
 # --------------------------------------------------------------------------- turning
 
 
