@@ -85,12 +85,12 @@ def parse_stl(data: bytes, name: str = "<bytes>") -> np.ndarray:
         kind = "truncated binary STL" if len(data) < expected else "not a binary STL (bytes after the last triangle)"
         raise KnotError(f"{kind}: {len(data)} bytes, but the header's count of {count} triangles needs "
                         f"84 + 50 × {count} = {expected}", file=name, fix=fix)
-    rec = np.frombuffer(data, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")]),
-                        count=count, offset=_HEADER)
-    tris = rec["v"].astype(np.float64)
-    if not np.isfinite(tris).all():
-        bad = int(np.flatnonzero(~np.isfinite(tris).reshape(count, 9).all(axis=1))[0])
-        raise KnotError(f"triangle {bad} has a coordinate that is not finite (NaN or infinity)", file=name, fix=fix)
+    from pipeline.geom.meshcheck import stl_corners
+
+    try:
+        tris = stl_corners(data).astype(np.float64)
+    except ValueError as exc:  # a coordinate that is not finite (the size was checked above)
+        raise KnotError(str(exc), file=name, fix=fix) from None
     return tris
 
 

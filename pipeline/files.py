@@ -52,9 +52,9 @@ def stl_volume_bbox(data: bytes):
     width reaches the last digit)."""
     import numpy as np
 
-    from pipeline.geom.solid import stl_triangles
+    from pipeline.geom.meshcheck import stl_corners
 
-    tri = stl_triangles(data).astype(np.float64)  # (m, 3 corners, 3)
+    tri = stl_corners(data).astype(np.float64)  # (m, 3 corners, 3)
     a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
     cross = np.stack([b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1], b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2],
                       b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]], axis=1)

@@ -42,6 +42,7 @@ VOLUME_EPS_MM3 = 1e-3
 # slivers. Such residue is measured by its mean thickness 2V/A (volume over half its
 # surface), which a real defect — a missing hole, a piece in a channel — far exceeds.
 SLIVER_MM = 0.005
+WALL_REACH = 2.5  # walls are measured exactly up to this many minimum walls thick
 
 
 def verify(arrangement, export, diagram, material, tolerance, printer) -> Verification:
@@ -67,6 +68,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     arr = arrangement
     if arr.variant == "spool":
         return _verify_spool(arr)
+    from pipeline.geom import meshcheck as mc
     from pipeline.geom import solid as so
 
     s = float(material["string_diameter_mm"])
@@ -86,13 +88,19 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
     placed = {}
     for part in arr.parts:
-        vertices, triangles = so.read_stl(export.file(f"parts/{part.name}.stl"))
-        open_e, dup = so.edge_manifold_report(triangles)
-        record(f"{part.name}: open or doubled edges", open_e + dup, 0, "edges", open_e + dup == 0)
+        data = export.file(f"parts/{part.name}.stl")
+        vertices, triangles, dropped = mc.read_binary_stl(data, with_dropped=True)
+        mesh = mc.mesh_report(vertices, triangles, dropped=dropped)
+        bad_edges = mesh.open_edges + mesh.nonmanifold_edges + mesh.misoriented_edges
+        record(f"{part.name}: open, non-manifold or misoriented edges", bad_edges, 0, "edges", bad_edges == 0)
+        flat_tris = mesh.degenerate_triangles + mesh.dropped_triangles
+        record(f"{part.name}: degenerate triangles", flat_tris, 0, "triangles", flat_tris == 0)
+        record(f"{part.name}: zero-volume fins", mesh.fins, 0, "fins", mesh.fins == 0)
+        record(f"{part.name}: pieces in the mesh", mesh.components, 1, "volumes", mesh.components == 1)
+        record(f"{part.name}: volume", mesh.volume_mm3, 0.0, "mm³", mesh.volume_mm3 > 0)
+        crossing = len(mc.self_intersections(vertices, triangles, limit=1))
+        record(f"{part.name}: self-intersecting triangle pairs", crossing, 0, "pairs", crossing == 0)
         solid = so.from_arrays(vertices, triangles)
-        volumes = len(solid.decompose())
-        record(f"{part.name}: pieces in the mesh", volumes, 1, "volumes", volumes == 1)
-        record(f"{part.name}: volume", solid.volume(), 0.0, "mm³", solid.volume() > 0)
         v = np.asarray(vertices, dtype=np.float64)
         lo, hi = v.min(axis=0), v.max(axis=0)
         size = sorted((hi - lo)[:2].tolist()) + [float(hi[2] - lo[2])]
@@ -101,13 +109,16 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
                0.0, "mm", all(a <= b + 1e-6 for a, b in zip(size, bed)))
         flat = _area_on_bed(v, triangles)
         record(f"{part.name}: area resting on the bed", flat, 1.0, "mm²", flat >= 1.0)
-        # (circles are 32-gons circumscribing the true circle: 0.5 % of a radius off)
-        thin, at = _min_wall(solid, triangles, v)
-        if thin < 0.98 * wall:
-            xyz = (np.asarray(part.assembly_transform) @ np.append(at, 1.0))[:3]
+        # exact between every pair of nearly opposed faces (not sampled); walls designed
+        # at the minimum may lose a grid cell to snapping
+        found = mc.min_wall_thickness(vertices, triangles, wall, search_factor=WALL_REACH)
+        thin = min(found.thickness_mm, WALL_REACH * wall)
+        if thin < wall - 2 * GRID_MM:
+            xyz = (np.asarray(part.assembly_transform) @ np.append(np.asarray(found.at), 1.0))[:3]
             fail(f"{part.name}: a wall {thin:.2f} mm thin (minimum {wall:g} mm) at ({xyz[0]:.1f}, {xyz[1]:.1f}, "
                  f"{xyz[2]:.1f}) mm in the assembly frame")
-        checks.append((f"{part.name}: thinnest wall", _r(thin), _r(0.98 * wall), "mm"))
+        checks.append((f"{part.name}: thinnest wall (measured up to {WALL_REACH * wall:g} mm)", _r(thin),
+                       _r(wall - 2 * GRID_MM), "mm"))
         placed[part.name] = so.apply(solid, np.asarray(part.assembly_transform))
 
     # assembled (tiles of one piece are glued into it: removal takes the piece). Parts
@@ -196,7 +207,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
                        SLIVER_MM, "mm", hit <= SLIVER_MM)
             moving = so.translate(moving, mv)
     min_gap = min_axis_gap(arr)
-    thinnest = min(c[1] for c in checks if c[0].endswith("thinnest wall"))
+    thinnest = min(c[1] for c in checks if ": thinnest wall" in c[0])
     return Verification(variant=arr.variant, checks=tuple(checks), min_wall_mm=_r(thinnest),
                         min_axis_gap_mm=_r(min_gap), bends=bends)
 
@@ -339,37 +350,6 @@ def _area_on_bed(v, tris) -> float:
     on = np.all(np.abs(v[t][:, :, 2]) < 1e-4, axis=1)
     a, b, c = v[t[on, 0]], v[t[on, 1]], v[t[on, 2]]
     return float(0.5 * np.abs(np.cross(b - a, c - a)[:, 2]).sum())
-
-
-def _min_wall(solid, tris, v, samples: int = 600) -> float:
-    """Thinnest wall (mm) between opposing faces: from sampled face centres, a ray into the
-    material to the first face it meets; that counts as a wall when the two faces are
-    within 25° of parallel (dot of normals < −0.9). Acute wedges — a channel leaving a
-    face obliquely — are corners, not walls, and are not measured."""
-    t = np.asarray(tris, dtype=np.int64)
-    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-    nrm = np.cross(b - a, c - a)
-    area = np.linalg.norm(nrm, axis=1)
-    ok = area > 1e-6
-    idx = np.flatnonzero(ok)
-    if len(idx) > samples:  # deterministic, area-weighted spread
-        cdf = np.cumsum(area[idx])
-        picks = np.searchsorted(cdf, (np.arange(samples) + 0.5) / samples * cdf[-1])
-        idx = idx[np.unique(picks)]
-    unit = nrm / np.where(area > 0, area, 1.0)[:, None]
-    best, where = math.inf, np.zeros(3)
-    for i in idx:
-        centre = (a[i] + b[i] + c[i]) / 3
-        n = unit[i]
-        hits = solid.ray_cast(tuple(centre - 1e-4 * n), tuple(centre - 60.0 * n))
-        for h in hits:  # RayHit.distance is a fraction of the segment: use the position
-            dist = float(np.linalg.norm(np.asarray(h.position) - centre))
-            if dist < 1e-3:
-                continue
-            if float(np.dot(np.asarray(h.normal), n)) < -0.9 and dist < best:
-                best, where = dist, centre
-            break
-    return best, where
 
 
 def _bends_off_the_middle(arr) -> float:

@@ -89,7 +89,7 @@ def test_bad_stl_is_a_user_error(data, message):
 def test_non_finite_coordinate_is_a_user_error():
     data = bytearray(cube())
     data[84 + 12:84 + 16] = np.float32(np.nan).tobytes()  # triangle 0, corner 0, x
-    with pytest.raises(KnotError, match="triangle 0 has a coordinate that is not finite"):
+    with pytest.raises(KnotError, match="triangle 0 has a NaN or infinite coordinate"):
         parse_stl(bytes(data), "x.stl")
 
 

@@ -11,9 +11,9 @@ exactly that:
 * :func:`self_intersections` — pairs of triangles that meet other than at their shared
   vertices and edges, decided with exact orientation predicates;
 * :func:`min_wall_thickness` — the thinnest wall between opposing faces, exact per pair
-  of faces (not sampled);
-* :func:`turning_excess` — bends of a centreline judged by how far it turns over every
-  stretch of its length.
+  of faces (not sampled).
+
+Bends of a centreline are judged in :mod:`pipeline.geom.bends`.
 
 Each is deterministic (no randomness, stable sorts, ties broken by index) and
 vectorised; none loops in Python over triangles.
@@ -36,6 +36,34 @@ import numpy as np
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
 assert _RECORD.itemsize == 50
+
+
+def stl_corners(data) -> np.ndarray:
+    """(m, 3, 3) float32 triangle corners (mm) of binary STL bytes, validated.
+
+    Raises
+    ------
+    ValueError
+        If the data is shorter than the header, its length disagrees with the declared
+        count (truncated, trailing bytes, or an ASCII STL), or a coordinate is NaN or
+        infinite.
+    """
+    buf = memoryview(data).cast("B")
+    size = buf.nbytes
+    if size < 84:
+        raise ValueError(f"not a binary STL: {size} bytes, fewer than the 84 of its header and triangle count")
+    m = int.from_bytes(buf[80:84], "little")
+    need = 84 + 50 * m
+    if size != need:
+        ascii_hint = " (it starts with 'solid': an ASCII STL?)" if bytes(buf[:5]).lower() == b"solid" else ""
+        raise ValueError(f"not a valid binary STL: the header declares {m} triangles, i.e. {need} bytes, but the "
+                         f"data has {size} bytes{ascii_hint}")
+    rec = np.frombuffer(buf, dtype=_RECORD, count=m, offset=84)
+    corners = np.ascontiguousarray(rec["corners"], dtype=np.float32)
+    if not np.isfinite(corners).all():
+        bad = int(np.flatnonzero(~np.isfinite(corners.reshape(m, 9)).all(axis=1))[0])
+        raise ValueError(f"not a valid binary STL: triangle {bad} has a NaN or infinite coordinate")
+    return corners
 
 
 def read_binary_stl(data, *, with_dropped: bool = False):
@@ -72,21 +100,7 @@ def read_binary_stl(data, *, with_dropped: bool = False):
         declared count (truncated, trailing bytes, or an ASCII STL), or a coordinate
         is NaN or infinite.
     """
-    buf = memoryview(data).cast("B")
-    size = buf.nbytes
-    if size < 84:
-        raise ValueError(f"not a binary STL: {size} bytes, fewer than the 84 of its header and triangle count")
-    m = int.from_bytes(buf[80:84], "little")
-    need = 84 + 50 * m
-    if size != need:
-        ascii_hint = " (it starts with 'solid': an ASCII STL?)" if bytes(buf[:5]).lower() == b"solid" else ""
-        raise ValueError(f"not a valid binary STL: the header declares {m} triangles, i.e. {need} bytes, but the "
-                         f"data has {size} bytes{ascii_hint}")
-    rec = np.frombuffer(buf, dtype=_RECORD, count=m, offset=84)
-    corners = np.ascontiguousarray(rec["corners"].reshape(-1, 3), dtype=np.float32)
-    if not np.isfinite(corners).all():
-        bad = int(np.flatnonzero(~np.isfinite(corners).all(axis=1))[0]) // 3
-        raise ValueError(f"not a valid binary STL: triangle {bad} has a NaN or infinite coordinate")
+    corners = stl_corners(data).reshape(-1, 3)
     vertices, inverse = _merge_identical(corners)
     tri = inverse.reshape(-1, 3)
     repeated = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
@@ -1172,196 +1186,3 @@ def _hidden(v, t, nrm, fa, fb, x, depth, near_faces, tol=1e-5):
     hit = good & (bu >= 0) & (bv >= 0) & (bu + bv <= 1) & (dist > tol) & (dist < depth[row] - tol)
     out[row[hit]] = True
     return out
-
-
-# ----------------------------------------------------------------------------- turning
-
-
-class Turning(NamedTuple):
-    """The worst stretch :func:`turning_excess` found (radians, mm)."""
-
-    excess_rad: float  # max over stretches of (turn − ℓ/R) − ε; > 0 means too sharp
-    at: tuple | None  # the point halfway along the worst stretch
-    turn_rad: float  # how far the tangent turns over it
-    length_mm: float  # its length ℓ, between its first and last turning vertex
-    span: tuple | None  # (first, last) turning vertex, indices into the input points
-    eps_rad: float  # the allowance ε used
-    radius_mm: float  # the largest R' the polyline honours, with ε taken at R' (inf: ≥ 100 R)
-
-
-def polygon_allowance(chord_mm: float, radius_mm: float, arc_rad: float = 2 * math.pi) -> float:
-    """ε (rad) that a polyline needs when its vertices lie exactly on a circle of radius R
-    with chords up to c, for stretches within an arc of ``arc_rad``.
-
-    A chord c subtends α = 2 asin(c / 2R); the tangent turns by (α_a + α_b)/2 at a vertex
-    between chords a and b. A stretch from vertex i to vertex j (ℓ the chords between)
-    turns Σ α over its inner chords plus half the two outer ones, so turn − ℓ/R =
-    (α_first + α_last)/2 + Σ_inner (α − 2 sin(α/2)) ≤ α + Φ (1 − 2 sin(α/2)/α) for chords
-    up to c and total angle Φ (as (α − 2 sin(α/2))/α grows with α). For c = 0.5, R = 6:
-    ε = 0.08336 + 0.00182 rad. A 32-gon (c = 2R sin(π/32)) needs 2π/32 + 0.0063 rad.
-    """
-    x = min(1.0, float(chord_mm) / (2.0 * float(radius_mm)))
-    alpha = 2.0 * math.asin(x)
-    if alpha == 0.0:
-        return 0.0
-    return alpha + float(arc_rad) * (1.0 - 2.0 * math.sin(alpha / 2) / alpha)
-
-
-def turning_excess(points, radius_mm: float, chord_mm: float, *, eps_rad: float | None = None) -> Turning:
-    """How much sharper than radius R a polyline centreline bends anywhere.
-
-    Over any stretch between two of its vertices, a curve of curvature at most 1/R turns
-    its tangent by at most ℓ/R, ℓ the stretch's length; a polyline sampling such a curve
-    with chords up to c may turn ε more (:func:`polygon_allowance`). This returns the
-    largest (turn − ℓ/R) − ε over all stretches, so a kink shows its full angle (ℓ = 0)
-    however long its segments, and a tight arc its turning beyond ℓ/R.
-
-    Parameters
-    ----------
-    points : (n, 2) or (n, 3) float
-        The centreline (mm), open; repeated points are ignored. In the plane the turn of
-        a stretch is the net signed turning of its tangent (so an S-bend does not add
-        up); in space it is the angle between the tangents before and after the stretch.
-    radius_mm : float
-        The least bend radius R.
-    chord_mm : float
-        The longest chord with which the centreline samples its arcs (its resolution);
-        sets ε. Use the sampling step of the curve, not its longest segment: a long
-        straight run next to a kink is not an arc.
-    eps_rad : float, optional
-        ε itself, overriding ``chord_mm``.
-
-    Returns
-    -------
-    Turning
-        Also ``radius_mm``: the largest radius R' for which the polyline passes, with ε
-        taken for the same chord at R' (or ``eps_rad``), found by bisection (the excess
-        grows with R'); inf when it passes at 100·R. A single 90° vertex judged for 0.5 mm
-        chords, for instance, reads as 0.44 mm, the radius whose ε is a quarter turn.
-
-    Notes
-    -----
-    O(n) in the plane (prefix sums and a running minimum); O(n·w) in space, w the number
-    of vertices within πR of arc (longer stretches cannot exceed, as the angle between
-    two tangents is at most π).
-    """
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise ValueError(f"points must be (n, 2) or (n, 3), got shape {p.shape}")
-    R = float(radius_mm)
-    if not R > 0:
-        raise ValueError(f"radius_mm must be positive, got {radius_mm}")
-    eps = polygon_allowance(chord_mm, R) if eps_rad is None else float(eps_rad)
-    keep = np.ones(len(p), dtype=bool)
-    keep[1:] = np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-9
-    idx = np.flatnonzero(keep)
-    q = p[idx]
-    if len(q) < 3:
-        return Turning(-eps, None, 0.0, 0.0, None, eps, math.inf)
-    d = np.diff(q, axis=0)
-    seg = np.linalg.norm(d, axis=1)
-    tan = d / seg[:, None]
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    pos = cum[1:-1]  # arc length of turning vertex k (point k + 1)
-    if q.shape[1] == 2:
-        phi = np.arctan2(tan[:-1, 0] * tan[1:, 1] - tan[:-1, 1] * tan[1:, 0], np.einsum("ij,ij->i", tan[:-1], tan[1:]))
-
-        def worst(r):
-            return _worst_planar(phi, pos, r)
-    else:
-
-        def worst(r):
-            return _worst_spatial(tan, pos, r)
-
-    val, i, j, turn = worst(R)
-    length = float(pos[j] - pos[i])
-    at = tuple(float(x) for x in _point_at(q, cum, (pos[i] + pos[j]) / 2))
-    r_star = _largest_radius(worst, R, chord_mm, eps_rad) if eps_rad is None or val - eps > 0 else math.inf
-    return Turning(float(val - eps), at, float(turn), length, (int(idx[i + 1]), int(idx[j + 1])), eps, r_star)
-
-
-def _largest_radius(worst, R, chord_mm, eps_rad):
-    """The largest R' with max (turn − ℓ/R') ≤ ε(R') (ε from the chord at R', or fixed),
-    by bisection in log R' (the excess grows with R'); inf if it holds at 100·R."""
-
-    def fails(r):
-        eps = polygon_allowance(chord_mm, r) if eps_rad is None else float(eps_rad)
-        return worst(r)[0] - eps > 0
-
-    lo, hi = 0.0, float(R)
-    if not fails(hi):
-        while True:
-            lo, hi = hi, 2 * hi
-            if hi > 100 * R:
-                return math.inf
-            if fails(hi):
-                break
-    else:
-        lo = hi
-        while lo > 1e-9 * R and fails(lo):
-            lo /= 2
-        if fails(lo):
-            return 0.0
-    for _ in range(60):
-        mid = math.sqrt(lo * hi)
-        if fails(mid):
-            hi = mid
-        else:
-            lo = mid
-        if hi - lo <= 1e-9 * hi:
-            break
-    return lo
-
-
-def _point_at(q, cum, s):
-    k = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(q) - 2))
-    seg = cum[k + 1] - cum[k]
-    f = 0.0 if seg <= 0 else (s - cum[k]) / seg
-    return q[k] + f * (q[k + 1] - q[k])
-
-
-def _worst_planar(phi, pos, R):
-    """max over i ≤ j of |Σ_{i..j} φ| − (pos_j − pos_i)/R: (value, i, j, turn)."""
-    best = (-math.inf, 0, 0, 0.0)
-    S = np.cumsum(phi)
-    S_before = S - phi
-    for sgn in (1.0, -1.0):
-        F = sgn * S - pos / R  # at the window's last vertex j
-        G = sgn * S_before - pos / R  # at its first vertex i
-        run = np.minimum.accumulate(G)
-        arg = _running_argmin(G)
-        val = F - run
-        j = int(np.argmax(val))
-        if val[j] > best[0]:
-            i = int(arg[j])
-            best = (float(val[j]), i, j, float(sgn * (S[j] - S_before[i])))
-    return best
-
-
-def _running_argmin(x):
-    """(n,) index of the first minimum of x[:k + 1] for each k."""
-    run = np.minimum.accumulate(x)
-    new = np.concatenate([[True], run[1:] < run[:-1]])
-    first = np.where(new, np.arange(len(x)), 0)
-    return np.maximum.accumulate(first)
-
-
-def _worst_spatial(tan, pos, R):
-    """max over i ≤ j with pos_j − pos_i ≤ πR of angle(tan_i, tan_{j+1}) − (pos_j − pos_i)/R."""
-    n = len(pos)
-    best = (-math.inf, 0, 0, 0.0)
-    reach = math.pi * R
-    for w in range(n):
-        i = np.arange(n - w)
-        j = i + w
-        ell = pos[j] - pos[i]
-        live = ell <= reach
-        if not live.any():
-            break
-        a, b = tan[i], tan[j + 1]
-        ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
-        val = np.where(live, ang - ell / R, -np.inf)
-        k = int(np.argmax(val))
-        if val[k] > best[0]:
-            best = (float(val[k]), int(i[k]), int(j[k]), float(ang[k]))
-    return best

@@ -26,6 +26,7 @@ import numpy as np
 from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_rotation
 
 CIRCLE_SEGMENTS = 32
+SLIVER_TOLERANCE_MM = 2 * GRID_MM
 FIN_MM3 = 1e-3  # a component smaller than this is a boolean's residue (a fin), not a feature
 SPHERE_DIRECTIONS = None  # filled lazily: unit vectors of a capsule's end spheres
 
@@ -171,8 +172,9 @@ def canonical_mesh(solid, rounds: int = 4):
 
     manifold3d keeps float64 positions, and a boolean leaves vertices a few ulps apart
     that one float32 position would merge (an edge then shared by four triangles once a
-    slicer reads the file), and coplanar faces leave zero-volume fins. So: components
-    under ``FIN_MM3`` are dropped, vertices are snapped to the grid, vertices sharing a position merged and degenerate triangles
+    slicer reads the file), and coplanar faces leave zero-volume fins and slivers. So:
+    components under ``FIN_MM3`` are dropped, slivers thinner than
+    ``SLIVER_TOLERANCE_MM`` simplified away, vertices are snapped to the grid, vertices sharing a position merged and degenerate triangles
     dropped, and the mesh rebuilt as a manifold (which collapses what snapping made
     degenerate); repeated until every vertex is on the grid. Then vertices are sorted
     by (x, y, z), each triangle rotated to start at its least index (orientation kept)
@@ -189,6 +191,9 @@ def canonical_mesh(solid, rounds: int = 4):
     parts = solid.decompose()
     kept = [p for p in parts if abs(p.volume()) >= FIN_MM3]
     current = m.Manifold.compose(kept) if len(kept) != len(parts) else solid
+    # slivers thinner than two cells go first (edge collapses, every surface moving by
+    # less than that): snapping a corner by ≤ 0.85 µm could fold a thinner one over
+    current = current.simplify(SLIVER_TOLERANCE_MM)
     if current.is_empty():
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
     for _ in range(rounds):
@@ -278,39 +283,6 @@ def binary_stl(vertices, triangles) -> bytes:
     rec = np.zeros(len(t), dtype=STL_RECORD)
     rec["n"], rec["a"], rec["b"], rec["c"] = nrm.astype(np.float32), a, b, c
     return bytes(80) + np.uint32(len(t)).tobytes() + rec.tobytes()
-
-
-def stl_triangles(data: bytes) -> np.ndarray:
-    """(m, 3, 3) float32 corner coordinates (mm) of binary STL bytes.
-
-    Raises
-    ------
-    ValueError
-        When the bytes are not a binary STL (too short, or a size that disagrees with
-        the triangle count in the header).
-    """
-    if len(data) < 84:
-        raise ValueError(f"not a binary STL: {len(data)} bytes, fewer than the 84-byte header")
-    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
-    if len(data) != 84 + 50 * count:
-        raise ValueError(f"not a binary STL: {len(data)} bytes for {count} triangles "
-                         f"(expected {84 + 50 * count})")
-    rec = np.frombuffer(data, dtype=STL_RECORD, count=count, offset=84)
-    return np.stack([rec["a"], rec["b"], rec["c"]], axis=1)
-
-
-def read_stl(data: bytes):
-    """Binary STL bytes read back as a slicer reads them: vertices merged where their
-    float32 coordinates are identical (−0 and +0 alike), degenerate triangles kept.
-
-    Returns
-    -------
-    vertices : (n, 3) float32, mm
-    triangles : (m, 3) int64
-    """
-    corners = stl_triangles(data).reshape(-1, 3) + np.float32(0.0)
-    uniq, inverse = np.unique(corners, axis=0, return_inverse=True)
-    return uniq, inverse.reshape(-1, 3).astype(np.int64)
 
 
 def transform_matrix(rotation_deg_about_x: float = 0.0, rotation_deg_about_z: float = 0.0,

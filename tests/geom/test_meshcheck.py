@@ -14,6 +14,7 @@ import pytest
 
 from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
+from pipeline.geom.grid import GRID_MM, snap_float
 
 # --------------------------------------------------------------------------- helpers (independent)
 
@@ -70,8 +71,10 @@ def test_prism_over_a_polygon_has_the_polygon_area_times_height():
     v, t = read(so.prism([so.circle((1.0, 2.0), radius, n)], 0.0, h))
     r = mc.mesh_report(v, t)
     assert r.is_ok
-    # circumscribing n-gon: area n r² tan(π/n); float32 corners: ~1e-6 relative
-    assert r.volume_mm3 == pytest.approx(n * radius ** 2 * math.tan(math.pi / n) * h, rel=1e-5)
+    # circumscribing n-gon: area n r² tan(π/n), its circumradius one grid cell larger
+    # (so it still circumscribes once snapped) and its corners on the grid
+    big = (radius + GRID_MM * math.cos(math.pi / n)) ** 2
+    assert r.volume_mm3 == pytest.approx(n * big * math.tan(math.pi / n) * h, rel=2e-4)
 
 
 def test_vertices_merge_by_identical_float32_position_and_minus_zero_is_zero():
@@ -339,11 +342,11 @@ def test_a_local_sliver_wall_is_found_exactly_and_located():
     v, t = read(notched_box())
     assert mc.mesh_report(v, t).is_ok
     w = mc.min_wall_thickness(v, t, 1.2)
-    assert w.thickness_mm == pytest.approx(0.37, abs=1e-5)
+    assert w.thickness_mm == pytest.approx(snap_float(0.37), abs=1e-5)  # the box is built on the grid
     assert w.thin_pairs > 0
     for p in (w.at, w.opposite):
         assert 20 - 1e-6 <= p[0] <= 20.4 + 1e-6 and 3 - 1e-6 <= p[2] <= 4 + 1e-6
-    assert sorted([w.at[1], w.opposite[1]]) == pytest.approx([4.63, 5.0], abs=1e-5)
+    assert sorted([w.at[1], w.opposite[1]]) == pytest.approx([4.63, 5.0], abs=GRID_MM)
     # the same part, thicker there: the floor (2 mm) is beyond the search, nothing is thin
     w2 = mc.min_wall_thickness(*read(notched_box(1.5)), 1.2)
     assert w2.thickness_mm == pytest.approx(1.5, abs=1e-5) and w2.thin_pairs == 0
@@ -360,17 +363,17 @@ def test_a_thick_slab_has_no_wall_within_the_search():
 def test_a_cylinder_shell_is_as_thick_as_its_polygons_allow():
     from shapely.geometry import Polygon
 
-    # circumscribing polygons of one phase: flat faces exactly 1.5 mm apart
+    # circumscribing polygons of one phase: flat faces 1.5 mm apart, corners on the grid
     ring = Polygon(so.circle((0.0, 0.0), 6.5), [so.circle((0.0, 0.0), 5.0)])
     w = mc.min_wall_thickness(*read(so.prism([ring], 0.0, 10.0)), 1.2)
-    assert w.thickness_mm == pytest.approx(1.5, abs=1e-5)
+    assert w.thickness_mm == pytest.approx(1.5, abs=GRID_MM)
     # manifold3d's cylinders have their corners on the circle: 1.5 cos(π/n) between facets
     import manifold3d as m3
 
     n = 48
     shell = m3.Manifold.cylinder(10.0, 6.5, 6.5, n) - m3.Manifold.cylinder(12.0, 5.0, 5.0, n).translate((0, 0, -1))
     w = mc.min_wall_thickness(*read(shell), 1.2)
-    assert w.thickness_mm == pytest.approx(1.5 * math.cos(math.pi / n), abs=1e-5)
+    assert w.thickness_mm == pytest.approx(1.5 * math.cos(math.pi / n), abs=GRID_MM)
 
 
 @pytest.mark.parametrize("deg, thickness", [(45.0, math.inf), (20.0, 0.0)])
@@ -401,82 +404,3 @@ def test_a_partly_hidden_pair_takes_its_least_visible_vertex():
     # measured from either face, at a vertex of the overlap whose ray passes x ≥ 0.2
     assert 1.02 < w.thickness_mm <= 1.05 / math.cos(math.atan(0.1)) + 1e-6
     assert min(w.at[0], w.opposite[0]) >= 0.2 - 1e-6
-
-
-# --------------------------------------------------------------------------- turning
-
-
-def arc(radius, chord, angle, centre=(0.0, 0.0), start=0.0, sign=1.0):
-    step = 2 * math.asin(chord / (2 * radius))
-    k = np.arange(int(angle / step) + 1) * step * sign + start
-    return np.column_stack([centre[0] + radius * np.cos(k), centre[1] + radius * np.sin(k)])
-
-
-def test_polygon_allowance_in_closed_form():
-    alpha = 2 * math.asin(0.5 / 12)
-    assert mc.polygon_allowance(0.5, 6.0) == pytest.approx(alpha + 2 * math.pi * (1 - 2 * math.sin(alpha / 2) / alpha))
-    assert mc.polygon_allowance(2 * 6 * math.sin(math.pi / 32), 6.0) == pytest.approx(
-        2 * math.pi / 32 + 0.0100883, abs=1e-6)
-
-
-@pytest.mark.parametrize("angle", [1.0, math.pi, 2 * math.pi - 0.1])
-def test_a_circle_of_the_bend_radius_has_no_excess(angle):
-    p = arc(6.0, 0.5, angle)
-    r = mc.turning_excess(p, 6.0, 0.5)
-    assert r.excess_rad <= 1e-12
-    assert r.excess_rad > -0.003  # and the allowance is nearly tight
-    assert r.radius_mm >= 6.0 - 1e-9
-    c, s = math.cos(0.7), math.sin(0.7)  # the same circle tilted in space
-    tilted = np.column_stack([p[:, 0] * c, p[:, 1], p[:, 0] * s + 2.0])
-    r3 = mc.turning_excess(tilted, 6.0, 0.5)
-    assert r3.excess_rad <= 1e-12 and r3.excess_rad > -0.003
-
-
-def test_a_tighter_circle_exceeds_by_its_extra_turning():
-    p = arc(3.0, 0.5, 4.0)
-    n = len(p)
-    r = mc.turning_excess(p, 6.0, 0.5)
-    alpha = 2 * math.asin(0.5 / 6.0)
-    length = (n - 3) * 0.5  # between the first and last turning vertex
-    assert r.span == (1, n - 2)
-    assert r.turn_rad == pytest.approx((n - 2) * alpha, abs=1e-9)
-    assert r.excess_rad == pytest.approx((n - 2) * alpha - length / 6.0 - r.eps_rad, abs=1e-9)
-    assert r.excess_rad == pytest.approx((n - 1) * 0.5 * (1 / 3 - 1 / 6), abs=0.2)
-    assert 3.0 <= r.radius_mm < 3.01  # ε(3 mm) holds a little slack over a whole turn
-    assert mc.turning_excess(p, r.radius_mm * (1 - 1e-6), 0.5).excess_rad <= 0
-
-
-def test_a_kink_shows_its_whole_angle_however_long_its_legs():
-    legs = np.linspace(0.0, 10.0, 21)
-    p = np.vstack([np.column_stack([legs - 10.0, 0 * legs])[:-1], np.column_stack([0 * legs, legs])])
-    r = mc.turning_excess(p, 6.0, 0.5)
-    assert r.turn_rad == pytest.approx(math.pi / 2) and r.length_mm == 0.0
-    assert r.excess_rad == pytest.approx(math.pi / 2 - mc.polygon_allowance(0.5, 6.0))
-    assert r.at == pytest.approx((0.0, 0.0))
-    # as tight as the radius whose allowance for 0.5 mm chords is a quarter turn
-    from scipy.optimize import brentq
-
-    assert r.radius_mm == pytest.approx(brentq(lambda x: mc.polygon_allowance(0.5, x) - math.pi / 2, 0.26, 6.0),
-                                        rel=1e-6)
-    p3 = np.column_stack([p[:, 0], np.zeros(len(p)), p[:, 1]])
-    r3 = mc.turning_excess(p3, 6.0, 0.5)
-    assert r3.excess_rad == pytest.approx(r.excess_rad) and r3.at == pytest.approx((0.0, 0.0, 0.0))
-    # with long legs the sampling chord is what sets ε, not the segments
-    coarse = np.array([[-10.0, 0.0], [0.0, 0.0], [0.0, 10.0]])
-    assert mc.turning_excess(coarse, 6.0, 0.5).excess_rad == pytest.approx(r.excess_rad)
-
-
-def test_an_s_bend_does_not_add_up_in_the_plane():
-    a = arc(6.0, 0.5, math.pi / 2, centre=(0.0, 6.0), start=-math.pi / 2)
-    end = a[-1]
-    b = arc(6.0, 0.5, math.pi / 2, centre=(end[0] + 6.0, end[1]), start=math.pi, sign=-1.0)
-    p = np.vstack([a, b[1:]])
-    assert mc.turning_excess(p, 6.0, 0.5).excess_rad <= 1e-9
-    assert mc.turning_excess(p, 6.5, 0.5).excess_rad > 0
-
-
-def test_straight_and_degenerate_polylines():
-    r = mc.turning_excess(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [5.0, 0.0]]), 6.0, 0.5)
-    assert r.excess_rad < 0 and r.radius_mm == math.inf
-    with pytest.raises(ValueError):
-        mc.turning_excess(np.zeros((4, 4)), 6.0, 0.5)
