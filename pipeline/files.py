@@ -93,8 +93,8 @@ def _arrangement_manifest(arrangement, verify) -> dict:
             "removal_steps": list(a.removal_notes),
             "verify": {"checks": len(verify.checks), "thinnest_wall_mm": verify.min_wall_mm,
                        "smallest_axis_gap_mm": verify.min_axis_gap_mm,
-                       "bends": [{"what": n, "excess_rad": v, "epsilon_rad": e, "honoured": v <= e}
-                                 for n, v, e, _ in verify.bends]}}
+                       "measured": [{"what": n, "value": v, "limit": lim, "unit": u, "honoured": ok}
+                                    for n, v, lim, u, ok in verify.measured]}}
 
 
 def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, arrangement, verify) -> bytes:

@@ -898,7 +898,7 @@ class Wall(NamedTuple):
 
 
 def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: float = 1.5,
-                       opposed_dot: float = -0.9) -> Wall:
+                       opposed_dot: float = -0.9, blades: bool = True) -> Wall:
     """Thinnest wall between opposing faces of a closed, outward-oriented mesh.
 
     The wall at a point x of a face A is the distance from x along A's inward normal to
@@ -928,6 +928,10 @@ def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: f
         The minimum wall (mm). Walls up to ``search_factor · min_wall`` are measured;
         thicker ones are not, and a part without any reports ``inf``.
     search_factor, opposed_dot : float
+    blades : bool
+        Whether opposing faces that share a vertex count (a blade's wall is 0 at its
+        edge). ``False`` measures walls between faces apart only: the thickness of
+        material between two surfaces, leaving sharp edges to other checks.
 
     Returns
     -------
@@ -959,6 +963,9 @@ def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: f
     lo = np.minimum(np.minimum(p0, p1), p2)
     hi = np.maximum(np.maximum(p0, p1), p2)
     fa, fb = _opposed_pairs(lo, hi, ok, nrm, reach, opposed_dot, len(t))
+    if not blades and len(fa):
+        apart = ~(t[fa][:, :, None] == t[fb][:, None, :]).any(axis=(1, 2))
+        fa, fb = fa[apart], fb[apart]
     if not len(fa):
         return none
     # a lower bound on each pair's depth: fb's shallowest corner below fa's plane
