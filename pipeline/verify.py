@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from pipeline.artifacts import Verification
-from pipeline.geom.grid import GRID_MM
+from pipeline.geom.grid import GRID_MM, snap_float
 from pipeline.errors import CandidateRejected
 
 VOLUME_EPS_MM3 = 1e-3
@@ -122,8 +122,8 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
         # vertex, and reported: it finds slivers the samples miss (see the manifest)
         exact = mc.min_wall_thickness(vertices, triangles, wall, search_factor=WALL_REACH, blades=False)
         value = min(exact.thickness_mm, WALL_REACH * wall)
-        where = "" if exact.at is None else " at ({:.1f}, {:.1f}, {:.1f}) mm".format(
-            *(np.asarray(part.assembly_transform) @ np.append(np.asarray(exact.at), 1.0))[:3])
+        where = "" if exact.at is None else " at ({}, {}, {}) mm".format(
+            *(_mm1(c) for c in (np.asarray(part.assembly_transform) @ np.append(np.asarray(exact.at), 1.0))[:3]))
         measured.append((f"{part.name}: thinnest wall, exact (up to {WALL_REACH * wall:g} mm){where}", value,
                          wall - 2 * GRID_MM, "mm", value >= wall - 2 * GRID_MM))
         placed[part.name] = so.apply(solid, np.asarray(part.assembly_transform))
@@ -260,6 +260,12 @@ def _thickness(solid) -> float:
     if v < VOLUME_EPS_MM3:
         return 0.0
     return 2.0 * v / max(float(solid.surface_area()), 1e-12)
+
+
+def _mm1(x) -> str:
+    """A length to 0.1 mm for a message, snapped first and never "-0.0"."""
+    text = f"{snap_float(x):.1f}"
+    return "0.0" if text == "-0.0" else text
 
 
 def _r(x):

@@ -114,7 +114,7 @@ def bend_excess(points, radius_mm: float) -> tuple:
         g = c[1:] - s / limit
         h = c[:-1] - s / limit
         low, arg = np.minimum.accumulate(h), _running_argmin(h)
-        gain = g - low
+        gain = np.rint((g - low) * 1e9) / 1e9  # ties on a 1e-9 rad grid: noise cannot pick another stretch
         j = int(np.argmax(gain))
         if gain[j] > best[0]:
             best = (float(gain[j]), int(arg[j]), j)

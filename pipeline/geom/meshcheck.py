@@ -32,6 +32,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pipeline.geom.grid import snap
+
 # ----------------------------------------------------------------------------- reading
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
@@ -972,7 +974,7 @@ def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: f
     z = np.stack([np.einsum("ij,ij->i", v[t[fb, c]] - p0[fa], nrm[fa]) for c in range(3)], axis=1)
     lb = np.maximum(-_max3(z), 0.0)
     cand = np.flatnonzero((_min3(z) < 0) & (lb < reach))
-    order = cand[np.lexsort((fb[cand], fa[cand], lb[cand]))]
+    order = cand[np.lexsort((fb[cand], fa[cand], snap(lb[cand])))]
     near_faces = _segment_neighbours(lo[ok], hi[ok], ok)
     best, best_at = math.inf, None
     thin = measured = pos = 0
@@ -990,9 +992,13 @@ def min_wall_thickness(vertices, triangles, min_wall: float, *, search_factor: f
             continue
         batch, depth, x = batch[keep], depth[keep], x[keep]
         val, pts = _visible_depth(v, t, nrm, fa[batch], fb[batch], depth, x, near_faces)
+        # ties (a flat wall is equally thick over many face pairs) are broken on the grid
+        # and then by face index, so last-bit noise cannot pick another place
+        val = snap(val)
         thin += int((val < min_wall).sum())
         k = int(np.lexsort((fb[batch], fa[batch], val))[0])
-        if val[k] < best:
+        if val[k] < best or (val[k] == best and best_at is not None
+                                 and (int(fa[batch[k]]), int(fb[batch[k]])) < best_at[1:]):
             best = float(val[k])
             best_at = (pts[k], int(fa[batch[k]]), int(fb[batch[k]]))
     if best_at is None:
