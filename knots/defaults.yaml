@@ -19,3 +19,4 @@ fixture:
   min_tension_ratio: 0.25      # below this share of the end tension, recommend a powered rod
 printer:
   bed_mm: [250, 210, 210]      # x, y, z build volume
+  nozzle_mm: 0.4               # nozzle width: the least wall (tolerance.min_wall_mm) is at least one

@@ -7,8 +7,10 @@ the standard library and PyYAML.
 
 from __future__ import annotations
 
-import copy
 import math
+import os
+import re
+import stat
 from pathlib import Path
 
 import yaml
@@ -16,7 +18,8 @@ import yaml
 from pipeline.artifacts import KnotSpec, LengthConstraint, StationaryConstraint, StrandSpec, Visit
 from pipeline.errors import KnotError
 from pipeline.params import Tolerance
-from pipeline.schema import DEFAULTS_SCHEMA, KNOT_SCHEMA, NAME_RE, REQUIRED_PARAMS, VISIT_RE, path_text
+from pipeline.schema import (DEFAULT_NOZZLE_MM, DEFAULTS_SCHEMA, KNOT_SCHEMA, NAME_RE, REQUIRED_PARAMS, VISIT_RE,
+                             check_relations, path_text)
 
 DEFAULTS_FILE = "defaults.yaml"
 MAX_FILE_BYTES = 8 * 1024 * 1024  # a traced knot is a few hundred kB at most
@@ -26,12 +29,18 @@ def display_path(path: Path) -> str:
     """The path as the user would type it (relative to the working folder when possible)."""
     try:
         return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
+    except (ValueError, OSError, RuntimeError):  # elsewhere, a symlink loop, or a vanished working folder
         return str(path)
 
 
 def parse_yaml(text: str, file: str):
     """Safe-load YAML keeping the line of every key.
+
+    The document is built from the parser's event stream without recursion, so no
+    nesting, alias or size can exhaust the stack: nesting is capped at
+    :data:`MAX_DEPTH`, alias expansion at :data:`MAX_NODES`, and an alias inside the
+    value it names (``&l [*l]``) is refused. libyaml's parser is used when PyYAML has
+    it (10–20× faster on a dense trace), else PyYAML's own; both give the same values.
 
     Returns
     -------
@@ -39,82 +48,198 @@ def parse_yaml(text: str, file: str):
     marks : dict
         key path tuple -> 1-based line.
     """
-    loader = yaml.SafeLoader(text)
+    _check_characters(text, file)
+    loader = None
     try:
-        node = loader.get_single_node()
-        if node is None:
-            raise KnotError("the file is empty", file=file,
-                            fix="start from a copy of another file in knots/")
-        marks: dict = {}
-        value = _construct(loader, node, (), marks, file)
+        loader = _EVENT_LOADER(text)
+        return _compose(loader, file)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
         what = (exc.problem or "not valid YAML").strip()
-        fix = "fix the YAML syntax at this line"
-        if "could not determine a constructor" in str(exc):
-            what = "this YAML tag is not allowed (knot files are safe-loaded: plain maps, lists, numbers, strings)"
-            fix = "remove the tag"
-        raise KnotError(what, file=file, line=line, fix=fix) from None
+        raise KnotError(what, file=file, line=line, fix="fix the YAML syntax at this line") from None
     except yaml.YAMLError as exc:
-        raise KnotError(f"not valid YAML: {exc}", file=file) from None
+        raise KnotError(f"not valid YAML: {exc}", file=file, fix="fix the YAML syntax") from None
     finally:
-        loader.dispose()
-    return value, marks
+        if loader is not None:
+            loader.dispose()
 
 
-PLAIN_TAGS = {yaml.MappingNode: "tag:yaml.org,2002:map", yaml.SequenceNode: "tag:yaml.org,2002:seq"}
-
-
+# libyaml's event parser when PyYAML was built with it; the events are the same.
+_EVENT_LOADER = getattr(yaml, "CSafeLoader", None) or yaml.SafeLoader
+_RESOLVER = yaml.resolver.Resolver()
+_CONSTRUCTOR = yaml.constructor.SafeConstructor()
+_SCALAR_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null")}
+_NOT_TEXT_TAGS = {"tag:yaml.org,2002:timestamp", "tag:yaml.org,2002:binary"}
+PLAIN_TAGS = {yaml.MappingStartEvent: "tag:yaml.org,2002:map", yaml.SequenceStartEvent: "tag:yaml.org,2002:seq"}
 MAX_NODES = 1_000_000  # a traced knot has ~10^4 values; YAML aliases could expand without bound
+MAX_DEPTH = 32  # a knot file nests 5 deep (strands → strand → points → point); YAML allows any depth
+_NO_KEY = object()
 
 
-def _construct(loader, node, path, marks, file, budget=None):
-    budget = budget if budget is not None else [MAX_NODES]
-    budget[0] -= 1
-    if budget[0] < 0:
-        raise KnotError(f"the file expands to more than {MAX_NODES} values (YAML aliases?)", file=file,
-                        line=node.start_mark.line + 1, fix="write the values out; do not nest aliases")
-    marks.setdefault(path, node.start_mark.line + 1)
-    if type(node) in PLAIN_TAGS and node.tag != PLAIN_TAGS[type(node)]:  # e.g. !!python/object/apply on a list
-        raise KnotError(f"this YAML tag is not allowed: {node.tag} (knot files are safe-loaded: plain maps, lists, "
-                        "numbers, strings)", file=file, line=node.start_mark.line + 1, where=path_text(path),
-                        fix="remove the tag")
-    if isinstance(node, yaml.MappingNode):
-        out = {}
-        for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
-            if not isinstance(key, (str, int)):
-                raise KnotError("mapping keys must be plain words", file=file,
-                                line=key_node.start_mark.line + 1, where=path_text(path))
-            if key in out:
-                raise KnotError(f"key {key!r} appears twice", file=file, line=key_node.start_mark.line + 1,
-                                where=path_text(path), fix="keep one of the two entries")
-            marks[path + (key,)] = key_node.start_mark.line + 1
-            out[key] = _construct(loader, value_node, path + (key,), marks, file, budget)
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        return [_construct(loader, item, path + (i,), marks, file, budget) for i, item in enumerate(node.value)]
-    value = loader.construct_object(node, deep=True)
-    if isinstance(value, (bytes, bytearray)) or type(value).__name__ in ("date", "datetime"):
-        raise KnotError(f"unexpected value {node.value!r}", file=file, line=node.start_mark.line + 1,
-                        where=path_text(path), fix="quote it if it is text")
-    return value
+def _check_characters(text: str, file: str) -> None:
+    """Refuse characters YAML does not allow in a stream (NUL, BEL, ESC, ...), with line and column."""
+    bad = yaml.reader.Reader.NON_PRINTABLE.search(text)
+    if bad:
+        at = bad.start()
+        line = text.count("\n", 0, at) + 1
+        column = at - (text.rfind("\n", 0, at) + 1) + 1
+        raise KnotError(f"control character U+{ord(bad.group()):04X} ({bad.group()!r}) at column {column}; "
+                        "a knot file is plain text", file=file, line=line,
+                        fix="delete the character (an editor or a copy-paste put it there)")
+
+
+class _Open:
+    """A mapping or sequence whose end event has not come yet."""
+
+    __slots__ = ("value", "path", "anchor", "size", "key")
+
+    def __init__(self, value, path, anchor):
+        self.value, self.path, self.anchor, self.size, self.key = value, path, anchor, 1, _NO_KEY
+
+
+def _compose(loader, file):
+    """The document of an event stream as plain values, and the line of every key path."""
+    def error(what, event, fix=None, where=None):
+        return KnotError(what, file=file, line=event.start_mark.line + 1, where=where, fix=fix)
+
+    loader.get_event()  # StreamStart
+    if loader.check_event(yaml.StreamEndEvent):
+        raise KnotError("the file is empty", file=file, fix="start from a copy of another file in knots/")
+    loader.get_event()  # DocumentStart
+    marks: dict = {}
+    anchors: dict = {}  # name -> (value, expanded size); None while its value is still open
+    stack: list = []
+    budget = MAX_NODES
+    root = None
+    done = False
+    while not done:
+        event = loader.get_event()
+        parent = stack[-1] if stack else None
+        if isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            stack.pop()
+            value, size, anchor = parent.value, parent.size, parent.anchor
+            if anchor is not None:
+                anchors[anchor] = (value, size)
+        elif isinstance(event, yaml.DocumentEndEvent):
+            break
+        elif parent is not None and isinstance(parent.value, dict) and parent.key is _NO_KEY:
+            parent.key = _key(event, anchors, parent, marks, error, file)
+            continue
+        else:
+            path = parent.path + ((parent.key,) if isinstance(parent.value, dict) else (len(parent.value),)) \
+                if parent is not None else ()
+            marks.setdefault(path, event.start_mark.line + 1)
+            if isinstance(event, yaml.AliasEvent):
+                if event.anchor not in anchors:
+                    raise error(f"the alias *{event.anchor} names no anchor &{event.anchor} above it", event,
+                                fix=f"define &{event.anchor} before using it, or write the value out")
+                if anchors[event.anchor] is None:
+                    raise error(f"the alias *{event.anchor} lies inside the value it names (a recursive alias)",
+                                event, fix="write the values out: a knot file holds no cycles")
+                value, size = anchors[event.anchor]
+            elif isinstance(event, yaml.ScalarEvent):
+                value, size = _scalar(event, error, path), 1
+                if event.anchor is not None:
+                    anchors[event.anchor] = (value, 1)
+            else:  # a mapping or sequence starts
+                tag = event.tag
+                if tag is not None and tag != "!" and tag != PLAIN_TAGS[type(event)]:
+                    raise error(f"this YAML tag is not allowed: {tag} (knot files are safe-loaded: plain maps, "
+                                "lists, numbers, strings)", event, fix="remove the tag", where=path_text(path))
+                if len(stack) >= MAX_DEPTH:
+                    raise error(f"the YAML nests more than {MAX_DEPTH} levels deep", event,
+                                fix="a knot file nests 5 levels (strands → strand → points → point); "
+                                    "remove the extra brackets")
+                budget -= 1
+                if budget < 0:
+                    raise _too_many(error, event)
+                opened = _Open({} if isinstance(event, yaml.MappingStartEvent) else [], path, event.anchor)
+                if event.anchor is not None:
+                    anchors[event.anchor] = None
+                stack.append(opened)
+                continue
+            budget -= size
+            if budget < 0:
+                raise _too_many(error, event)
+        if not stack:
+            root, done = value, True
+            continue
+        holder = stack[-1]
+        if isinstance(holder.value, dict):
+            holder.value[holder.key] = value
+            holder.key = _NO_KEY
+        else:
+            holder.value.append(value)
+        holder.size += size
+    if loader.check_event(yaml.DocumentEndEvent):
+        loader.get_event()
+    if not loader.check_event(yaml.StreamEndEvent):
+        raise error("the file holds more than one YAML document", loader.peek_event(),
+                    fix="keep one document: remove the '---' line and what follows it, or merge them")
+    return root, marks
+
+
+def _too_many(error, event):
+    return error(f"the file expands to more than {MAX_NODES} values (YAML aliases?)", event,
+                 fix="write the values out; do not nest aliases")
+
+
+def _key(event, anchors, parent, marks, error, file):
+    """A mapping key: a plain word or number, not yet used in this mapping."""
+    if isinstance(event, yaml.ScalarEvent) and event.tag is None and event.value == "<<" and event.implicit[0]:
+        raise error("YAML merge keys (<<) are not supported", event, where=path_text(parent.path),
+                    fix="write the keys out")
+    if isinstance(event, yaml.ScalarEvent):
+        key = _scalar(event, error, parent.path)
+    elif isinstance(event, yaml.AliasEvent) and anchors.get(event.anchor) is not None:
+        key = anchors[event.anchor][0]
+    else:
+        key = None
+    if not isinstance(key, (str, int)):
+        raise error("mapping keys must be plain words", event, where=path_text(parent.path),
+                    fix="write 'key: value' with a plain word as the key")
+    if key in parent.value:
+        raise error(f"key {key!r} appears twice", event, where=path_text(parent.path),
+                    fix="keep one of the two entries")
+    marks[parent.path + (key,)] = event.start_mark.line + 1
+    return key
+
+
+_PLAIN_INT = re.compile(r"[-+]?(?:0|[1-9][0-9]{0,17})")
+_PLAIN_FLOAT = re.compile(r"[-+]?(?:0|[1-9][0-9]{0,17})\.[0-9]{1,17}")
+
+
+def _scalar(event, error, path):
+    """A plain value: string, number, boolean or null (tags resolved as the safe loader does)."""
+    tag = event.tag
+    if tag is None and event.implicit[0]:  # fast path for the common plain numbers (same values as below)
+        if _PLAIN_FLOAT.fullmatch(event.value):
+            return float(event.value)
+        if _PLAIN_INT.fullmatch(event.value):
+            return int(event.value)
+    if tag is None or tag == "!":
+        tag = _RESOLVER.resolve(yaml.ScalarNode, event.value, event.implicit)
+        if tag == "tag:yaml.org,2002:value":  # a plain '=' is text here
+            tag = "tag:yaml.org,2002:str"
+    if tag in _NOT_TEXT_TAGS:
+        raise error(f"unexpected value {event.value!r}", event, where=path_text(path), fix="quote it if it is text")
+    if tag not in _SCALAR_TAGS:
+        raise error(f"this YAML tag is not allowed: {tag} (knot files are safe-loaded: plain maps, lists, numbers, "
+                    "strings)", event, where=path_text(path), fix="remove the tag")
+    node = yaml.ScalarNode(tag, event.value, event.start_mark, event.end_mark, event.style)
+    try:
+        return _CONSTRUCTOR.yaml_constructors[tag](_CONSTRUCTOR, node)
+    except (ValueError, TypeError, yaml.YAMLError):  # e.g. an integer of more than 4300 digits
+        shown = event.value if len(event.value) <= 40 else f"{event.value[:20]}… ({len(event.value)} characters)"
+        raise error(f"{shown!r} cannot be read as {tag.rsplit(':', 1)[-1]}", event, where=path_text(path),
+                    fix="write a plain number of sensible size, or quote the value if it is text") from None
 
 
 def read_yaml_file(path: Path):
     """Read and parse one YAML file; errors name the file."""
     shown = display_path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise KnotError("no such knot file", file=shown,
-                        fix="check the name; `knotfix list` shows the library") from None
-    except OSError as exc:
-        raise KnotError(f"cannot read the file ({exc.strerror})", file=shown) from None
-    if len(data) > MAX_FILE_BYTES:
-        raise KnotError(f"the file is {len(data) // 1024} kB; knot files are at most "
-                        f"{MAX_FILE_BYTES // 1024} kB", file=shown, fix="simplify the tracing")
+    data = read_regular_file(path, shown, MAX_FILE_BYTES)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -123,25 +248,84 @@ def read_yaml_file(path: Path):
     return parse_yaml(text, shown)
 
 
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a device"),
+          (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket"))
+
+
+def read_regular_file(path: Path, shown: str, limit: int) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes.
+
+    Opened without blocking and checked with fstat before reading, so a FIFO, a device
+    or a folder under a knot file's name is refused instead of hanging or reading forever.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise KnotError("no such knot file", file=shown,
+                        fix="check the name; `knotfix list` shows the library") from None
+    except OSError as exc:
+        raise KnotError(f"cannot read the file ({exc.strerror})", file=shown,
+                        fix="check the file's permissions and the folders above it") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            kind = next((name for test, name in _KINDS if test(info.st_mode)), "not a file")
+            raise KnotError(f"this is {kind}, not a regular file", file=shown,
+                            fix="a knot file is a plain text file: replace it with one")
+        if info.st_size > limit:
+            raise KnotError(f"the file is {info.st_size // 1024} kB; knot files are at most {limit // 1024} kB",
+                            file=shown, fix="simplify the tracing")
+        chunks, size = [], 0
+        while size <= limit:
+            try:
+                chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            except BlockingIOError:  # not possible for a regular file; refuse rather than spin
+                raise KnotError("the file cannot be read without waiting", file=shown) from None
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise KnotError(f"cannot read the file ({exc.strerror})", file=shown) from None
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    if len(data) > limit:  # grew while being read
+        raise KnotError(f"the file is more than {limit // 1024} kB; knot files are at most {limit // 1024} kB",
+                        file=shown, fix="simplify the tracing")
+    return data
+
+
 def deep_merge(base: dict, over: dict) -> dict:
-    """Mappings merge key by key; anything else in ``over`` replaces ``base``."""
-    out = copy.deepcopy(base)
+    """Mappings merge key by key; anything else in ``over`` replaces ``base``.
+
+    The result's mappings are new; lists and scalars are shared with the inputs (nothing
+    here mutates a parsed value, and copying a dense trace's 10^4 points costs seconds).
+    """
+    out = {key: _copy_maps(value) for key, value in base.items()}
     for key, value in over.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = deep_merge(out[key], value)
         else:
-            out[key] = copy.deepcopy(value)
+            out[key] = _copy_maps(value)
     return out
+
+
+def _copy_maps(value):
+    return {k: _copy_maps(v) for k, v in value.items()} if isinstance(value, dict) else value
 
 
 def knot_path(name_or_path: str, knots_dir: Path) -> Path:
     """Resolve ``overhand`` or ``knots/overhand.yaml`` to a file inside ``knots_dir``."""
     candidate = Path(name_or_path)
     if candidate.suffix not in (".yaml", ".yml"):
-        if not NAME_RE.match(name_or_path):
+        if not NAME_RE.fullmatch(name_or_path):
             raise KnotError(f"{name_or_path!r} is not a knot name",
                             fix="knot names are lower-case letters, digits and '-' (see `knotfix list`)")
         candidate = knots_dir / f"{name_or_path}.yaml"
+    if candidate.stem == Path(DEFAULTS_FILE).stem:
+        raise KnotError(f"{DEFAULTS_FILE} holds the defaults every knot starts from; it is not a knot",
+                        file=display_path(candidate), fix="name a knot file (see `knotfix list`)")
     return candidate
 
 
@@ -176,11 +360,12 @@ def load_knot(name_or_path: str, knots_dir: Path | str = "knots") -> KnotSpec:
             raise exc.located(display_path(defaults_path), _line(dmarks, exc)) from None
     merged = deep_merge(defaults, raw)
     for group, key in REQUIRED_PARAMS:
-        if key not in merged.get(group, {}):
+        if isinstance(merged.get(group, {}), dict) and key not in merged.get(group, {}):
             raise KnotError(f"{group}.{key} is not set", file=shown, where=f"{group}.{key}",
                             fix=f"set it in the knot file or in {display_path(defaults_path)}")
     try:
         checked = KNOT_SCHEMA.check(merged, ())
+        check_relations(checked, {f"{p[0]}.{p[1]}" for p in origins if len(p) == 2})
         spec = _spec_from(checked, shown, path, knots_dir, marks)
     except KnotError as exc:
         file, line = shown, None
@@ -226,8 +411,7 @@ def _overridden(child: dict, path: tuple) -> bool:
 
 def _load_with_extends(path: Path, knots_dir: Path, seen: tuple):
     shown = display_path(path)
-    resolved = path.resolve()
-    if not _inside(resolved, knots_dir):
+    if not _inside(path, knots_dir):
         raise KnotError("the knot file lies outside the knot library", file=shown,
                         fix=f"keep knot files in {display_path(knots_dir)}/")
     raw, marks = read_yaml_file(path)
@@ -239,10 +423,14 @@ def _load_with_extends(path: Path, knots_dir: Path, seen: tuple):
     parent = raw.get("extends")
     if parent is None:
         return raw, marks, origins
-    if not isinstance(parent, str) or not NAME_RE.match(parent):
+    if not isinstance(parent, str) or not NAME_RE.fullmatch(parent):
         raise KnotError("'extends' names another knot, e.g. 'extends: double-coin'", file=shown,
                         line=marks.get(("extends",)), where="extends",
                         fix="write the name of a knot in the library (its file name without .yaml)")
+    if parent == Path(DEFAULTS_FILE).stem:
+        raise KnotError(f"'extends: {parent}' names the defaults file; every knot starts from it already, and it "
+                        "is not a knot", file=shown, line=marks.get(("extends",)), where="extends",
+                        fix="remove the 'extends:' key, or name a knot in the library")
     if parent in seen + (path.stem,):
         raise KnotError("'extends' makes a cycle: " + " → ".join(seen + (path.stem, parent)), file=shown,
                         line=marks.get(("extends",)), where="extends", fix="remove one of the 'extends:' keys")
@@ -260,9 +448,9 @@ def _load_with_extends(path: Path, knots_dir: Path, seen: tuple):
 
 def _inside(path: Path, folder: Path) -> bool:
     try:
-        path.resolve().relative_to(folder.resolve())
+        Path(path).resolve().relative_to(Path(folder).resolve())
         return True
-    except ValueError:
+    except (ValueError, OSError, RuntimeError):  # outside, or a path that cannot be resolved (a symlink loop)
         return False
 
 
@@ -345,6 +533,14 @@ def _spec_from(d: dict, shown: str, path: Path, knots_dir: Path, marks: dict) ->
         if Path(photo).is_absolute() or not _inside(photo_path, knots_dir):
             raise KnotError(f"photo path {photo!r} leaves the knot library", where="source.photo",
                             fix="put the photo in knots/photos/ and give the path relative to the knot file")
+        try:
+            found = photo_path.is_file()
+        except (OSError, ValueError):
+            found = False
+        if not found:
+            raise KnotError(f"the photo {display_path(photo_path)} does not exist (or is not a file)",
+                            where="source.photo", fix="put the photo there, correct the path (relative to the "
+                                                      "knot file), or drop the photo: key")
     tol_over = d.get("tolerance", {})
     tolerance = Tolerance(**{k: float(v) for k, v in tol_over.items()})
     if not math.isfinite(source["mm_per_px"]):
@@ -353,6 +549,7 @@ def _spec_from(d: dict, shown: str, path: Path, knots_dir: Path, marks: dict) ->
         name=d["name"], title=d["title"], derivation=d["derivation"], file=shown,
         mm_per_px=source["mm_per_px"], photo=photo, strands=strands, constraints=tuple(constraints),
         material=dict(d.get("material", {})), fixture=dict(d.get("fixture", {})),
-        printer={"bed_mm": tuple(d.get("printer", {}).get("bed_mm", (250.0, 210.0, 210.0)))},
+        printer={"bed_mm": tuple(d.get("printer", {}).get("bed_mm", (250.0, 210.0, 210.0))),
+                 "nozzle_mm": d.get("printer", {}).get("nozzle_mm", DEFAULT_NOZZLE_MM)},
         tolerance=tolerance, extends=d.get("extends"), marks=marks,
     )

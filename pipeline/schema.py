@@ -19,7 +19,7 @@ NAME_RE = re.compile(r"^[a-z0-9][a-z0-9-]*$")
 STRAND_ID_RE = re.compile(r"^[a-z0-9]+$")
 # One visit of a Gauss code: label, over (+) or under (-), optional handedness
 # r (right-handed, positive crossing) or l (left-handed, negative crossing).
-VISIT_RE = re.compile(r"^([1-9][0-9]*)([+-])([rl]?)$")
+VISIT_RE = re.compile(r"^([1-9][0-9]{0,8})([+-])([rl]?)$")  # labels 1 … 999999999
 
 
 def path_text(path) -> str:
@@ -31,6 +31,18 @@ def path_text(path) -> str:
         else:
             out += ("." if out else "") + str(part)
     return out or "(top level)"
+
+
+def _number_text(value) -> str:
+    """A number as text; a huge integer by its size (str() of a 5000-digit int raises)."""
+    if isinstance(value, int) and value.bit_length() > 64:
+        return f"a {int(value.bit_length() * 0.30103) + 1}-digit number"
+    return f"{value}"
+
+
+# Characters no knot text may hold: C0/C1 controls (but tab and newlines), lone surrogates
+# (they cannot be written as UTF-8) and the two XML non-characters (the previews are SVG).
+CONTROL_RE = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\ud800-\udfff\ufffe\uffff]")
 
 
 def _type_name(value) -> str:
@@ -48,19 +60,22 @@ class Num:
     hi: float
     unit: str = ""
     integer: bool = False
+    why: str = ""  # why the range is what it is (then the fix says so)
 
     def check(self, value, path):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise KnotError(f"expected a number{self._unit()}, got {_type_name(value)}",
                             where=path_text(path), fix=f"write a plain number{self._unit()}, e.g. {self._example()}")
-        if not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):
             raise KnotError(f"{value} is not a finite number", where=path_text(path),
                             fix=f"give a real value between {self.lo} and {self.hi}{self._unit()}")
         if self.integer and int(value) != value:
             raise KnotError(f"expected a whole number, got {value}", where=path_text(path))
-        if not (self.lo <= value <= self.hi):
-            raise KnotError(f"{value}{self._unit()} is outside the sensible range [{self.lo}, {self.hi}]",
-                            where=path_text(path), fix="check the unit (the key name says it) and the value")
+        if not (self.lo <= value <= self.hi):  # exact for integers of any size (no float conversion)
+            fix = f"{self.why}: give a value in [{self.lo}, {self.hi}]" if self.why else \
+                "check the unit (the key name says it) and the value"
+            raise KnotError(f"{_number_text(value)}{self._unit()} is outside the sensible range "
+                            f"[{self.lo}, {self.hi}]", where=path_text(path), fix=fix)
         return float(value) if not self.integer else int(value)
 
     def _unit(self):
@@ -75,15 +90,23 @@ class Str:
     pattern: re.Pattern | None = None
     hint: str = ""
     choices: tuple = ()
+    nonempty: bool = False
 
     def check(self, value, path):
         if not isinstance(value, str):
             raise KnotError(f"expected a string, got {_type_name(value)}", where=path_text(path),
                             fix=self.hint or "quote the value")
+        bad = CONTROL_RE.search(value)
+        if bad:
+            raise KnotError(f"the text holds the control character U+{ord(bad.group()):04X} at position "
+                            f"{bad.start() + 1}", where=path_text(path),
+                            fix="remove it (a YAML escape such as \\x07 or \\u0000 writes one)")
+        if self.nonempty and not value.strip():
+            raise KnotError("the text is empty", where=path_text(path), fix=self.hint or "write a value or drop the key")
         if self.choices and value not in self.choices:
             raise KnotError(f"{value!r} is not one of {', '.join(self.choices)}", where=path_text(path),
                             fix=f"use one of: {', '.join(self.choices)}")
-        if self.pattern is not None and not self.pattern.match(value):
+        if self.pattern is not None and not self.pattern.fullmatch(value):
             raise KnotError(f"{value!r} is not allowed here", where=path_text(path), fix=self.hint)
         return value
 
@@ -159,7 +182,7 @@ def _suggest(key, known) -> str:
 
 PX = Num(-1e6, 1e6, "px")
 POINT = ListOf(PX, exact_len=2)
-VISIT = Str(re.compile(r"^[1-9][0-9]*[+-]$"), hint="a crossing visit like \"4+\" (label, then + over or - under)")
+VISIT = Str(re.compile(r"^[1-9][0-9]{0,8}[+-]$"), hint="a crossing visit like \"4+\" (label, then + over or - under)")
 
 STRAND = Map(
     {"id": Str(STRAND_ID_RE, hint="strand ids are lower-case letters/digits, e.g. a"),
@@ -170,14 +193,28 @@ STRAND = Map(
 CONSTRAINT = OneOf({
     "length_mm": Map({"from": VISIT, "to": VISIT, "length_mm": Num(1.0, 10_000.0, "mm")},
                      required=("from", "to", "length_mm")),
-    "stationary": Map({"stationary": ListOf(Str(re.compile(r"^[1-9][0-9]*$"),
+    "stationary": Map({"stationary": ListOf(Str(re.compile(r"^[1-9][0-9]{0,8}$"),
                                                 hint="name crossings by label, e.g. \"5\""), min_len=1)},
                       required=("stationary",)),
 })
 
-TOLERANCE = Map({name: Num(0.0, 90.0 if name.endswith("_deg") else 50.0,
-                           "degrees" if name.endswith("_deg") else "mm")
+# Ranges that follow from what the numbers mean; every other tolerance is a length in [0, 50] mm.
+_TOLERANCE_RANGES = {
+    "geom_eps_mm": Num(1e-12, 0.01, "mm", why="points this close are one point: keep it far below the tracing's "
+                                               "precision (0.03 mm)"),
+    "vertex_gap_mm": Num(1e-9, 5.0, "mm"),
+    "point_gap_mm": Num(1e-9, 5.0, "mm"),
+    "min_crossing_angle_deg": Num(10.0, 90.0, "degrees",
+                                  why="a crossing shallower than 10° is nearly a tangency, which no channel holds "
+                                      "apart"),
+    "dense_spacing_mm": Num(0.0, 1.0, "mm", why="traces with points closer than this are simplified; 0 turns it off"),
+    "simplify_mm": Num(0.001, 0.1, "mm", why="a simplified trace must stay far closer to the tracing than the "
+                                             "string's diameter"),
+}
+TOLERANCE = Map({name: _TOLERANCE_RANGES.get(name) or Num(0.0, 90.0 if name.endswith("_deg") else 50.0,
+                                                          "degrees" if name.endswith("_deg") else "mm")
                  for name in Tolerance.field_names()})
+DEFAULT_NOZZLE_MM = 0.4
 
 KNOT_SCHEMA = Map(
     {
@@ -185,7 +222,7 @@ KNOT_SCHEMA = Map(
         "title": Str(),
         "derivation": Str(hint="say where the Gauss code comes from and how it was read"),
         "extends": Str(NAME_RE, hint="the name of another knot in knots/"),
-        "source": Map({"photo": Str(hint="a path inside knots/, e.g. photos/overhand.jpg"),
+        "source": Map({"photo": Str(hint="a path inside knots/, e.g. photos/overhand.jpg", nonempty=True),
                        "mm_per_px": Num(1e-4, 10.0, "mm per px")}, required=("mm_per_px",)),
         "strands": ListOf(STRAND, min_len=1, max_len=64),
         "constraints": ListOf(CONSTRAINT),
@@ -207,7 +244,8 @@ KNOT_SCHEMA = Map(
             "air_inlet_spacing_mm": Num(20.0, 2000.0, "mm"),
             "min_tension_ratio": Num(0.0, 1.0, "(fraction of the end tension)"),
         }),
-        "printer": Map({"bed_mm": ListOf(Num(20.0, 2000.0, "mm"), exact_len=3)}),
+        "printer": Map({"bed_mm": ListOf(Num(20.0, 2000.0, "mm"), exact_len=3),
+                        "nozzle_mm": Num(0.1, 2.0, "mm", why="printer nozzles are 0.1 to 2 mm wide")}),
         "tolerance": TOLERANCE,
     },
     required=("name", "title", "derivation", "source", "strands"),
@@ -222,3 +260,41 @@ REQUIRED_PARAMS = (
     ("fixture", "arrangement"), ("fixture", "tightening"), ("fixture", "channel_mm"), ("fixture", "rod_diameter_mm"),
     ("printer", "bed_mm"),
 )
+
+
+def check_relations(d: dict, given=frozenset()) -> None:
+    """Ranges that follow from other fields (after :data:`KNOT_SCHEMA` checked each one).
+
+    ``given`` holds the key paths (``material.string_diameter_mm``) the knot file or its
+    parents set; the error points at the one of them the user should change.
+    """
+    tol = d.get("tolerance", {})
+    nozzle = d.get("printer", {}).get("nozzle_mm", DEFAULT_NOZZLE_MM)
+    wall = tol.get("min_wall_mm", Tolerance.min_wall_mm)
+    if wall < nozzle:
+        where = _pick(given, "tolerance.min_wall_mm", "printer.nozzle_mm")
+        raise KnotError(f"a {wall:g} mm wall is thinner than one nozzle width (printer.nozzle_mm = {nozzle:g} mm): "
+                        "no printer can make it", where=where,
+                        fix=f"raise tolerance.min_wall_mm to at least {nozzle:g} mm (the default 1.2 mm is three "
+                            "0.4 mm lines), or set printer.nozzle_mm to your printer's finer nozzle")
+    material, fixture = d.get("material", {}), d.get("fixture", {})
+    if "string_diameter_mm" in material and "channel_mm" in fixture:
+        string, channel = material["string_diameter_mm"], fixture["channel_mm"]
+        clearance = tol.get("clearance_mm", Tolerance.clearance_mm)
+        need = string + 2.0 * clearance
+        if channel < need:
+            where = _pick(given, "material.string_diameter_mm", "fixture.channel_mm", "tolerance.clearance_mm")
+            advice = {"material.string_diameter_mm": f"use a string of at most {channel - 2 * clearance:g} mm "
+                                                     "(material.string_diameter_mm)",
+                      "fixture.channel_mm": f"raise fixture.channel_mm to at least {need:g} mm",
+                      "tolerance.clearance_mm": f"lower tolerance.clearance_mm to at most "
+                                                f"{max(0.0, (channel - string) / 2):g} mm"}
+            others = [text for key, text in advice.items() if key != where]
+            raise KnotError(f"a {channel:g} mm channel cannot hold a {string:g} mm string with {clearance:g} mm "
+                            f"clearance on each side: it needs at least string + 2 × clearance = {need:g} mm",
+                            where=where, fix=f"{advice[where]} (or {others[0]}, or {others[1]})")
+
+
+def _pick(given, *keys) -> str:
+    """The first of ``keys`` the knot file sets, else the first."""
+    return next((k for k in keys if k in given), keys[0])

@@ -70,7 +70,7 @@ def test_defaults_merge_keeps_other_defaults(lib):
     assert spec.fixture == {**defaults["fixture"], "channel_mm": 9.0}
     assert spec.fixture["arrangement"] == "auto" and spec.fixture["rod_diameter_mm"] == 6.0
     assert spec.material == defaults["material"]
-    assert spec.printer == {"bed_mm": (250.0, 210.0, 210.0)}
+    assert spec.printer == {"bed_mm": (250.0, 210.0, 210.0), "nozzle_mm": 0.4}
 
 
 def test_without_defaults_file(lib):
@@ -249,8 +249,19 @@ def test_tolerance_range(lib):
 
 @pytest.mark.parametrize("photo", ["photos/knot.jpg", "knot.jpg", "photos/../knot.jpg", "./photos/a b.png"])
 def test_photo_inside_library(lib, photo):
+    (lib / "photos").mkdir()
+    (lib / photo).write_bytes(b"\xff\xd8 not really a jpeg")
     write(lib, "knot", knot_text("knot").replace("{mm_per_px: 0.3}", f"{{photo: '{photo}', mm_per_px: 0.3}}"))
     assert load_knot("knot", lib).photo == photo
+
+
+@pytest.mark.parametrize("photo, what", [("", "the text is empty"), ("  ", "the text is empty"),
+                                         ("photos/missing.jpg", "does not exist"), ("photos", "does not exist")])
+def test_named_photo_must_exist(lib, photo, what):
+    (lib / "photos").mkdir()
+    err = load_error(lib, "knot",
+                     knot_text("knot").replace("{mm_per_px: 0.3}", f"{{photo: '{photo}', mm_per_px: 0.3}}"))
+    assert what in err.what and err.where == "source.photo" and err.line == 4 and err.fix
 
 
 @pytest.mark.parametrize("photo", ["../knot.jpg", "../../etc/passwd", "/etc/passwd", "photos/../../knot.jpg"])
