@@ -247,6 +247,7 @@ class Diagram:
     units: tuple
     bridges: tuple  # indices into cpaths
     components: int  # connected components of the drawing
+    simplified: tuple = ()  # geom.simplify.Simplified per dense strand simplified before the checks
 
     @property
     def crossing_count(self) -> int:

@@ -115,6 +115,10 @@ def cmd_check(args) -> int:
         raise _locate(exc, spec) from None
     print(f"{spec.file}: {spec.title}")
     print(f"  strands: {len(d.strands)} ({', '.join(f'{s.id} {s.length_mm:.1f} mm' for s in d.strands)})")
+    for simple in d.simplified:
+        print(f"  simplified: strand {d.strands[simple.strand].id}, a dense trace: {simple.points_before} → "
+              f"{simple.points_after} points, every traced point within {simple.deviation_mm:.3f} mm "
+              f"(tolerance {simple.tolerance_mm:g} mm)")
     print(f"  crossings: {len(d.crossings)}  (k - s + 1 = {len(d.crossings) - len(d.strands) + 1} bounded cells "
           f"expected)")
     for c in d.crossings:

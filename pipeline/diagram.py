@@ -4,7 +4,10 @@ Thesis §3 (knot diagrams, cells, Gauss code) and §6.1 (c-paths, knot units,
 bridges, Lemma 2). Steps:
 
 1. px → mm (x right, y up: ``y_mm = -y_px · mm_per_px``, so the mm frame looks down
-   on the fixture with z up; a drawing keeps its handedness on the sheet).
+   on the fixture with z up; a drawing keeps its handedness on the sheet). A dense
+   trace (median point spacing below ``Tolerance.dense_spacing_mm``) is simplified to
+   ``Tolerance.simplify_mm`` with its crossings kept (:mod:`pipeline.geom.simplify`);
+   other traces are used exactly as traced.
 2. Crossings: every proper intersection between non-adjacent segments, from an
    STRtree candidate search and exact orientation tests (:mod:`pipeline.geom.planar`).
    A regular projection is required: no crossing at a vertex, no overlapping or
@@ -29,7 +32,7 @@ import numpy as np
 
 from pipeline.artifacts import Cell, CPath, Crossing, Diagram, KnotSpec, KnotUnit, Strand
 from pipeline.errors import KnotError
-from pipeline.geom import planar
+from pipeline.geom import planar, simplify
 from pipeline.geom.polyline import cumulative_length, frozen
 from pipeline.geom.topology import plane_crossings
 from pipeline.params import Tolerance
@@ -59,8 +62,10 @@ def diagram(knot: KnotSpec, tolerance: Tolerance) -> Diagram:
     tol = tolerance
     scale = knot.mm_per_px
     px = _PxFormatter(scale)
-    polylines = [_strand_mm(knot, i, tol) for i in range(len(knot.strands))]
+    dense = [simplify.is_dense(_px_to_mm(knot, i), tol.dense_spacing_mm) for i in range(len(knot.strands))]
+    polylines = [_strand_mm(knot, i, tol, dense[i]) for i in range(len(knot.strands))]
     _check_extent(polylines, knot)
+    polylines, simplified = _simplify(polylines, dense, tol, knot, px)
     pc = plane_crossings(polylines, vertex_gap=tol.vertex_gap_mm, eps=tol.geom_eps_mm)
     crossings_raw = _crossings_from_hits(pc.hits, pc.table, knot, tol, px)
     cums = [cumulative_length(p) for p in polylines]
@@ -84,7 +89,7 @@ def diagram(knot: KnotSpec, tolerance: Tolerance) -> Diagram:
     bridges = _bridges(cpaths, units, strands)
     return Diagram(name=knot.name, mm_per_px=scale, strands=tuple(strands), crossings=tuple(crossings),
                    cells=tuple(cells), cpaths=tuple(cpaths), units=tuple(units), bridges=tuple(bridges),
-                   components=components)
+                   components=components, simplified=simplified)
 
 
 class _PxFormatter:
@@ -98,10 +103,19 @@ class _PxFormatter:
         return f"({x:.1f}, {y:.1f}) px".replace("-0.0,", "0.0,").replace("-0.0)", "0.0)")
 
 
-def _strand_mm(knot: KnotSpec, i: int, tol: Tolerance) -> np.ndarray:
-    strand = knot.strands[i]
-    pts = np.array(strand.points_px, dtype=np.float64) * knot.mm_per_px
+def _px_to_mm(knot: KnotSpec, i: int) -> np.ndarray:
+    pts = np.array(knot.strands[i].points_px, dtype=np.float64) * knot.mm_per_px
     pts[:, 1] *= -1.0
+    return pts
+
+
+def _strand_mm(knot: KnotSpec, i: int, tol: Tolerance, dense: bool = False) -> np.ndarray:
+    strand = knot.strands[i]
+    pts = _px_to_mm(knot, i)
+    if dense:  # repeated points are what a dense trace's rounding makes; simplifying drops them anyway
+        pts = simplify.drop_repeats(pts, tol.geom_eps_mm)
+        if len(pts) >= 2:
+            return pts
     steps = np.hypot(*(pts[1:] - pts[:-1]).T)
     zero = np.flatnonzero(steps <= tol.geom_eps_mm)
     if len(zero):
@@ -109,6 +123,19 @@ def _strand_mm(knot: KnotSpec, i: int, tol: Tolerance) -> np.ndarray:
         raise KnotError(f"points {k} and {k + 1} of strand {strand.id!r} coincide (a zero-length segment)",
                         where=f"strands[{i}].points[{k + 1}]", fix="delete the repeated point")
     return pts
+
+
+def _simplify(polylines, dense, tol: Tolerance, knot: KnotSpec, px):
+    try:
+        return simplify.simplify_drawing(polylines, dense, tol)
+    except simplify.SimplifyFailed as exc:
+        strand = knot.strands[exc.strand]
+        raise KnotError(f"strand {strand.id!r} is a dense trace ({len(strand.points_px)} points); simplified to "
+                        f"within {tol.simplify_mm:g} mm or less, its crossings change near {px(exc.point)}: "
+                        f"{exc.reason}", where=f"strands[{exc.strand}].points",
+                        fix="the trace nearly touches or crosses itself there: smooth it, or trace fewer points "
+                            "(one every 0.5–1 mm is plenty); tolerance.simplify_mm and "
+                            "tolerance.dense_spacing_mm set how it is simplified") from None
 
 
 def _check_extent(polylines, knot: KnotSpec) -> None:
@@ -141,7 +168,8 @@ def _crossings_from_hits(hits, table, knot: KnotSpec, tol: Tolerance, px) -> lis
         if h.kind == "vertex":
             raise KnotError(f"a crossing lies on a traced point at {px(h.point)} ({_hit_where(table, h, knot)})",
                             where=f"strands[{int(table.strand[h.i])}].points",
-                            fix="move that point a little so the strands cross between points")
+                            fix="move that point a little so the strands cross between points "
+                                "(tolerance.vertex_gap_mm sets how near a point may be)")
         if h.angle_deg < tol.min_crossing_angle_deg:
             raise KnotError(f"the strands cross at only {h.angle_deg:.1f}° at {px(h.point)}; the minimum is "
                             f"{tol.min_crossing_angle_deg:g}°", where=f"strands[{int(table.strand[h.i])}].points",

@@ -35,7 +35,18 @@ class Tolerance:
         (DESIGN §5 default 0.3 mm, a typical FDM fit).
     min_wall_mm : float
         The thinnest wall or feature a part may have (DESIGN §5 default 1.2 mm,
-        three 0.4 mm extrusion lines).
+        three 0.4 mm extrusion lines); at least ``printer.nozzle_mm``.
+    dense_spacing_mm : float
+        A strand whose median point spacing is below this is a *dense trace* (an SVG
+        import, a fine hand trace) and is simplified before the checks
+        (:mod:`pipeline.geom.simplify`). 0.25 mm is five vertex gaps: with points that
+        close, most crossings lie within ``vertex_gap_mm`` of a point and no edit can
+        move them clear. The library's traces are 0.95–1.8 mm apart and are never
+        simplified. 0 turns simplification off.
+    simplify_mm : float
+        A dense trace is simplified so that no traced point lies farther than this
+        from the simplified line: 0.02 mm, 1/175 of the default 3.5 mm string and
+        1/25 of the thinnest one the schema allows, below the tracing's own rounding.
     """
 
     geom_eps_mm: float = 1e-6
@@ -44,6 +55,8 @@ class Tolerance:
     min_crossing_angle_deg: float = 20.0
     clearance_mm: float = 0.3
     min_wall_mm: float = 1.2
+    dense_spacing_mm: float = 0.25
+    simplify_mm: float = 0.02
 
     @classmethod
     def field_names(cls):

@@ -222,3 +222,69 @@ def test_unit_inside_a_unit():
     units = knot_units(_strands_from_codes("1+ 2- 3+ 3- 1- 2+"))
     spans = {(u.first, u.last): u.atomic for u in units}
     assert spans == {(2, 3): True, (0, 5): False}
+
+
+# ------------------------------------------------------------- dense traces (issue #12)
+
+
+def dense_overhand(n_points=20235, decimals=2):
+    """The library's overhand resampled to about ``n_points`` points (an SVG import)."""
+    from pipeline.geom.polyline import polyline_length, resample
+
+    spec = load_knot("overhand", KNOTS)
+    pts = np.array(spec.strands[0].points_px)
+    spacing = polyline_length(pts) / n_points
+    while len(resample(pts, spacing)) < n_points:
+        spacing *= 0.999
+    dense = np.round(resample(pts, spacing), decimals)
+    strand = dataclasses.replace(spec.strands[0], points_px=tuple(map(tuple, dense)))
+    return dataclasses.replace(spec, strands=(strand,)), spec
+
+
+def test_library_traces_are_not_dense(library_knot):
+    spec, d = library_knot
+    assert d.simplified == ()
+    for strand_spec, strand in zip(spec.strands, d.strands):
+        assert len(strand.points) == len(strand_spec.points_px)  # used exactly as traced
+
+
+def test_dense_overhand_is_simplified_and_keeps_its_code():
+    dense, plain = dense_overhand()
+    assert len(dense.strands[0].points_px) >= 20235
+    d = diagram(dense.drawing(), dense.tolerance)
+    ref = diagram(plain.drawing(), plain.tolerance)
+    (s,) = d.simplified
+    assert s.points_before >= 20235 and s.points_after < 400
+    assert s.deviation_mm <= s.tolerance_mm <= TOL.simplify_mm
+    assert d.signed_code() == ref.signed_code() and len(d.cells) == len(ref.cells)
+    for a, b in zip(d.crossings, ref.crossings):  # the same drawing, to far below a string's diameter
+        assert np.hypot(*np.subtract(a.position, b.position)) < 0.3
+    pts = d.strands[0].points
+    for c in d.crossings:  # every crossing sits mid-segment, clear of the vertex gap
+        assert np.min(np.hypot(*(pts - np.array(c.position)).T)) > TOL.vertex_gap_mm
+
+
+def test_dense_trace_with_repeated_points():
+    dense, _ = dense_overhand(4000, decimals=0)  # integer px: many repeated points
+    pts = dense.strands[0].points_px
+    assert any(a == b for a, b in zip(pts[:-1], pts[1:]))
+    d = diagram(dense.drawing(), dense.tolerance)
+    assert d.simplified and len(d.crossings) == 3
+
+
+def test_simplification_that_would_drop_a_crossing_is_refused():
+    """A dense trace whose only crossing is a 0.02 mm curl (a nodal cubic, crossing at 90°):
+    no tolerance keeps the curl once the points near the crossing go, so the re-check
+    refuses it and says where, naming the settings."""
+    from pipeline.errors import KnotError
+
+    t = np.arange(-22.0, 22.0 + 1e-9, 0.02)
+    pts = 0.02 * np.stack([t ** 2 - 1.0, t ** 3 - t], axis=1)
+    spec = spec_of([pts], ["1+ 1-"])
+    assert planar.decide_pairs(*(lambda tb: (tb, planar.candidate_pairs(tb)))(planar.segment_table([pts])),
+                               vertex_gap=1e-9, eps=1e-9)  # the trace itself does cross
+    with pytest.raises(KnotError) as info:
+        diagram(spec, TOL)
+    err = info.value
+    assert "dense trace" in err.what and "crossings change near (" in err.what, err.render()
+    assert err.where == "strands[0].points" and "tolerance.simplify_mm" in err.fix
