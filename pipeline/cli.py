@@ -33,7 +33,7 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("build", parents=[common], help="design the fixtures of one or more knots into build/<name>/",
                        description="Build knots/<name>.yaml into build/<name>/ through the cached stages.")
     b.add_argument("names", nargs="+", metavar="NAME", help="knot names (knots/<name>.yaml)")
-    b.add_argument("--jobs", "-j", type=int, default=1, help="build this many knots in parallel (processes)")
+    b.add_argument("--jobs", "-j", type=_jobs, default=1, help="build this many knots in parallel (processes, ≥ 1)")
     b.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
 
     c = sub.add_parser("check", parents=[common], help="validate a knot file; print crossings, cells, units, layout",
@@ -55,9 +55,21 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _jobs(text: str) -> int:
+    """``--jobs``: a whole number ≥ 1 (0 or -3 are mistakes, not 1)."""
+    try:
+        jobs = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if jobs < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {jobs}")
+    return jobs
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
+        _check_knots_dir(args.knots_dir)
         return {"build": cmd_build, "check": cmd_check, "list": cmd_list, "show": cmd_show,
                 "golden": cmd_golden}[args.command](args)
     except KnotError as exc:
@@ -69,6 +81,19 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into `head`: not an error
         sys.stderr.close()
         return 0
+    except OSError as exc:  # the build folder or an output path: read-only, full, in the way
+        from pipeline.fsutil import environment_error
+
+        print(environment_error(exc).render(), file=sys.stderr)
+        return EXIT_USER_ERROR
+
+
+def _check_knots_dir(knots_dir) -> None:
+    """The knot library must be a folder (a typo in --knots-dir is not an empty library)."""
+    if not Path(knots_dir).is_dir():
+        state = "is not a folder" if Path(knots_dir).exists() else "does not exist"
+        raise KnotError(f"the knot library {knots_dir} {state}", file=str(knots_dir),
+                        fix="give the folder of knot files with --knots-dir (default: knots)")
 
 
 def _workspace(args):
@@ -84,7 +109,7 @@ def cmd_build(args) -> int:
 
     start = time.perf_counter()
     job = BuildJob(".", args.knots_dir, args.build_dir, args.force)
-    results = executor_for(max(1, args.jobs)).map(job, args.names)
+    results = executor_for(min(args.jobs, len(args.names))).map(job, args.names)
     failed = internal = 0
     for name, error in results:
         if error:
@@ -176,6 +201,8 @@ def cmd_show(args) -> int:
     from pipeline.runner import roots_of, run_stages
 
     spec = load_knot(args.name, args.knots_dir)
+    if getattr(args, "svg", None):
+        _check_output_path(args.svg)
     if args.stage in ROOTS:
         values = {args.stage: roots_of(spec)[args.stage]}
     elif args.stage in STAGE_BY_NAME:
@@ -208,7 +235,7 @@ def _write_preview(target, stage, values, spec):
         data = previews.curve_svg(value, values["rods"], spec.title)
     elif stage == "layout":
         data = previews.layout_svg(value, spec.title)
-        Path(target).with_suffix(".pull.svg").write_bytes(previews.pull_svg(value, spec.title))
+        _write_output(Path(target).with_suffix(".pull.svg"), previews.pull_svg(value, spec.title))
     elif stage == "arrangement":
         if value.variant == "spool":
             from pipeline.previews_spool import spool_svg
@@ -220,7 +247,27 @@ def _write_preview(target, stage, values, spec):
             data = arrangement_svg(value, spec.title)
     else:
         raise KnotError(f"stage {stage!r} has no preview drawing", fix="use diagram, rods, curve, layout or arrangement")
-    Path(target).write_bytes(data)
+    _write_output(target, data)
+
+
+def _check_output_path(target) -> None:
+    """``--svg FILE`` must name a file in an existing folder (checked before any work)."""
+    path = Path(target)
+    if path.is_dir():
+        raise KnotError("--svg names a folder; it takes a file name", file=str(target),
+                        fix=f"give a file name, e.g. --svg {path / 'preview.svg'}")
+    if not path.parent.is_dir():
+        state = "is not a folder" if path.parent.exists() else "does not exist"
+        raise KnotError(f"the folder {path.parent} {state}", file=str(target),
+                        fix="create the folder first, or write the drawing somewhere that exists")
+
+
+def _write_output(target, data: bytes) -> None:
+    try:
+        Path(target).write_bytes(data)
+    except OSError as exc:
+        raise KnotError(f"cannot write the drawing: {exc.strerror}", file=str(target),
+                        fix="choose a file you may write, in a folder that exists") from None
 
 
 def cmd_golden(args) -> int:

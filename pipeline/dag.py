@@ -234,7 +234,10 @@ def stage_key(stage: Stage, input_fingerprints: dict, code: CodeVersions, libs: 
 
 def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` via a temp file in the same folder and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    from pipeline import fsutil
+
+    fsutil.makedirs(path.parent)
+    fsutil.fault("write", path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -250,11 +253,22 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
-class Cache:
-    """Content-addressed store of stage results under ``root`` (``build/.cache``)."""
+def stderr_note(text: str) -> None:
+    print(f"note: {text}", file=sys.stderr, flush=True)
 
-    def __init__(self, root: Path):
+
+class Cache:
+    """Content-addressed store of stage results under ``root`` (``build/.cache``).
+
+    Anything malformed in it — a record that is not the JSON object ``store`` writes
+    (``null``, ``[1]``, a wrong size or type), a payload that disagrees with its record,
+    a file where a folder should be — is a miss: the entry is recomputed and repaired,
+    and ``note`` is told (it prints ``note: ...`` on stderr).
+    """
+
+    def __init__(self, root: Path, note=stderr_note):
         self.root = Path(root)
+        self.note = note or (lambda text: None)
 
     def _paths(self, stage: str, key: str):
         base = self.root / stage / key[:2]
@@ -264,12 +278,21 @@ class Cache:
         """The committed entry's meta, or None when missing or unreadable."""
         payload, meta = self._paths(stage, key)
         try:
-            info = json.loads(meta.read_text())
-            if info.get("key") != key or payload.stat().st_size != info.get("size"):
-                return None
-            return info
-        except (OSError, ValueError):
+            text = meta.read_text()
+        except FileNotFoundError:
             return None
+        except (OSError, ValueError) as exc:  # a folder, a file where a folder should be, not text
+            self.note(f"cache entry {meta} cannot be read ({exc.__class__.__name__}); recomputing {stage}")
+            return None
+        try:
+            info = json.loads(text)
+            size = payload.stat().st_size
+        except (OSError, ValueError):
+            info, size = None, None
+        if not _valid_meta(info, key) or size != info.get("size"):
+            self.note(f"cache entry {meta} is malformed or does not match its payload; recomputing {stage}")
+            return None
+        return info
 
     def load(self, stage: str, key: str):
         """The stored value, or raise KeyError when missing or corrupt."""
@@ -277,8 +300,12 @@ class Cache:
         if info is None:
             raise KeyError(key)
         payload, _ = self._paths(stage, key)
-        data = payload.read_bytes()
+        try:
+            data = payload.read_bytes()
+        except OSError as exc:
+            raise KeyError(key) from exc
         if sha256(data) != info["sha256"]:
+            self.note(f"cache entry {payload} does not match its record; recomputing {stage}")
             raise KeyError(key)
         try:
             return pickle.loads(data)
@@ -287,10 +314,24 @@ class Cache:
 
     def store(self, stage: str, key: str, value) -> str:
         """Store ``value``; return its fingerprint (sha256 of the pickled bytes)."""
+        from pipeline import fsutil
+
         data = pickle.dumps(value, protocol=PICKLE_PROTOCOL)
         digest = sha256(data)
         payload, meta = self._paths(stage, key)
+        fsutil.repair_folders(self.root, payload.parent, self.note)
+        for path in (payload, meta):
+            if path.is_dir() and not path.is_symlink():
+                self.note(f"{path} was a folder, not a cache entry; replaced it")
+                fsutil.remove_tree(path)
         atomic_write(payload, data)
         atomic_write(meta, json.dumps({"key": key, "stage": stage, "sha256": digest, "size": len(data),
                                        "fingerprint": digest}, sort_keys=True).encode())
         return digest
+
+
+def _valid_meta(info, key: str) -> bool:
+    """True for a record of the shape :meth:`Cache.store` writes, for ``key``."""
+    return (isinstance(info, dict) and info.get("key") == key
+            and isinstance(info.get("size"), int) and not isinstance(info.get("size"), bool)
+            and all(isinstance(info.get(f), str) and len(info[f]) == 64 for f in ("sha256", "fingerprint")))

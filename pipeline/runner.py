@@ -7,8 +7,12 @@ pure. One build of one knot:
 2. walk the stage table; a stage whose key is in the cache is *not loaded* unless a
    later stage that misses needs it, so a fully cached build imports no heavy library;
 3. publish ``build/<name>/`` atomically: files are written to a staging folder, then,
-   under a per-knot lock, the old folder is moved aside, the staging folder renamed
-   in and the old one deleted. A failed build leaves the old folder as it was.
+   under a per-knot lock, the staging folder and the old one swap places in one
+   ``renameat2(RENAME_EXCHANGE)`` (:func:`pipeline.fsutil.swap_in`; a safe two-rename
+   fallback elsewhere) and the old one is deleted. A failed build leaves the old
+   folder as it was; a failed write removes the staging folder at once. A cached
+   build republishes when the folder's files differ from its record in any way
+   (an edited, missing or extra file).
 
 Several knots build in parallel through an :class:`Executor` (in-process or a
 process pool); stages are pure and their inputs picklable, so a distributed
@@ -20,7 +24,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import shutil
+import stat
 import sys
 import time
 import uuid
@@ -28,7 +32,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pipeline import dag
+from pipeline import dag, fsutil
 from pipeline.errors import CandidateRejected, KnotError
 
 
@@ -71,7 +75,8 @@ def stderr_progress(name: str, run: StageRun) -> None:
 def knot_lock(ws: Workspace, name: str):
     """Exclusive per-knot lock (flock): builds of one knot run one after the other."""
     lock_dir = ws.build_dir / ".locks"
-    lock_dir.mkdir(parents=True, exist_ok=True)
+    fsutil.makedirs(lock_dir)
+    fsutil.fault("lock", lock_dir / f"{name}.lock")
     with open(lock_dir / f"{name}.lock", "a+") as fh:
         fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
         try:
@@ -180,8 +185,10 @@ def build_knot(name: str, ws: Workspace, *, force=False, progress=stderr_progres
     from pipeline.loader import load_knot
 
     spec = load_knot(name, ws.knots_dir)
-    ws.build_dir.mkdir(parents=True, exist_ok=True)
+    fsutil.makedirs(ws.build_dir)
     with knot_lock(ws, spec.name):
+        fsutil.recover(ws.out_dir(spec.name), ws.build_dir / ".staging", spec.name, ws.cache.note)
+        _clean_staging(ws, spec.name)
         result = run_stages(spec, ws, "files", force=force, progress=progress)
         files_key = result.keys["files"]
         if force or not _is_published(ws, spec.name, files_key):
@@ -198,43 +205,95 @@ def _record_path(ws: Workspace, name: str) -> Path:
 
 
 def _is_published(ws: Workspace, name: str, files_key: str) -> bool:
-    """True when build/<name>/ holds exactly the files of ``files_key``, unmodified."""
+    """True when build/<name>/ holds exactly the files of ``files_key``, unmodified, and nothing else."""
+    path = _record_path(ws, name)
     try:
-        record = json.loads(_record_path(ws, name).read_text())
-    except (OSError, ValueError):
+        record = json.loads(path.read_text())
+    except FileNotFoundError:
         return False
-    if record.get("key") != files_key:
+    except (OSError, ValueError):
+        record = None
+    if not _valid_record(record):
+        ws.cache.note(f"the publish record {path} is malformed; publishing build/{name}/ again")
+        return False
+    if record["key"] != files_key:
         return False
     out = ws.out_dir(name)
+    if _folder_files(out) != set(record["files"]):
+        return False
     for rel, (digest, size) in record["files"].items():
-        path = out / rel
         try:
-            if path.stat().st_size != size or dag.sha256(path.read_bytes()) != digest:
+            info = os.lstat(out / rel)
+            if not stat.S_ISREG(info.st_mode) or info.st_size != size or dag.sha256((out / rel).read_bytes()) != digest:
                 return False
         except OSError:
             return False
     return True
 
 
+def _valid_record(record) -> bool:
+    """A publish record as :func:`publish` writes it: its key and, per file, [sha256, size]."""
+    if not isinstance(record, dict) or not isinstance(record.get("key"), str) or not isinstance(record.get("files"), dict):
+        return False
+    files = record["files"]
+    return bool(files) and all(
+        isinstance(rel, str) and isinstance(v, list) and len(v) == 2 and isinstance(v[0], str)
+        and isinstance(v[1], int) and not isinstance(v[1], bool) for rel, v in files.items())
+
+
+def _folder_files(out: Path) -> set | None:
+    """Every entry of ``out`` that is not a folder holding others, as POSIX relative paths
+    (an empty folder counts too, so that the set differs from any record)."""
+    found = set()
+    try:
+        if not os.path.isdir(out) or os.path.islink(out):
+            return None
+        for here, dirs, files in os.walk(out):
+            rel = Path(here).relative_to(out)
+            for d in list(dirs):
+                if os.path.islink(Path(here) / d):  # a link to a folder is an entry, not part of the tree
+                    files.append(d)
+                    dirs.remove(d)
+            if not dirs and not files and here != str(out):
+                found.add(rel.as_posix() + "/")
+            found.update((rel / f).as_posix() for f in files)
+    except OSError:
+        return None
+    return found
+
+
+def _clean_staging(ws: Workspace, name: str) -> Path:
+    """Remove what killed builds of this knot left in build/.staging/ (caller holds the lock)."""
+    staging_root = ws.build_dir / ".staging"
+    if staging_root.is_dir() or os.path.lexists(staging_root):
+        fsutil.repair_folders(ws.build_dir, staging_root, ws.cache.note)
+        for stale in staging_root.glob(f"{name}.*"):
+            fsutil.remove_tree(stale)
+    return staging_root
+
+
 def publish(ws: Workspace, name: str, files: dict, files_key: str) -> None:
     """Write ``files`` (relative path → bytes) as build/<name>/, atomically. Caller holds the lock."""
-    staging_root = ws.build_dir / ".staging"
-    staging_root.mkdir(parents=True, exist_ok=True)
-    for stale in staging_root.glob(f"{name}.*"):  # left by a killed build of this knot
-        shutil.rmtree(stale, ignore_errors=True)
+    staging_root = _clean_staging(ws, name)
+    fsutil.repair_folders(ws.build_dir, staging_root, ws.cache.note)
     staging = staging_root / f"{name}.{os.getpid()}.{uuid.uuid4().hex[:8]}"
-    for rel, data in sorted(files.items()):
-        path = staging / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(data)
-    out = ws.out_dir(name)
-    trash = staging_root / f"{name}.old.{os.getpid()}.{uuid.uuid4().hex[:8]}"
-    if out.exists():
-        os.rename(out, trash)
-    os.rename(staging, out)
-    shutil.rmtree(trash, ignore_errors=True)
+    try:
+        for rel, data in sorted(files.items()):
+            path = staging / rel
+            fsutil.makedirs(path.parent)
+            fsutil.fault("stage", path)
+            path.write_bytes(data)
+        out = ws.out_dir(name)
+        old = fsutil.swap_in(staging, out, staging_root / f"{name}.old.{os.getpid()}.{uuid.uuid4().hex[:8]}")
+    except BaseException:
+        fsutil.remove_tree(staging)  # a full disk gets its space back at once
+        raise
+    if old is not None:
+        fsutil.remove_tree(old)
     record = {"key": files_key, "files": {rel: [dag.sha256(d), len(d)] for rel, d in sorted(files.items())}}
-    dag.atomic_write(_record_path(ws, name), json.dumps(record, sort_keys=True).encode())
+    record_path = _record_path(ws, name)
+    fsutil.repair_folders(ws.cache.root, record_path.parent, ws.cache.note)
+    dag.atomic_write(record_path, json.dumps(record, sort_keys=True).encode())
 
 
 # --------------------------------------------------------------------- executors
@@ -281,6 +340,8 @@ class BuildJob:
             return name, None
         except KnotError as exc:
             return name, exc.render()
+        except OSError as exc:  # the build folder: read-only, full, a file in the way (not the knot's fault)
+            return name, fsutil.environment_error(exc).render()
         except Exception as exc:  # a bug, not bad input: say so, and keep the other knots' results
             import traceback
 

@@ -78,3 +78,97 @@ def test_show_draws_the_stage(tmp_path, stage):
                    "--build-dir", tmp_path / "build")
     assert done.returncode == 0, done.stderr
     assert target.read_bytes().startswith(b"<?xml") and b"</svg>" in target.read_bytes()
+
+
+# ------------------------------------------------------------ misuse (issue #12)
+
+
+def assert_user_error(done, *texts):
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr and "internal error" not in done.stderr, done.stderr
+    for text in texts:
+        assert text in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize("jobs", ["0", "-3", "two"])
+def test_jobs_must_be_positive(tmp_path, jobs):
+    done = run_cli("build", "overhand", "--jobs", jobs, "--build-dir", tmp_path / "build")
+    assert_user_error(done, "--jobs")
+    assert not (tmp_path / "build").exists()
+
+
+@pytest.mark.parametrize("command", [["list"], ["check", "overhand"], ["build", "overhand"],
+                                     ["show", "overhand", "knot"]])
+def test_knots_dir_must_exist(tmp_path, command):
+    done = run_cli("--knots-dir", tmp_path / "nonexistent", "--build-dir", tmp_path / "build", *command)
+    assert_user_error(done, "the knot library", "does not exist", "fix: ")
+    (tmp_path / "file").write_text("")
+    done = run_cli("--knots-dir", tmp_path / "file", "--build-dir", tmp_path / "build", *command)
+    assert_user_error(done, "is not a folder")
+
+
+@pytest.mark.parametrize("target", ["nonexistent/x.svg", "folder", "file/x.svg"])
+def test_show_svg_to_a_bad_path(tmp_path, target):
+    copy_knots(tmp_path / "knots", ["overhand"])
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("")
+    done = run_cli("show", "overhand", "diagram", "--svg", tmp_path / target, "--knots-dir", tmp_path / "knots",
+                   "--build-dir", tmp_path / "build")
+    assert_user_error(done, str(tmp_path / target), "fix: ")
+    assert done.stdout == "" and not (tmp_path / "build").exists()  # refused before any work
+
+
+@pytest.mark.parametrize("command", ["check", "build"])
+def test_fifo_knot_file_is_refused_not_read(tmp_path, command):
+    import os
+
+    copy_knots(tmp_path / "knots", [])
+    os.mkfifo(tmp_path / "knots" / "piped.yaml")
+    done = run_cli(command, "piped", "--knots-dir", tmp_path / "knots", "--build-dir", tmp_path / "build")
+    assert_user_error(done, "piped.yaml", "FIFO", "not a regular file")
+
+
+def test_fifo_defaults_file_is_refused(tmp_path):
+    import os
+
+    copy_knots(tmp_path / "knots", ["overhand"])
+    (tmp_path / "knots" / "defaults.yaml").unlink()
+    os.mkfifo(tmp_path / "knots" / "defaults.yaml")
+    done = run_cli("check", "overhand", "--knots-dir", tmp_path / "knots")
+    assert_user_error(done, "defaults.yaml", "not a regular file")
+
+
+def test_control_character_in_defaults(tmp_path):
+    copy_knots(tmp_path / "knots", ["overhand"])
+    path = tmp_path / "knots" / "defaults.yaml"
+    path.write_bytes(path.read_bytes().replace(b"# Defaults", b"# De\x00faults", 1))
+    done = run_cli("check", "overhand", "--knots-dir", tmp_path / "knots")
+    assert_user_error(done, "defaults.yaml:1: control character U+0000")
+
+
+def test_defaults_is_not_a_knot():
+    assert_user_error(run_cli("check", "defaults"), "it is not a knot")
+    assert_user_error(run_cli("check", KNOTS / "defaults.yaml"), "it is not a knot")
+
+
+def test_list_survives_a_broken_knot(tmp_path):
+    import os
+
+    copy_knots(tmp_path / "knots", ["overhand"])
+    (tmp_path / "knots" / "bell.yaml").write_bytes(b"name: bell\ntitle: \x07\n")
+    os.mkfifo(tmp_path / "knots" / "pipe.yaml")
+    done = run_cli("list", "--knots-dir", tmp_path / "knots")
+    assert done.returncode == 0, done.stderr
+    lines = {ln.split()[0]: ln for ln in done.stdout.splitlines()[1:]}
+    assert "invalid: control character" in lines["bell"] and "not a regular file" in lines["pipe"]
+    assert "invalid" not in lines["overhand"]
+
+
+def test_read_only_build_dir_for_show(tmp_path):
+    import os
+
+    copy_knots(tmp_path / "knots", ["overhand"])
+    env = {**os.environ, "KNOTFIX_FAULTS": "write=EROFS"}
+    done = run_cli("show", "overhand", "diagram", "--knots-dir", tmp_path / "knots", "--build-dir",
+                   tmp_path / "build", env=env)
+    assert_user_error(done, "Read-only file system (EROFS)", "fix: ")

@@ -265,3 +265,241 @@ def test_stage_table_is_topological():
 def test_workspace_default_paths():
     ws = Workspace("/x")
     assert ws.knots_dir == Path("/x/knots") and ws.build_dir == Path("/x/build")
+
+
+# ------------------------------------------------------- environment faults (issue #12)
+#
+# One overhand build is shared (module scope); each test copies it. Faults a root user
+# cannot get with chmod (a read-only or full disk) come through the KNOTFIX_FAULTS hook
+# of pipeline/fsutil.py, in a subprocess or (monkeypatch.setenv) in-process.
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """A folder holding knots/ (overhand) and build/ with overhand built and published."""
+    root = tmp_path_factory.mktemp("built")
+    copy_knots(root / "knots", [KNOT])
+    done = run_cli("--knots-dir", root / "knots", "--build-dir", root / "build", "build", KNOT)
+    assert done.returncode == 0, done.stderr
+    return root
+
+
+@pytest.fixture
+def copy_of_built(built, tmp_path):
+    """A private copy of the built workspace."""
+    import shutil
+
+    shutil.copytree(built / "knots", tmp_path / "knots")
+    shutil.copytree(built / "build", tmp_path / "build", symlinks=True)
+    return tmp_path
+
+
+def _cli(root, *args, env=None, build_dir=None):
+    import os
+
+    full = {**os.environ, **(env or {})}
+    return run_cli("--knots-dir", root / "knots", "--build-dir", build_dir or root / "build", *args, env=full)
+
+
+def assert_environment_error(done, path_text, os_error):
+    err = done.stderr
+    assert done.returncode == 2, err
+    assert "Traceback" not in err and "internal error" not in err, err
+    first = next(line for line in err.splitlines() if line.startswith("error: "))
+    assert path_text in first and os_error in first, err
+    assert "\n  fix: " in err, err
+
+
+def test_build_dir_that_is_a_file(tmp_path):
+    copy_knots(tmp_path / "knots", [KNOT])
+    (tmp_path / "file").write_text("not a folder")
+    for build_dir in (tmp_path / "file", tmp_path / "file" / "sub"):
+        done = _cli(tmp_path, "build", KNOT, build_dir=build_dir)
+        assert_environment_error(done, str(tmp_path / "file"), "(E")
+        assert "is a file, not a folder" in done.stderr
+    assert (tmp_path / "file").read_text() == "not a folder"
+
+
+def test_locks_is_a_file(tmp_path):
+    copy_knots(tmp_path / "knots", [KNOT])
+    (tmp_path / "build").mkdir()
+    (tmp_path / "build" / ".locks").write_text("")
+    done = _cli(tmp_path, "build", KNOT)
+    assert_environment_error(done, str(tmp_path / "build" / ".locks"), "File exists (EEXIST)")
+    assert "is a file, not a folder" in done.stderr
+
+
+@pytest.mark.parametrize("point", ["mkdir", "lock", "write"])
+def test_read_only_build_dir(tmp_path, point):
+    copy_knots(tmp_path / "knots", [KNOT])
+    done = _cli(tmp_path, "build", KNOT, env={"KNOTFIX_FAULTS": f"{point}=EROFS"})
+    assert_environment_error(done, str(tmp_path / "build"), "Read-only file system (EROFS)")
+    assert "read-only" in done.stderr.split("fix: ")[1]
+    assert not (tmp_path / "build" / KNOT).exists()
+
+
+def test_full_disk_while_staging_cleans_up_at_once(copy_of_built):
+    out = copy_of_built / "build" / KNOT
+    (out / "parts" / "extra.stl").write_bytes(b"dropped in by hand")  # so the cached build publishes again
+    before = snapshot(out)
+    done = _cli(copy_of_built, "build", KNOT, env={"KNOTFIX_FAULTS": "stage@3=ENOSPC"})
+    assert_environment_error(done, str(copy_of_built / "build" / ".staging" / KNOT), "No space left on device (ENOSPC)")
+    assert "disk is full" in done.stderr
+    assert snapshot(out) == before, "a failed publish changed the published folder"
+    assert list((copy_of_built / "build" / ".staging").iterdir()) == [], "the partial staging folder is still there"
+
+
+def test_full_disk_in_the_cache(copy_of_built):
+    done = _cli(copy_of_built, "build", "--force", KNOT, env={"KNOTFIX_FAULTS": "write=ENOSPC"})
+    assert_environment_error(done, str(copy_of_built / "build" / ".cache"), "No space left on device (ENOSPC)")
+    assert not [p for p in (copy_of_built / "build" / ".cache").rglob("*.tmp")], "temp files left behind"
+
+
+def snapshot(folder: Path) -> dict:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+# ---------------------------------------------------------------- the publish window
+
+
+def _stopped(pid: int) -> bool:
+    with open(f"/proc/{pid}/stat") as fh:
+        return fh.read().rsplit(")", 1)[1].split()[0] == "T"
+
+
+def _build_stopped_at(root, faults):
+    """Start a build that stops itself (SIGSTOP) at a fault point; return the process, stopped."""
+    import os
+    import time
+
+    env = {**os.environ, "KNOTFIX_FAULTS": faults}
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "--knots-dir", str(root / "knots"), "--build-dir",
+                             str(root / "build"), "build", KNOT], cwd=REPO, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not _stopped(proc.pid):
+        assert proc.poll() is None, f"the build ended ({proc.returncode}) before stopping at {faults}"
+        assert time.monotonic() < deadline, "the build never reached the fault point"
+        time.sleep(0.05)
+    return proc
+
+
+def _kill(proc):
+    import signal
+
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+
+
+@pytest.mark.parametrize("point, holds", [("swap", "old"), ("swapped", "new")])
+def test_killed_at_the_swap_leaves_a_complete_folder(copy_of_built, point, holds):
+    """renameat2(RENAME_EXCHANGE): stopped just before or just after the swap, and killed
+    there, build/<knot>/ is the old complete folder or the new complete one."""
+    out = copy_of_built / "build" / KNOT
+    (out / "parts" / "extra.stl").write_bytes(b"x")  # old = with the extra file, new = without
+    proc = _build_stopped_at(copy_of_built, f"{point}=stop")
+    try:
+        assert (out / "parts" / "extra.stl").exists() == (holds == "old")
+        assert _published_matches_manifest(out) == (holds == "new")
+        assert (out / "manifest.json").exists()
+    finally:
+        _kill(proc)
+    assert (out / "manifest.json").exists() and (out / "parts" / "extra.stl").exists() == (holds == "old")
+    ok = _cli(copy_of_built, "build", KNOT)
+    assert ok.returncode == 0, ok.stderr
+    assert _published_matches_manifest(out)
+    assert not list((copy_of_built / "build" / ".staging").iterdir())
+
+
+def test_fallback_without_exchange_publishes(copy_of_built):
+    """Where renameat2 says EINVAL (a file system without RENAME_EXCHANGE) the two-rename
+    fallback publishes the same folder."""
+    out = copy_of_built / "build" / KNOT
+    (out / "parts" / "extra.stl").write_bytes(b"x")
+    done = _cli(copy_of_built, "build", KNOT, env={"KNOTFIX_FAULTS": "renameat2=EINVAL"})
+    assert done.returncode == 0, done.stderr
+    assert _published_matches_manifest(out)
+
+
+def test_fallback_killed_between_its_renames_is_recovered(copy_of_built):
+    """Killed in the fallback's window (old folder aside, new not yet in), the old folder
+    is put back by the next knotfix build, which then publishes the new one."""
+    out = copy_of_built / "build" / KNOT
+    (out / "parts" / "extra.stl").write_bytes(b"x")
+    proc = _build_stopped_at(copy_of_built, "renameat2=EINVAL,aside=stop")
+    _kill(proc)
+    assert not out.exists()  # the window the fallback cannot close: the old folder is parked
+    (parked,) = (copy_of_built / "build" / ".staging").glob(f"{KNOT}.old.*")
+    assert (parked / "parts" / "extra.stl").exists()
+    done = _cli(copy_of_built, "build", KNOT)
+    assert done.returncode == 0, done.stderr
+    assert "put the previous one back" in done.stderr
+    assert _published_matches_manifest(out)
+
+
+def test_exchange_swaps_two_folders(tmp_path):
+    from pipeline import fsutil
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "x").write_text("a")
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "x").write_text("b")
+    fsutil.exchange(tmp_path / "a", tmp_path / "b")
+    assert (tmp_path / "a" / "x").read_text() == "b" and (tmp_path / "b" / "x").read_text() == "a"
+
+
+# ---------------------------------------------------- malformed cache and publish records
+
+
+def _ws(root):
+    return Workspace(root, root / "knots", root / "build")
+
+
+@pytest.mark.parametrize("record", ["null", "[1]", '"text"', "{}", '{"key": 5}', "{\"key\": \"%s\", \"size\": \"1\"}"])
+def test_malformed_meta_is_recomputed(copy_of_built, capsys, record):
+    ws = _ws(copy_of_built)
+    (payload,) = _entry_files(ws, "diagram")
+    meta = payload.with_suffix(".meta")
+    meta.write_text(record.replace("%s", payload.stem))
+    runs = build(ws)
+    assert runs["diagram"] is False and all(runs[s] for s in STAGES if s != "diagram")
+    assert "note: cache entry" in capsys.readouterr().err
+    assert build(ws) == states(default=True)
+
+
+def test_stage_folder_replaced_by_a_file_is_repaired(copy_of_built, capsys):
+    import shutil
+
+    ws = _ws(copy_of_built)
+    shutil.rmtree(ws.build_dir / ".cache" / "diagram")
+    (ws.build_dir / ".cache" / "diagram").write_text("oops")
+    assert build(ws)["diagram"] is False
+    assert "was a file, not a folder; replaced it" in capsys.readouterr().err
+    assert (ws.build_dir / ".cache" / "diagram").is_dir() and build(ws) == states(default=True)
+
+
+@pytest.mark.parametrize("record", ["null", "[1]", '{"key": "k", "files": []}', '{"key": "k", "files": {"a": 1}}',
+                                    "{not json"])
+def test_malformed_publish_record_republishes(copy_of_built, capsys, record):
+    ws = _ws(copy_of_built)
+    path = ws.build_dir / ".cache" / "published" / f"{KNOT}.json"
+    path.write_text(record)
+    result = build_knot(KNOT, ws, progress=None)
+    assert result.published
+    assert "publish record" in capsys.readouterr().err
+    assert _published_matches_manifest(ws.out_dir(KNOT))
+    assert build_knot(KNOT, ws, progress=None).published is False
+
+
+@pytest.mark.parametrize("extra", ["parts/extra.stl", "previews/notes.txt", "empty-folder/"])
+def test_extra_file_in_the_published_folder_is_removed(copy_of_built, extra):
+    ws = _ws(copy_of_built)
+    out = ws.out_dir(KNOT)
+    if extra.endswith("/"):
+        (out / extra).mkdir()
+    else:
+        (out / extra).write_bytes(b"not from the manifest")
+    result = build_knot(KNOT, ws, progress=None)
+    assert result.published and all(r.cached for r in result.runs)
+    assert not (out / extra).exists() and _published_matches_manifest(out)
+
