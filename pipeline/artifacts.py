@@ -117,8 +117,14 @@ class KnotSpec:
     PARAM_GROUPS = ("material", "fixture", "printer", "tolerance")
 
     def drawing(self) -> "KnotSpec":
-        """This spec without its parameter groups (the ``knot`` artifact)."""
-        return dataclasses.replace(self, material=None, fixture=None, printer=None, tolerance=None)
+        """This spec without its parameter groups (the ``knot`` artifact).
+
+        ``file`` keeps only the file's name: the path as shown depends on the working
+        folder and on how ``--knots-dir`` was written, and cache keys must depend on
+        content only (errors are located with the full spec, not this artifact).
+        """
+        name = self.file.replace("\\", "/").rsplit("/", 1)[-1]
+        return dataclasses.replace(self, file=name, material=None, fixture=None, printer=None, tolerance=None)
 
     def line_of(self, path) -> int | None:
         """Line of the deepest known prefix of ``path``."""

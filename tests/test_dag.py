@@ -503,3 +503,23 @@ def test_extra_file_in_the_published_folder_is_removed(copy_of_built, extra):
     assert result.published and all(r.cached for r in result.runs)
     assert not (out / extra).exists() and _published_matches_manifest(out)
 
+
+# -------------------------------------------------------------- keys: content only
+
+
+def test_keys_do_not_depend_on_the_working_folder(copy_of_built, monkeypatch):
+    """Relative or absolute --knots-dir, from any working folder: the same keys."""
+    keys = []
+    for cwd, knots in ((copy_of_built, "knots"), (REPO, copy_of_built / "knots"),
+                       (copy_of_built / "build", "../knots")):
+        monkeypatch.chdir(cwd)
+        spec = load_knot(KNOT, knots)
+        keys.append(run_stages(spec, _ws(copy_of_built), "diagram").keys)
+    assert keys[0] == keys[1] == keys[2]
+
+
+def test_build_from_another_folder_is_cached(copy_of_built):
+    done = run_cli("--knots-dir", "knots", "--build-dir", "build", "build", KNOT, cwd=copy_of_built)
+    assert done.returncode == 0, done.stderr
+    stage_lines = [ln for ln in done.stderr.splitlines() if ln.startswith(f"[{KNOT}] ") and "done" not in ln]
+    assert stage_lines and all(ln.endswith("cached") for ln in stage_lines), done.stderr
