@@ -25,6 +25,7 @@ Standard library only; ctypes is imported on the first swap.
 from __future__ import annotations
 
 import errno
+import functools
 import os
 import shutil
 import signal
@@ -128,6 +129,7 @@ def remove_tree(path: Path) -> None:
 # --------------------------------------------------------------------- atomic swap
 
 
+@functools.lru_cache(maxsize=1)
 def _renameat2():
     import ctypes
     import platform

@@ -288,3 +288,20 @@ def test_simplification_that_would_drop_a_crossing_is_refused():
     err = info.value
     assert "dense trace" in err.what and "crossings change near (" in err.what, err.render()
     assert err.where == "strands[0].points" and "tolerance.simplify_mm" in err.fix
+
+
+@pytest.mark.parametrize("name", ["figure-eight", "square-knot"])
+@pytest.mark.parametrize("spacing_mm, decimals", [(0.05, 1), (0.1, 0)])
+def test_dense_resampled_library_knots_keep_their_code(name, spacing_mm, decimals):
+    """Resampled and rounded to a coarse grid (integer px: crossings land on points, runs
+    share grid lines), the simplified diagram still has the knot's signed code and cells."""
+    from pipeline.geom.polyline import resample
+
+    spec = load_knot(name, KNOTS)
+    strands = tuple(dataclasses.replace(s, points_px=tuple(map(tuple, np.round(
+        resample(np.array(s.points_px), spacing_mm / spec.mm_per_px), decimals)))) for s in spec.strands)
+    dense = dataclasses.replace(spec, strands=strands)
+    d, ref = diagram(dense.drawing(), dense.tolerance), diagram(spec.drawing(), spec.tolerance)
+    assert len(d.simplified) == len(spec.strands)
+    assert d.signed_code() == ref.signed_code() and len(d.cells) == len(ref.cells)
+    assert all(s.deviation_mm <= 0.25 for s in d.simplified)  # grid contacts smoothed: more than simplify_mm

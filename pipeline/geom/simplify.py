@@ -9,10 +9,10 @@ and are never touched) is simplified:
 
 1. repeated points (spacing ≤ ``geom_eps_mm``) are dropped;
 2. the drawing's crossings are found on the dense trace itself (at ``geom_eps_mm``, not
-   at the vertex gap): this is the reference. Where a crossing falls exactly on a traced
-   point (rounded coordinates make that common), that point of the dense trace is
-   dropped first (its neighbours are ~0.01 mm away: the line moves by ~10⁻⁶ mm and the
-   crossing stays, now between points);
+   at the vertex gap): this is the reference. Where the trace meets itself on its own
+   coordinate grid (a crossing exactly on a point, two runs along one grid line:
+   rounded coordinates make that common), its points on the contact, then within a
+   point spacing or two of it, are dropped first;
 3. Douglas–Peucker to ``Tolerance.simplify_mm`` (0.02 mm; every traced point stays
    within it of the simplified line), never keeping a point within two vertex gaps
    (along the strand) of a crossing, so each crossing ends up in the middle of a
@@ -24,7 +24,11 @@ and are never touched) is simplified:
    then the trace is refused with the place where it changed.
 
 The diagram stage then runs its usual checks (Gauss code, angles, vertex gaps, cells)
-on the simplified drawing. Cost: O(n log n) for n traced points.
+on the simplified drawing, and ``Diagram.simplified`` records, per strand, the
+tolerance used and the largest distance of a traced point from the result: at most
+``simplify_mm`` unless grid contacts were smoothed (integer-px traces: ~0.05–0.2 mm,
+still far below a string's diameter; ``knotfix check`` prints it). Cost: O(n log n)
+for n traced points.
 """
 
 from __future__ import annotations
@@ -145,28 +149,42 @@ def simplify_drawing(polylines, dense, tol):
     raise failure
 
 
-def _reference(traced, dense, tol, rounds: int = 3):
+def _reference(traced, dense, tol, rounds: int = 5):
     """The crossings of the traced drawing, clear of its traced points.
+
+    A dense trace with rounded coordinates meets itself on its own grid: a crossing
+    exactly on a point, two runs along one grid line. There the dense strands' points
+    at the contact are dropped (first only those on it, then within 1.5 point spacings,
+    doubling each round): a transversal crossing stays one crossing, a touch becomes no
+    crossing or two, which the Gauss-code check then judges.
 
     Returns (PlaneCrossings, polylines, index) — ``index[k]`` maps the points of
     ``polylines[k]`` to ``traced[k]`` — or None when a degenerate contact remains.
     """
+    from scipy.spatial import cKDTree
+
     work, index = list(traced), [np.arange(len(p)) for p in traced]
-    for _ in range(rounds):
+    spacing = [float(np.median(np.hypot(*(p[1:] - p[:-1]).T))) for p in traced]
+    for round_ in range(rounds):
         pc = plane_crossings(work, vertex_gap=tol.geom_eps_mm, eps=tol.geom_eps_mm)
         if not pc.degenerate:
             return pc, work, index
-        if any(h.kind != "vertex" for h in pc.degenerate):
-            return None
-        hits = np.array([h.point for h in pc.degenerate])
+        table = pc.table
+        contacts = [h.point for h in pc.degenerate]
+        for h in pc.degenerate:
+            if h.kind == "overlap":  # the whole shared run, not only where it starts
+                contacts.extend(map(tuple, (table.starts[h.i], table.ends[h.i], table.starts[h.j], table.ends[h.j])))
+        contacts = np.array(contacts, dtype=np.float64)
         changed = False
         for k, pts in enumerate(work):
             if not dense[k]:
                 continue
-            d = np.min(np.hypot(pts[:, None, 0] - hits[None, :, 0], pts[:, None, 1] - hits[None, :, 1]), axis=1)
-            drop = d <= min(100.0 * tol.geom_eps_mm, tol.vertex_gap_mm)
+            radius = 100.0 * tol.geom_eps_mm if round_ == 0 else 1.5 * spacing[k] * 2 ** (round_ - 1)
+            drop = np.zeros(len(pts), dtype=bool)
+            for near in cKDTree(pts).query_ball_point(contacts, radius):
+                drop[near] = True
             drop[0] = drop[-1] = False
-            if drop.any():
+            if drop.any() and not drop[1:-1].all():
                 work[k], index[k], changed = pts[~drop], index[k][~drop], True
         if not changed:
             return None
