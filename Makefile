@@ -35,6 +35,16 @@ all: $(addprefix build/,$(KNOTS)) ## build every knot in knots/ (use -j2 for par
 test: $(STAMP) ## run the test suite
 	$(PY) -m pytest
 
+# The fuzzer runs in `make test` with a fixed budget and seed; this runs a larger budget from a
+# random seed (printed, so a failure can be replayed: make fuzz FUZZ_SEED=<seed>).
+FUZZ_EXAMPLES ?= 3000
+.PHONY: fuzz
+fuzz: $(STAMP) ## fuzz the loader, schema and diagram: FUZZ_EXAMPLES (3000) mutants from a random, printed FUZZ_SEED
+	@seed="$${FUZZ_SEED:-$$($(PYTHON) -c 'import random; print(random.randrange(2**32))')}"; \
+	echo "fuzz: $(FUZZ_EXAMPLES) examples, seed $$seed (replay: make fuzz FUZZ_SEED=$$seed)"; \
+	KNOTFIX_FUZZ_SEED="$$seed" KNOTFIX_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) \
+	  $(PY) -m pytest tests/test_fuzz.py -p no:cacheprovider --hypothesis-show-statistics -q
+
 .PHONY: bench
 bench: $(STAMP) ## run the benchmarks (speed targets live here, not in tests)
 	$(PY) bench/run.py
