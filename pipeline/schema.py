@@ -144,7 +144,8 @@ class Map:
 
     def check(self, value, path):
         if not isinstance(value, dict):
-            raise KnotError(f"expected a mapping (key: value), got {_type_name(value)}", where=path_text(path))
+            raise KnotError(f"expected a mapping (key: value), got {_type_name(value)}", where=path_text(path),
+                            fix="write one 'key: value' per line, indented under it, or {key: value, ...}")
         for key in value:
             if key not in self.keys:
                 raise KnotError(f"unknown key {key!r}", where=path_text(path + (key,)),
@@ -164,7 +165,8 @@ class OneOf:
 
     def check(self, value, path):
         if not isinstance(value, dict):
-            raise KnotError(f"expected a mapping, got {_type_name(value)}", where=path_text(path))
+            raise KnotError(f"expected a mapping, got {_type_name(value)}", where=path_text(path),
+                            fix="write the entry as {key: value, ...}, e.g. {stationary: [\"5\"]}")
         for key, shape in self.shapes.items():
             if key in value:
                 return shape.check(value, path)

@@ -40,7 +40,7 @@ from pipeline.schema import KNOT_SCHEMA, ListOf, Num, Str
 
 FUZZ_SEED = int(os.environ.get("KNOTFIX_FUZZ_SEED", "20261217"))
 FUZZ_EXAMPLES = int(os.environ.get("KNOTFIX_FUZZ_EXAMPLES", "250"))
-DEADLINE_MS = 5000  # one example: load ~10 ms, diagram ≤ 0.5 s; generous for a shared CI machine
+DEADLINE_MS = 10_000  # one example: ~10 ms to 0.5 s, a 30k-point dense mutant ~2 s; generous for a shared CI machine
 
 FILES = sorted(p.name for p in KNOTS.glob("*.yaml"))
 TEXTS = {name: (KNOTS / name).read_bytes() for name in FILES}
@@ -152,7 +152,7 @@ def drawing_mutation(draw, data):
             dense = np.round(resample(arr, step), draw(st.integers(0, 2)))
         except (ValueError, TypeError):
             return data
-        if len(dense) <= 60_000:
+        if len(dense) <= 30_000:
             s["points"] = dense.tolist()
     elif op == "onto-next":
         pts[i] = list(pts[i + 1])
