@@ -230,7 +230,7 @@ def _scalar(event, error, path):
     node = yaml.ScalarNode(tag, event.value, event.start_mark, event.end_mark, event.style)
     try:
         return _CONSTRUCTOR.yaml_constructors[tag](_CONSTRUCTOR, node)
-    except (ValueError, TypeError, yaml.YAMLError):  # e.g. an integer of more than 4300 digits
+    except Exception:  # noqa: BLE001 — PyYAML's scalar constructors: 4301 digits, !!bool maybe, !!int ''
         shown = event.value if len(event.value) <= 40 else f"{event.value[:20]}… ({len(event.value)} characters)"
         raise error(f"{shown!r} cannot be read as {tag.rsplit(':', 1)[-1]}", event, where=path_text(path),
                     fix="write a plain number of sensible size, or quote the value if it is text") from None

@@ -108,6 +108,8 @@ def tree_mutation(draw, data):
     """Replace, drop or add something in the parsed tree."""
     data = _copy(data)
     paths = _paths(data)
+    if draw(st.booleans()):  # half the time away from the points, which are most of the paths
+        paths = [p for p in paths if "points" not in p] or paths
     path = paths[draw(st.integers(0, len(paths) - 1))]
     op = draw(st.sampled_from(["replace", "replace", "drop", "add", "duplicate", "number"]))
     if not path:
@@ -135,6 +137,8 @@ def drawing_mutation(draw, data):
     if not isinstance(strands, list) or not strands:
         return data
     s = strands[draw(st.integers(0, len(strands) - 1))]
+    if not isinstance(s, dict):
+        return data
     pts, code = s.get("points"), s.get("gauss")
     if not isinstance(pts, list) or len(pts) < 3 or not isinstance(code, str):
         return data
@@ -215,8 +219,8 @@ def param_mutation(draw, data):
 
 
 YAML_SNIPPETS = [b"&a ", b"*a ", b"*nope ", b"!!python/object/apply:os.system ", b"!!binary ", b"!!set ", b"!!omap ",
-                 b"!!timestamp ", b"!foo ", b"! ", b"? ", b"<<: *a\n", b"---\n", b"...\n", b"%YAML 1.1\n",
-                 b"%TAG ! tag:x,2000:\n", b"[" * 40 + b"]" * 40, b"&x [*x]", b"&y {k: *y}", b"{", b"[", b"'", b'"',
+                 b"!!timestamp ", b"!!bool ", b"!!int ", b"!!float ", b"!!null ", b"!!str ", b"!foo ", b"! ", b"? ", b"<<: *a\n", b"---\n", b"...\n", b"%YAML 1.1\n",
+                 b"%TAG ! tag:x,2000:\n", b"[" * 40 + b"]" * 40, b"x: " + b"[" * 600 + b"]" * 600 + b"\n", b"x: &r [*r]\n", b"x: &m {k: *m}\n", b"&x [*x]", b"&y {k: *y}", b"{", b"[", b"'", b'"',
                  b"|", b">", b"\t", b"- ", b": ", b"#", b"\xef\xbb\xbf", b"2024-01-01", b"2024-13-45", b"0x1F",
                  b"1_000", b"1:30:00", b".nan", b"-.inf", b"0o17", b"012", b"1" * 500, b"9" * 4400]
 
@@ -271,7 +275,7 @@ def mutants(draw):
             elif data is None:
                 try:
                     data = yaml.load(text, Loader=LOADER)
-                except (yaml.YAMLError, ValueError, RecursionError, OverflowError):
+                except Exception:  # noqa: BLE001 — PyYAML itself crashes on some (e.g. !!timestamp x)
                     continue  # a byte mutant the reference parser cannot read: keep it as bytes
             mutate = {"tree": tree_mutation, "drawing": drawing_mutation, "params": param_mutation}[kind]
             data = draw(mutate(data))
