@@ -95,6 +95,22 @@ def _get(node, path):
     return node
 
 
+def _editable(node, max_depth: int = 50, max_nodes: int = 300_000) -> bool:
+    """True when the tree edits can walk ``node``: not too deep (they recurse) and not too
+    big once aliases are expanded (a few nested aliases make 10^9 values). No recursion."""
+    todo, seen = [(node, 1)], 0
+    while todo:
+        here, depth = todo.pop()
+        seen += 1
+        if depth > max_depth or seen > max_nodes:
+            return False
+        if isinstance(here, dict):
+            todo.extend((v, depth + 1) for v in here.values())
+        elif isinstance(here, list):
+            todo.extend((v, depth + 1) for v in here)
+    return True
+
+
 def _copy(node):
     if isinstance(node, dict):
         return {k: _copy(v) for k, v in node.items()}
@@ -277,6 +293,9 @@ def mutants(draw):
                     data = yaml.load(text, Loader=LOADER)
                 except Exception:  # noqa: BLE001 — PyYAML itself crashes on some (e.g. !!timestamp x)
                     continue  # a byte mutant the reference parser cannot read: keep it as bytes
+                if not _editable(data):  # keep a deep or alias-bombed mutant as bytes
+                    data = None
+                    continue
             mutate = {"tree": tree_mutation, "drawing": drawing_mutation, "params": param_mutation}[kind]
             data = draw(mutate(data))
         fresh = False
