@@ -30,7 +30,7 @@ def test_a_circle_of_radius_r_honours_r_within_one_sample(chord):
     excess, _, _ = bend_excess(c, 6.0)
     step = float(np.hypot(*(c[1] - c[0])))
     # the worst stretch is one vertex (ℓ = 0): its turn, one sample's; longer ones lose
-    assert excess == pytest.approx(sample_turn(step, 6.0), rel=1e-9)
+    assert excess == pytest.approx(sample_turn(step, 6.0), abs=2e-9)  # gains are compared on a 1e-9 rad grid
 
 
 def test_a_tighter_circle_exceeds_by_the_turn_it_lacks():
