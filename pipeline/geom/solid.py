@@ -26,7 +26,6 @@ import numpy as np
 from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_rotation
 
 CIRCLE_SEGMENTS = 32
-SLIVER_TOLERANCE_MM = 2 * GRID_MM
 FIN_MM3 = 1e-3  # a component smaller than this is a boolean's residue (a fin), not a feature
 SPHERE_DIRECTIONS = None  # filled lazily: unit vectors of a capsule's end spheres
 
@@ -43,6 +42,12 @@ def circle(centre, radius: float, segments: int = CIRCLE_SEGMENTS) -> np.ndarray
     k = np.arange(segments) * (2 * math.pi / segments)
     r = radius / math.cos(math.pi / segments) + GRID_MM  # still circumscribing once snapped
     return snap(np.column_stack([centre[0] + r * np.cos(k), centre[1] + r * np.sin(k)]))
+
+
+def circle_reach(radius: float, segments: int = CIRCLE_SEGMENTS) -> float:
+    """How far (mm) from its centre a hole cut with :func:`circle` reaches: its snapped
+    corners. Walls around a hole are spaced from this, not from ``radius``."""
+    return radius / math.cos(math.pi / segments) + 2 * GRID_MM
 
 
 def cross_section(polygons):
@@ -166,7 +171,76 @@ def arrays(solid):
     return canonical_mesh(solid)
 
 
+SLIVER_TOLERANCE_MM = 2 * GRID_MM  # slivers thinner than this are simplified away
+FOLD_ROUNDS = 8  # rounds of collapsing folded slivers (each collapses every fold found)
+FOLD_EDGE_MM = 16 * GRID_MM  # the longest edge collapsed to undo a fold (a sliver's, ~16 µm)
+
+
 def canonical_mesh(solid, rounds: int = 4):
+    """The writer's mesh of ``solid`` (:func:`_canonical_mesh`), free of self-intersections.
+
+    A boolean can leave a sliver triangle a few micrometres wide on a flat face (a groove
+    floor) that, once its corners are on the grid, lies folded over its neighbours: the
+    same plane, the opposite normal. Each fold is undone by collapsing the shortest edge
+    of the smaller triangle of the pair (its corners merge onto the lesser one, already
+    on the grid: the surface moves by that edge, at most ``FOLD_EDGE_MM``), and the mesh
+    is rebuilt; repeated while folds remain (at most ``FOLD_ROUNDS``). Intersections that
+    are not slivers are left as they are, for verify to report.
+    """
+    from pipeline.geom.meshcheck import self_intersections
+
+    v, t = _canonical_mesh(solid, rounds, SLIVER_TOLERANCE_MM)
+    for _ in range(FOLD_ROUNDS):
+        pairs = self_intersections(v, t, limit=10_000) if len(t) else ()
+        if not len(pairs):
+            break
+        collapsed = _collapse_folds(v, t, pairs)
+        if collapsed is None:
+            break
+        v, t = collapsed
+    return v, t
+
+
+def _collapse_folds(v, t, pairs):
+    """The mesh with the shortest edge of the smaller triangle of every intersecting pair
+    collapsed (onto its lesser vertex), rebuilt as a manifold and put in canonical
+    order; None when the result is not a valid closed mesh."""
+    m = _m()
+    v64 = np.asarray(v, dtype=np.float64)
+    t64 = np.asarray(t, dtype=np.int64)
+    p = v64[t64]
+    area = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    target = np.arange(len(v64))
+
+    def root(i):
+        while target[i] != i:
+            i = target[i]
+        return i
+
+    for i, j in sorted({(int(a), int(b)) for a, b in pairs}):
+        f = i if (area[i], i) <= (area[j], j) else j
+        tri = t64[f]
+        edges = [(tri[k], tri[(k + 1) % 3]) for k in range(3)]
+        a, b = min(edges, key=lambda e: (float(np.linalg.norm(v64[e[0]] - v64[e[1]])), min(e), max(e)))
+        if np.linalg.norm(v64[a] - v64[b]) > FOLD_EDGE_MM:  # not a sliver: left for verify to report
+            continue
+        ra, rb = root(int(a)), root(int(b))
+        if ra != rb:
+            target[max(ra, rb)] = min(ra, rb)
+    roots = np.array([root(i) for i in range(len(v64))])
+    if np.array_equal(roots, np.arange(len(v64))):
+        return None
+    nt = roots[t64]
+    keep = (nt[:, 0] != nt[:, 1]) & (nt[:, 1] != nt[:, 2]) & (nt[:, 2] != nt[:, 0])
+    rebuilt = m.Manifold(m.Mesh64(vert_properties=np.ascontiguousarray(v64), tri_verts=nt[keep].astype(np.uint64)))
+    if rebuilt.is_empty():
+        return None
+    mesh = rebuilt.to_mesh64()
+    return _canonical_order(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
+                            np.asarray(mesh.tri_verts, dtype=np.int64))
+
+
+def _canonical_mesh(solid, rounds: int, sliver_mm: float):
     """The writer's mesh of ``solid``: vertices on the grid, merged by position, in a
     canonical order.
 
@@ -174,7 +248,7 @@ def canonical_mesh(solid, rounds: int = 4):
     that one float32 position would merge (an edge then shared by four triangles once a
     slicer reads the file), and coplanar faces leave zero-volume fins and slivers. So:
     components under ``FIN_MM3`` are dropped, slivers thinner than
-    ``SLIVER_TOLERANCE_MM`` simplified away, vertices are snapped to the grid, vertices sharing a position merged and degenerate triangles
+    ``sliver_mm`` simplified away, vertices are snapped to the grid, vertices sharing a position merged and degenerate triangles
     dropped, and the mesh rebuilt as a manifold (which collapses what snapping made
     degenerate); repeated until every vertex is on the grid. Then vertices are sorted
     by (x, y, z), each triangle rotated to start at its least index (orientation kept)
@@ -193,7 +267,7 @@ def canonical_mesh(solid, rounds: int = 4):
     current = m.Manifold.compose(kept) if len(kept) != len(parts) else solid
     # slivers thinner than two cells go first (edge collapses, every surface moving by
     # less than that): snapping a corner by ≤ 0.85 µm could fold a thinner one over
-    current = current.simplify(SLIVER_TOLERANCE_MM)
+    current = current.simplify(sliver_mm)
     if current.is_empty():
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
     for _ in range(rounds):
