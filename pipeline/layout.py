@@ -36,7 +36,7 @@ from pipeline.geom.polyline import frozen
 from pipeline.geom.tautcheck import cell_test
 from pipeline.loose import LooseSetup, centred_on_rods, discs_overlap, rod_units, unit_scalings
 from pipeline.occlusion_plan import arrangement_candidates
-from pipeline.tightening import motion_report, slot_conflicts, tracks_and_backoff
+from pipeline.tightening import crossing_tracks, motion_report, slot_conflicts, tracks_and_backoff
 
 
 class Frame:
@@ -183,6 +183,9 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
                 shared = None
         if not passive and shared is None:
             motion, order_note = run_motion(tight)
+        for a, b in crossing_tracks(tracks, together=sliders):  # shallow ones that no slider shares
+            raise KnotError(f"the tracks of rods {a} and {b} cross", where="fixture",
+                            fix="use fixture.tight: reduce, or report this knot")
         tight_strands = [np.vstack([loose_s[:1], s, loose_s[-1:]]) for s, loose_s in zip(tight_strands, loose_strands)]
         direct, _ = certify(tight_strands, [tight[i] for i in sorted(tight)])
         # The motion must end where the design says; the trace stops being a valid string

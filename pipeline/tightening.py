@@ -84,18 +84,43 @@ def tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance):
     return tracks, tight, backoffs
 
 
+SHALLOW_CROSSING_DEG = 10.0  # tracks crossing at less than this run along one slot
+
+
+def crossing_tracks(tracks, *, skip_shallow: bool = False, together=()) -> list:
+    """Pairs (a, b) of rods whose tracks cross, leaving out pairs riding one slider
+    (``together``: groups of rod ids) and, with ``skip_shallow``, pairs crossing at less
+    than ``SHALLOW_CROSSING_DEG``: nearly collinear tracks whose slots merge, which the
+    layout puts on one shared slider (their slot conflict; ``pipeline.layout``). Whether
+    two such tracks cross at all turns on a hair's breadth of their ends."""
+    import shapely
+
+    lines = {i: (shapely.LineString([a, b]), np.subtract(b, a)) for i, a, b in tracks if a != b}
+    keys = sorted(lines)
+    out = []
+    for n, a in enumerate(keys):
+        for b in keys[n + 1:]:
+            if any(a in g and b in g for g in together) or not lines[a][0].crosses(lines[b][0]):
+                continue
+            da, db = lines[a][1], lines[b][1]
+            sin = abs(da[0] * db[1] - da[1] * db[0]) / (np.linalg.norm(da) * np.linalg.norm(db))
+            if skip_shallow and sin < math.sin(math.radians(SHALLOW_CROSSING_DEG)):
+                continue
+            out.append((a, b))
+    return out
+
+
 def _check_tracks(tracks, tight, stationary, fixture, tolerance):
-    """No two tracks cross; every track keeps a slot and a wall from stationary rods."""
+    """No two tracks cross (shallow crossings are slot conflicts, resolved by sharing a
+    slider); every track keeps a slot and a wall from stationary rods."""
     import shapely
 
     slot = fixture["rod_diameter_mm"] + tolerance.clearance_mm
     lines = {i: shapely.LineString([a, b]) for i, a, b in tracks if a != b}
     keys = sorted(lines)
-    for n, a in enumerate(keys):
-        for b in keys[n + 1:]:
-            if lines[a].crosses(lines[b]):
-                raise KnotError(f"the tracks of rods {a} and {b} cross", where="fixture",
-                                fix="use fixture.tight: reduce, or report this knot")
+    for a, b in crossing_tracks(tracks, skip_shallow=True):
+        raise KnotError(f"the tracks of rods {a} and {b} cross", where="fixture",
+                        fix="use fixture.tight: reduce, or report this knot")
     for i in keys:
         for s in stationary:
             if lines[i].distance(shapely.Point(tight[s])) < slot / 2 + fixture["rod_diameter_mm"] / 2 + \
