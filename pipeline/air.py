@@ -76,6 +76,7 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
     from shapely.geometry import LineString
     from shapely.ops import unary_union
 
+    from pipeline.arrangement import ROD_HOLE_SEGMENTS, TAB
     from pipeline.geom import solid as so
 
     p, H = PLATE, dim["H"]
@@ -89,8 +90,10 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
         obstacles += [(np.array([x, y]), d / 2 + keep) for x, y, d in bolts]
         y_h = _header_y(points, Y, tiles, bolts, obstacles)
         lines = [LineString([(-2.0, y_h), (max(q[0] for q in points), y_h)])]
+        # a spur runs along y: it keeps a wall from every tile joint and its dovetails
+        joints = [(float(x), float(x) + TAB[2]) for x, _ in tiles]
         for q in points:
-            spur = _spur(q, y_h, obstacles)
+            spur = _spur(q, y_h, obstacles, joints, keep)
             if spur is None:
                 raise ValueError(f"no way for a manifold groove from the air inlet at ({q[0]:.1f}, {q[1]:.1f}) mm "
                                  f"to the header past the rods and bolts")
@@ -106,7 +109,7 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
         about_y = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, y_h], [-1.0, 0.0, 0.0, zs]])
         socket = so.apply(socket, about_y)
         holes = [so.prism([so.circle((x, y), d / 2)], z0 - 1, z1 + 1) for x, y, d in bolts]
-        holes += [so.prism([so.circle(q, rod_hole)], z0 - 1, z1 + 1) for _, q in rods]
+        holes += [so.prism([so.circle(q, rod_hole, ROD_HOLE_SEGMENTS)], z0 - 1, z1 + 1) for _, q in rods]
         plate = (plate - socket) - so.union(holes)
         if layer == "top":
             lift = (rod_top - H + 1.0) if rods else 10.0
@@ -117,15 +120,20 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
     return out
 
 
-def _spur(q, y_h, obstacles):
+def _spur(q, y_h, obstacles, joints=(), keep=0.0):
     """A groove from an air inlet to the header: straight across, or with a jog along x
-    first, keeping clear of every hole in ``obstacles`` ((centre, clearance) pairs)."""
+    first, keeping clear of every hole in ``obstacles`` ((centre, clearance) pairs); its
+    run along y keeps ``keep`` (mm, half a groove and a wall) from every tile joint's band
+    ``joints`` ((x0, x1): the cut plane and its dovetails), where a wall would be thin."""
     from shapely.geometry import LineString, Point
 
     for dx in (0.0, 6.0, -6.0, 12.0, -12.0, 18.0, -18.0, 24.0, -24.0):
         pts = [(q[0], q[1])] + ([(q[0] + dx, q[1])] if dx else []) + [(q[0] + dx, y_h)]
         if len(pts) == 2 and abs(pts[0][1] - pts[1][1]) < 1e-9:
             return LineString([pts[0], (pts[0][0] + 0.01, pts[0][1])])
+        xs = q[0] + dx
+        if any(x0 - keep < xs < x1 + keep for x0, x1 in joints):
+            continue
         line = LineString(pts)
         if all(line.distance(Point(c)) >= r for c, r in obstacles):
             return line

@@ -145,6 +145,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     from shapely.ops import unary_union
 
     from pipeline.geom import channel as ch
+    from pipeline.geom import solid as so
     from pipeline.geom.bends import bend_limited
     from pipeline.geom.grid import snap
     from pipeline.geom.topology import check_signed_code
@@ -241,6 +242,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         removal_notes=tuple(_removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))
 
 
+EXIT_MIN_DEG = 45.0  # a channel leaves the block at least this far from along its face
 EXIT_TURNS_DEG = (0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90, 105, -105, 120, -120)
 
 
@@ -248,8 +250,9 @@ def _exits(route, strands, lo, X, Y, dim, rods, rod_hole):
     """Per strand, the (head, tail) polylines from its ends to the block faces.
 
     Each end first tries its tangent; then arcs of radius 2c + R turning by 15°, 30°, …
-    either way, then straight on. An exit is taken when it keeps a channel and a wall
-    from every other channel, vertical hole, rod and earlier exit (mm, block frame).
+    either way, then straight on. An exit is taken when it meets its face within 45° of
+    square (``EXIT_MIN_DEG``) and keeps a channel and a wall from every other channel,
+    vertical hole, rod and earlier exit (mm, block frame).
     """
     from shapely.geometry import LineString, Point
     from shapely.ops import substring
@@ -280,7 +283,8 @@ def _exits(route, strands, lo, X, Y, dim, rods, rod_hole):
                 skip = c / 2 + wall + 0.5
                 crosses_own = near_own is not None and line.length > skip and \
                     substring(line, skip, line.length).distance(near_own) < c / 2 + wall
-                if not crosses_own and all(line.distance(o) >= need for o in others + placed) and \
+                if not crosses_own and _meets_face_at(np.vstack([[p], path]), X, Y) >= EXIT_MIN_DEG and \
+                        all(line.distance(o) >= need for o in others + placed) and \
                         all(line.distance(h) >= need for h in holes) and \
                         all(line.distance(r) >= rod_hole + c / 2 + wall for r in rod_pts):
                     chosen = path
@@ -292,6 +296,19 @@ def _exits(route, strands, lo, X, Y, dim, rods, rod_hole):
             ends.append(chosen)
         out.append((ends[0][::-1], ends[1]))
     return out
+
+
+def _meets_face_at(path, X, Y) -> float:
+    """The angle (degrees) between a channel's last stretch and the block face it ends on
+    (90: square to the face). A channel meeting its face at a glancing angle leaves a
+    feather edge of material between them, thinner than any wall."""
+    a, b = np.asarray(path[-2], dtype=np.float64), np.asarray(path[-1], dtype=np.float64)
+    d = b - a
+    n = float(np.hypot(*d))
+    if n < 1e-9:
+        return 90.0
+    on_x = min(abs(b[0]), abs(b[0] - X)) <= min(abs(b[1]), abs(b[1] - Y))
+    return math.degrees(math.asin(min(1.0, abs(d[0 if on_x else 1]) / n)))
 
 
 def _exit_path(p, d, turn_deg, radius, X, Y):
@@ -386,6 +403,41 @@ def _groove_regions(route, dim, rods, rod_hole):
     return out
 
 
+def _bend_cores(route, dim):
+    """Plan region (shapely) over the steep half of every bend between a layer and its
+    vertical hole, widened by half a channel and a wall. A cut plane crossing a bend where
+    it rises steeper than 60° meets the channel at a glancing angle and leaves a feather
+    edge, however square the crossing looks in plan; so cuts do not cross these."""
+    from shapely.geometry import LineString
+    from shapely.ops import unary_union
+
+    from pipeline.geom.polyline import cumulative_length, sub_polyline
+
+    c, R, wall = dim["c"], dim["R"], dim["wall"]
+    shapes = []
+    for sec in route.sections:
+        plan = np.asarray(route.plan[sec.strand])
+        cum = cumulative_length(plan)
+        s0 = _arc_on(plan, sec.q)
+        for a, b in ((s0 - R / 2, s0), (s0, s0 + R / 2)):
+            piece = sub_polyline(plan, cum, max(0.0, a), min(float(cum[-1]), b))
+            if len(piece) > 1:
+                shapes.append(LineString(piece).buffer(c / 2 + wall))
+    return unary_union(shapes)
+
+
+def _cut_fault(segment, regions, cores, wall) -> float:
+    """Length (mm) of a cut segment that leaves a thin fin (:func:`_fin_length`) or
+    crosses the steep part of a bend (:func:`_bend_cores`)."""
+    from shapely.geometry import LineString
+
+    fin = _fin_length(segment, regions, wall)
+    if cores is None or cores.is_empty:
+        return fin
+    line = LineString(segment)
+    return fin + (float(line.intersection(cores).length) if line.length > 1e-9 else 0.0)
+
+
 def _fin_length(segment, regions, wall) -> float:
     """Length (mm) of a cut segment that runs within a wall of a groove edge nearly
     parallel to it — where the cut would leave a fin thinner than the wall."""
@@ -416,68 +468,159 @@ def _fin_length(segment, regions, wall) -> float:
 
 
 def _steps_clear_of_grooves(cut, elems, route, dim, rods, rod_hole, X, Y):
-    """Move each step of the staircase, within the room its two elements leave, to where
-    it and the flat stretches beside it run along no groove (six-piece top and bottom).
+    """The six-piece top and bottom halves' cut: flat through each rod, and between two
+    rods the staircase (one step, or two with a level between) that runs along no groove
+    and crosses no steep bend (:func:`_stair_between`).
 
-    Elements need the cut flat at their height over ρ either side of their centre (the
-    string's clearance strip, or the rod hole); a step may sit inside a section's hole
-    past that strip, or a wall beyond any hole's edge.
+    ``cut`` is :func:`_staircase` of the rod elements ``elems``: one flat per rod, which
+    needs the cut flat at its height over ρ, its hole and a wall, either side of its centre.
     """
+    from pipeline.geom import solid as so
+
     regions = list(_groove_regions(route, dim, rods, rod_hole).values())
-    c, s, wall = dim["c"], dim["s"], dim["wall"]
+    cores = _bend_cores(route, dim)
+    wall = dim["wall"]
     elems = sorted(elems, key=lambda e: (e[0], e[1]))
-    out = list(cut)
+    if not elems:
+        return list(cut)
+    rho = so.circle_reach(rod_hole, ROD_HOLE_SEGMENTS) + wall
+    levels = (RIB[1] / 2 + 3.0, Y - RIB[1] / 2 - 3.0)
+    transitions = []  # (x, level after it)
     for i in range(len(elems) - 1):
-        (xa, ya, _, _, ins_a), (xb, yb, _, _, ins_b) = elems[i], elems[i + 1]
+        (xa, ya, *_), (xb, yb, *_) = elems[i], elems[i + 1]
+        transitions += _stair_between((xa + rho, ya), (xb - rho, yb), cut[i][1], regions, cores, wall, levels)
+    out, x_prev, y_now = [], cut[0][0], elems[0][1]
+    for x, y in transitions:
+        out.append((float(x_prev), float(x), float(y_now)))
+        x_prev, y_now = x, y
+    out.append((float(x_prev), float(cut[-1][1]), float(y_now)))
+    return _free_ends(out, elems[0], elems[-1], regions, wall, rho, X, Y, cores)
 
-        def room(inside):
-            # (flat half-width, forbidden band) of an element: sections may step inside
-            if inside is not None:
-                return s / 2 + dim["clr"] + 0.2, (c / 2 - 0.3, c / 2 + wall)
-            return rod_hole + wall, None
 
-        rho_a, band_a = room(ins_a)
-        rho_b, band_b = room(ins_b)
-        lo, hi = xa + rho_a, xb - rho_b
-        default = out[i][1]
-        best = (math.inf, 0.0, default)
-        for x in np.arange(lo, hi + 1e-9, 0.5):
-            if band_a and band_a[0] < x - xa < band_a[1]:
+STAIR_GRID_MM = 0.5  # where steps and levels may go, and how finely faults are counted
+STAIR_TOOTH_MM = 4.0  # the least flat between two steps
+
+
+def _stair_between(a, b, default, regions, cores, wall, levels) -> list:
+    """Steps [(x, level after), ...] from a = (x0, ya) to b = (x1, yb), x0 ≤ steps ≤ x1:
+    none (ya = yb), one, or two with a level ym between, whichever has the least fault
+    (the length along which the cut leaves a fin or crosses a steep bend: see
+    :func:`_cut_fault`), then the fewest steps, then the nearest ``default``.
+
+    Faults are counted on a raster of ``STAIR_GRID_MM``: every point of the box between
+    the elements is tested once for a vertical and once for a horizontal cut through it,
+    and a segment's fault is its points' count (prefix sums), so all O(nx² · ny) two-step
+    stairs are compared exactly on that raster in one numpy pass per level.
+    """
+    g = STAIR_GRID_MM
+    (x0, ya), (x1, yb) = a, b
+    xs = np.arange(x0, x1 + 1e-9, g) if x1 > x0 else np.array([(x0 + x1) / 2])
+    ys = np.unique(np.concatenate([np.arange(levels[0], levels[1] + 1e-9, g), [ya, yb]]))
+    bad_v, bad_h = _fault_raster(xs, ys, regions, cores, wall)
+    ia, ib = int(np.searchsorted(ys, ya)), int(np.searchsorted(ys, yb))
+    # prefix sums: along x per row (horizontal cuts), along y per column (vertical cuts)
+    ph = np.concatenate([np.zeros((len(ys), 1)), np.cumsum(bad_h, axis=1)], axis=1) * g
+    pv = np.concatenate([np.zeros((1, len(xs))), np.cumsum(bad_v, axis=0)], axis=0) * g
+
+    def h(row, c0, c1):  # row's fault from column c0 to c1 (inclusive)
+        return ph[row, c1 + 1] - ph[row, c0]
+
+    def v(col, r0, r1):
+        lo_, hi_ = min(r0, r1), max(r0, r1)
+        return pv[hi_ + 1, col] - pv[lo_, col]
+
+    n = len(xs)
+    best = None
+
+    def offer(key, steps):
+        nonlocal best
+        if best is None or key < best[0]:
+            best = (key, steps)
+
+    full = n - 1
+    if ia == ib:
+        offer((round(h(ia, 0, full), 6), 0, 0.0, 0.0), [])
+    for k in range(n):  # one step at xs[k]
+        fault = h(ia, 0, k) + v(k, ia, ib) + h(ib, k, full) if ia != ib else None
+        if fault is not None:
+            offer((round(fault, 6), 1, abs(float(xs[k]) - default), float(xs[k])), [(float(xs[k]), yb)])
+    if best is not None and best[0][0] == 0.0:
+        return best[1]
+    # two steps: x1 < x2 a tooth apart, a level ym between
+    tooth = int(math.ceil(STAIR_TOOTH_MM / g))
+    if n > tooth:
+        ha = np.array([h(ia, 0, k) for k in range(n)])
+        hb = np.array([h(ib, k, full) for k in range(n)])
+        k1, k2 = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        ok = k2 - k1 >= tooth
+        for m in range(len(ys)):
+            if m in (ia, ib):
                 continue
-            if band_b and band_b[0] < xb - x < band_b[1]:
-                continue
-            fin = (_fin_length([(x, ya), (x, yb)], regions, wall) + _fin_length([(xa + rho_a, ya), (x, ya)], regions, wall)
-                   + _fin_length([(x, yb), (xb - rho_b, yb)], regions, wall))
-            key = (round(fin, 6), abs(x - default), x)
-            if key < best:
-                best = key
-        x = float(best[2])
-        out[i] = (out[i][0], x, out[i][2])
-        out[i + 1] = (x, out[i + 1][1], out[i + 1][2])
-    if elems:
-        out = _free_ends(out, elems[0], elems[-1], regions, wall, rod_hole + wall, X, Y)
-    return out
+            up = np.abs(pv[max(ia, m) + 1] - pv[min(ia, m)])  # v(col, ia, m) for every column
+            down = np.abs(pv[max(ib, m) + 1] - pv[min(ib, m)])
+            mid = ph[m, k2 + 1] - ph[m, k1]
+            cost = ha[k1] + up[k1] + mid + down[k2] + hb[k2]
+            cost = np.where(ok, np.rint(cost * 1e6) / 1e6, np.inf)
+            j = int(np.argmin(cost))
+            c1, c2 = int(k1.flat[j]), int(k2.flat[j])
+            if np.isfinite(cost.flat[j]):
+                offer((float(cost.flat[j]), 2, abs(float(xs[c1]) - default) + abs(float(xs[c2]) - default),
+                       float(xs[c1])), [(float(xs[c1]), float(ys[m])), (float(xs[c2]), yb)])
+    return best[1] if best is not None else [(float(xs[n // 2]), yb)]
 
 
-def _free_ends(cut, first, last, regions, wall, rho, X, Y):
+def _fault_raster(xs, ys, regions, cores, wall):
+    """(bad_v, bad_h): (len(ys), len(xs)) bools, whether a vertical / horizontal cut
+    through each point there leaves a fin (within a wall of a groove edge running within
+    25° of the cut, the point outside the groove) or crosses a steep bend's core."""
+    import shapely
+
+    gx, gy = np.meshgrid(xs, ys)
+    pts = shapely.points(gx.ravel(), gy.ravel())
+    bad_v = np.zeros(len(pts), dtype=bool)
+    bad_h = np.zeros(len(pts), dtype=bool)
+    for region in regions:
+        boundary = region.boundary
+        dist = shapely.distance(pts, boundary)
+        cand = np.flatnonzero((dist < wall) & (dist > 1e-9))
+        if not len(cand):
+            continue
+        cand = cand[~shapely.contains(region, pts[cand])]
+        if not len(cand):
+            continue
+        coords = shapely.get_coordinates(shapely.shortest_line(pts[cand], boundary)).reshape(-1, 2, 2)
+        w = coords[:, 0] - coords[:, 1]
+        norm = np.linalg.norm(w, axis=1)
+        norm = np.where(norm > 0, norm, 1.0)
+        bad_v[cand[np.abs(w[:, 1]) / norm < 0.42]] = True  # the edge within 25° of a vertical cut
+        bad_h[cand[np.abs(w[:, 0]) / norm < 0.42]] = True
+    if cores is not None and not cores.is_empty:
+        inside = shapely.contains(cores, pts)
+        bad_v |= inside
+        bad_h |= inside
+    shape = (len(ys), len(xs))
+    return bad_v.reshape(shape), bad_h.reshape(shape)
+
+
+def _free_ends(cut, first, last, regions, wall, rho, X, Y, cores=None):
     """Past the first and the last element the cut is free: where its flat end would run
     along a groove, step it to the level (within the block, rib room kept) that does not."""
     lo_y, hi_y = RIB[1] / 2 + 3.0, Y - RIB[1] / 2 - 3.0
     out = list(cut)
     # the first flat: from x = −1 to the first element's strip
     x_e, y_e = first[0], first[1]
-    base = _fin_length([(0.0, y_e), (x_e - rho, y_e)], regions, wall)
+    base = _cut_fault([(0.0, y_e), (x_e - rho, y_e)], regions, cores, wall)
     if base > 0 and x_e - rho > STRIP_MM + 4:
-        step = _end_step(base, lo_y, hi_y, np.arange(STRIP_MM + 3.0, x_e - rho, 1.0), regions, wall,
+        step = _end_step(base, lo_y, hi_y, np.arange(STRIP_MM + 3.0, x_e - rho, 1.0), regions, cores, wall,
                          lambda xs, ys: ([(0.0, ys), (xs, ys)], [(xs, ys), (xs, y_e)], [(xs, y_e), (x_e - rho, y_e)]))
         if step is not None:
             xs, ys = step
             x0, x1, y = out[0]
             out = [(x0, xs, ys), (xs, x1, y)] + out[1:]
     x_e, y_e = last[0], last[1]
-    base = _fin_length([(x_e + rho, y_e), (X, y_e)], regions, wall)
+    base = _cut_fault([(x_e + rho, y_e), (X, y_e)], regions, cores, wall)
     if base > 0 and X - (x_e + rho) > STRIP_MM + 4:
-        step = _end_step(base, lo_y, hi_y, np.arange(X - STRIP_MM - 3.0, x_e + rho, -1.0), regions, wall,
+        step = _end_step(base, lo_y, hi_y, np.arange(X - STRIP_MM - 3.0, x_e + rho, -1.0), regions, cores, wall,
                          lambda xs, ys: ([(xs, ys), (X, ys)], [(xs, y_e), (xs, ys)], [(x_e + rho, y_e), (xs, y_e)]))
         if step is not None:
             xs, ys = step
@@ -486,13 +629,13 @@ def _free_ends(cut, first, last, regions, wall, rho, X, Y):
     return out
 
 
-def _end_step(base, lo_y, hi_y, xs_range, regions, wall, segments):
+def _end_step(base, lo_y, hi_y, xs_range, regions, cores, wall, segments):
     """The (x, level) of a step at a free end of the cut with less fin than ``base``
     (the first with none), or None; ``segments(x, level)`` gives the cut's three pieces."""
     best = (base, None)
     for ys in np.arange(lo_y, hi_y, 2.0):
         for xs in xs_range:
-            fin = sum(_fin_length(seg, regions, wall) for seg in segments(xs, ys))
+            fin = sum(_cut_fault(seg, regions, cores, wall) for seg in segments(xs, ys))
             if fin < best[0] - 1e-9:
                 best = (fin, (float(xs), float(ys)))
             if best[0] == 0:
@@ -539,7 +682,10 @@ def _solids(route, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, ma
                                        layer_z=zb if layer == "bottom" else zt, overshoot=DELTA):
                 voids[layer].append(so.hull(slab))
         voids["middle"].append(so.prism([so.circle(s.q, c / 2)], h1 - DELTA, h2 + DELTA))
-    through = [so.prism([so.circle(p, rod_r + clr)], -DELTA, H + DELTA) for _, p in rods]
+    reliefs = _hole_reliefs(cut, [(s.q, c / 2) for s in route.sections], dim["wall"])
+    if reliefs:
+        voids["middle"].append(so.prism(reliefs, h1 - DELTA, h2 + DELTA))
+    through = [so.prism([so.circle(p, rod_r + clr, ROD_HOLE_SEGMENTS)], -DELTA, H + DELTA) for _, p in rods]
 
     # margins: bolts and keys in the two x-strips, clear of channels and of the cut
     taken = [LineString(r.points).buffer(c / 2 + dim["wall"]) for r in route.runs]
@@ -597,6 +743,69 @@ def _solids(route, dim, rods, rod_r, clr, cut, cut_outer, X, Y, six, fixture, ma
            "bolts": tuple(bolts), "keys": tuple(keys), "inlets": tuple(inlets), "cut": cut, "cut_outer": cut_outer}
     for k, v in key_solids.items():
         out[k] = so.union(v)
+    return out
+
+
+RELIEF_MIN_DEG = 60.0  # the least angle of material where the cut leaves a hole
+
+
+def _cut_segments(cut):
+    """The cut y = f(x) as segments: its flats and the steps between them."""
+    segs = [((x0, y), (x1, y)) for x0, x1, y in cut]
+    segs += [((a[1], a[2]), (a[1], b[2])) for a, b in zip(cut, cut[1:]) if abs(a[2] - b[2]) > 1e-9]
+    return segs
+
+
+def _relief_reach(d, r, h, extent, min_deg):
+    """How far along a cut segment (from the foot of the hole's centre, mm) a relief must
+    reach so that material meets the cut at ``min_deg`` or more: the wedge at the relief's
+    corner E is 180° − (atan(d/u) + asin(r/|OE|)), u the distance along the segment."""
+    for u in np.arange(h, extent + 1e-9, 0.05):
+        if u <= 0:
+            continue
+        wedge = 180.0 - math.degrees(math.atan2(d, u) + math.asin(min(1.0, r / math.hypot(d, u))))
+        if wedge >= min_deg:
+            return float(u)
+    return float(extent)
+
+
+def _hole_reliefs(cut, holes, wall, min_deg: float = RELIEF_MIN_DEG) -> list:
+    """Plan polygons widening vertical holes where the cut leaves them at a glancing angle.
+
+    A cut plane at distance d < r from a hole's centre meets its wall at acos(d/r): near
+    d = r that leaves a feather edge of material on the side holding the centre. Each such
+    crossing gets the hull of the hole and a point E further along the cut, placed so that
+    the material at E meets the cut at ``min_deg`` or more; the string, in the middle of
+    the hole, is not touched, and the relief stays within the hole's own wall zone.
+    """
+    from shapely.geometry import MultiPoint
+
+    from pipeline.geom import solid as so
+
+    out = []
+    for q, radius in holes:
+        o = np.asarray(q, dtype=np.float64)
+        r = so.circle_reach(radius)
+        ring = so.circle(o, radius)
+        for a, b in _cut_segments(cut):
+            a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+            length = float(np.linalg.norm(b - a))
+            if length < 1e-9:
+                continue
+            t = (b - a) / length
+            foot = float(np.dot(o - a, t))  # the centre's foot on the segment's line
+            d = abs(float(t[0] * (o - a)[1] - t[1] * (o - a)[0]))
+            if d >= r or math.degrees(math.acos(d / r)) >= min_deg:
+                continue
+            h = math.sqrt(r * r - d * d)
+            for sgn in (1.0, -1.0):
+                at = foot + sgn * h  # where the segment leaves the hole
+                if not (1e-6 < at < length - 1e-6):
+                    continue
+                extent = (length - foot) if sgn > 0 else foot
+                u = _relief_reach(d, r, h, min(extent, h + r + wall), min_deg)
+                e = a + t * (foot + sgn * u)
+                out.append(MultiPoint([tuple(p) for p in ring] + [tuple(e)]).convex_hull)
     return out
 
 
@@ -689,9 +898,10 @@ def _inlets(route, dim, material, fixture, X, Y, cut=None, layers=("top", "botto
                 break
             last, xy, layer = pick
             if layer == "top":
-                solids["top"].append(so.prism([so.circle(xy, d_air / 2, 16)], dim["zt"], dim["H"] + DELTA))
+                solids["top"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], dim["zt"],
+                                              dim["H"] + DELTA))
             else:
-                solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, 16)], -DELTA, dim["zb"]))
+                solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], -DELTA, dim["zb"]))
             out.append({"strand": k, "kind": "air", "point": [float(xy[0]), float(xy[1])], "layer": layer,
                         "diameter_mm": d_air})
     return out, solids
@@ -817,6 +1027,10 @@ def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
 
 
 TAB = (6.0, 9.0, 5.0)  # dovetail: root width, tip width, depth (mm)
+AIR_BORE_SEGMENTS = 16  # an extra air inlet's bore is a 16-gon
+# Rod holes are spaced from the rod circle (the layout plans with rod + clearance), so their
+# polygon is fine: a 128-gon reaches 0.03 % past its circle, 1 µm on a 3.3 mm hole.
+ROD_HOLE_SEGMENTS = 128
 
 
 def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
@@ -831,6 +1045,8 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     """
     from shapely.geometry import LineString, Point, Polygon
     from shapely.ops import unary_union
+
+    from pipeline.geom import solid as so
 
     short, long_ = sorted(float(b) for b in printer["bed_mm"][:2])
     if max(X, Y) <= long_ and min(X, Y) <= short:
@@ -854,6 +1070,7 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     # voids of each slab in plan, one region per slab (a groove of one layer is
     # material in the others)
     grooves = _groove_regions(route, dim, rods, rod_hole)
+    cores = _bend_cores(route, dim)
     common = [Point(x, y).buffer(d / 2) for x, y, d in m["bolts"]]
     # a tile cut along a step would leave a fin too (the steps are their own region: near
     # a step the nearest edge would otherwise always be the step's)
@@ -862,12 +1079,16 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     slots = [Polygon([(k["centre"][0] - w / 2, k["centre"][1] - ln / 2), (k["centre"][0] + w / 2, k["centre"][1] - ln / 2),
                       (k["centre"][0] + w / 2, k["centre"][1] + ln / 2), (k["centre"][0] - w / 2, k["centre"][1] + ln / 2)])
              for k in m["keys"] for w, ln in [(k["size_mm"][0] + 2 * dim["clr"], k["size_mm"][1] + 2 * dim["clr"])]]
-    air = {layer: [Point(i["point"][:2]).buffer(1.0) for i in m["inlets"] if i["kind"] == "air" and i.get("layer") == layer]
+    # an air bore rises through the solid ceiling (floor) over its groove, where in plan it
+    # hides inside the groove: so the bores are a region of their own too (16-gons)
+    air = {layer: [Point(i["point"][:2]).buffer(so.circle_reach(i["diameter_mm"] / 2, AIR_BORE_SEGMENTS))
+                   for i in m["inlets"] if i["kind"] == "air" and i.get("layer") == layer]
            for layer in ("top", "bottom")}
     voids = [unary_union([grooves["top"]] + common + slots + air["top"]),
              unary_union([Point(s.q).buffer(c / 2) for s in route.sections] + [Point(p).buffer(rod_hole) for _, p in rods]
                          + common + slots),
-             unary_union([grooves["bottom"]] + common + slots + air["bottom"]), stairs]
+             unary_union([grooves["bottom"]] + common + slots + air["bottom"]), stairs,
+             unary_union(air["top"] + air["bottom"] + common)]
     blocked = unary_union(keep_out)
     root, tip, depth = TAB
     cuts = []
@@ -879,8 +1100,8 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
             xc = nominal + shift
             if xc - prev > usable or (k == n - 1 and X - xc > usable) or xc - prev < depth + 10:
                 continue
-            if _fin_length([(xc, 0.0), (xc, Y)], voids, wall) > 0 or \
-                    _fin_length([(xc + depth, 0.0), (xc + depth, Y)], voids, wall) > 0:
+            if _cut_fault([(xc, 0.0), (xc, Y)], voids, cores, wall) > 0 or \
+                    _cut_fault([(xc + depth, 0.0), (xc + depth, Y)], voids, cores, wall) > 0:
                 continue
             ok = []
             for yc in np.arange(tip / 2 + 2 * wall, Y - tip / 2 - 2 * wall, 0.5):
