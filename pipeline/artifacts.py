@@ -671,17 +671,13 @@ class Arrangement:
 class Verification:
     """Stage ``verify``: the certificates the fixture passed (it raises when one fails).
 
-    ``checks`` holds (name, value, limit, unit) per check: each passed. ``measured``
-    holds (name, value, limit, unit, honoured) for what verify measures on the written
-    bytes and reports without failing yet: the exact thinnest wall and self-intersecting
-    triangle pairs per part, the centreline's bends by turning angle per strand.
+    ``checks`` holds (name, value, limit, unit) per check: each passed.
     """
 
     variant: str
     checks: tuple
     min_wall_mm: float
     min_axis_gap_mm: float
-    measured: tuple = ()
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from pipeline.artifacts import Encoded
 from pipeline.geom.grid import snap
 from pipeline.previews import curve_svg, diagram_svg, layout_svg, occlusion_svg, pull_svg, rods_svg
@@ -67,10 +69,32 @@ def encoded_parts(arrangement) -> Encoded:
     return Encoded(files=files, parts=tuple(p.name for p in arrangement.parts))
 
 
+MIN_STEP_MM = 0.01  # string-path.json: points closer than this to the last one kept are merged
+
+
 def string_path_bytes(arrangement) -> bytes:
     """``string-path.json`` (DESIGN §4): the centreline from inlet to outlet, mm, on the
-    grid and then to 1e-4 mm."""
+    grid and then to 1e-4 mm, with points closer than ``MIN_STEP_MM`` merged (where two
+    pieces of the route meet; a micrometre step's direction is noise, a false kink)."""
     doc = {"units": "mm", "strands": [{"id": sid, "points": [[round(float(v), JSON_DECIMALS) for v in p]
-                                                             for p in snap(pts)]}
+                                                             for p in _thinned(snap(pts))]}
                                       for sid, pts in arrangement.string_path]}
     return (json.dumps(doc, separators=(",", ":")) + "\n").encode()
+
+
+def _thinned(points) -> np.ndarray:
+    """Points with each one closer than ``MIN_STEP_MM`` to the last kept dropped; the last
+    point replaces the kept one before it when they are that close (the ends stay)."""
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 3:
+        return p
+    keep = [0]
+    for i in range(1, len(p)):
+        if np.linalg.norm(p[i] - p[keep[-1]]) >= MIN_STEP_MM:
+            keep.append(i)
+    if keep[-1] != len(p) - 1:
+        if len(keep) > 1:
+            keep[-1] = len(p) - 1
+        else:
+            keep.append(len(p) - 1)
+    return p[keep]

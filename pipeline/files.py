@@ -92,9 +92,7 @@ def _arrangement_manifest(arrangement, verify) -> dict:
             "tiles": [{"joint_x_mm": round(x, 3), "dovetails_y_mm": [round(y, 3) for y in ys]} for x, ys in a.tiles],
             "removal_steps": list(a.removal_notes),
             "verify": {"checks": len(verify.checks), "thinnest_wall_mm": verify.min_wall_mm,
-                       "smallest_axis_gap_mm": verify.min_axis_gap_mm,
-                       "measured": [{"what": n, "value": v, "limit": lim, "unit": u, "honoured": ok}
-                                    for n, v, lim, u, ok in verify.measured]}}
+                       "smallest_axis_gap_mm": verify.min_axis_gap_mm}}
 
 
 def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, arrangement, verify) -> bytes:

@@ -7,14 +7,16 @@ and the removal moves — so it certifies what is written, not how it was made:
 
 * **printable** — each part's mesh is closed and consistently oriented (every directed
   edge once, its reverse once), one connected volume, positive volume, resting flat
-  (a face on z = 0) and inside the print bed; walls between opposing faces are at
-  least the minimum (inward ray casts from sampled surface points);
+  (a face on z = 0) and inside the print bed; no two triangles intersect; walls
+  between opposing faces are at least the minimum, measured exactly between every pair
+  of nearly opposed faces (:func:`pipeline.geom.meshcheck.min_wall_thickness`);
 * **assembled** — pieces do not overlap pairwise; block − pieces = declared voids
   (channel, holes, clearances), and no piece fills a declared void;
 * **the string's place** — the string (a tube of its diameter around the path) and the
   rods lie in no piece; the path's top view has the input's signed Gauss code with
   every over pass on the top layer; channels on one layer keep a channel and a wall
-  apart, rods keep clear of them; bends pass the leading slider;
+  apart, rods keep clear of them; the written centreline turns no tighter than the
+  bend radius in plan, nor than the leading slider's radius in 3D (:func:`written_bends`);
 * **separation** — removing the pieces in order by their moves never makes a piece
   meet the string, a rod or a piece still in place. Against the string and the rods
   the sweep is exact: in a moving piece's frame every string capsule and rod cylinder
@@ -43,6 +45,9 @@ VOLUME_EPS_MM3 = 1e-3
 # surface), which a real defect — a missing hole, a piece in a channel — far exceeds.
 SLIVER_MM = 0.005
 WALL_REACH = 2.5  # walls are measured exactly up to this many minimum walls thick
+# Walls are planned from true circles and cut around polygons on the grid: a rod hole's
+# 128-gon and its snapped corners reach ≤ 3 µm past the circle. The gate allows 5 µm.
+WALL_GRACE_MM = 0.005
 
 
 def verify(arrangement, export, diagram, material, tolerance, printer) -> Verification:
@@ -74,7 +79,6 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     s = float(material["string_diameter_mm"])
     wall = tolerance.min_wall_mm
     checks = []
-    measured = []  # (name, value, limit, unit, honoured): reported, not yet gates
 
     def fail(what, fix="report this knot; try another fixture.arrangement or channel_mm"):
         raise CandidateRejected(f"the {arr.variant} fixture fails verify: {what}", where="fixture.arrangement",
@@ -100,7 +104,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
         record(f"{part.name}: pieces in the mesh", mesh.components, 1, "volumes", mesh.components == 1)
         record(f"{part.name}: volume", mesh.volume_mm3, 0.0, "mm³", mesh.volume_mm3 > 0)
         crossing = len(mc.self_intersections(vertices, triangles, limit=100))
-        measured.append((f"{part.name}: self-intersecting triangle pairs", crossing, 0, "pairs", crossing == 0))
+        record(f"{part.name}: self-intersecting triangle pairs", crossing, 0, "pairs", crossing == 0)
         solid = so.from_arrays(vertices, triangles)
         v = np.asarray(vertices, dtype=np.float64)
         lo, hi = v.min(axis=0), v.max(axis=0)
@@ -110,22 +114,15 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
                0.0, "mm", all(a <= b + 1e-6 for a, b in zip(size, bed)))
         flat = _area_on_bed(v, triangles)
         record(f"{part.name}: area resting on the bed", flat, 1.0, "mm²", flat >= 1.0)
-        # the gate: inward rays from 600 sampled face centres (circles are 32-gons
-        # circumscribing the true circle: 0.5 % of a radius off)
-        thin, at = _min_wall(solid, triangles, v)
-        if thin < 0.98 * wall:
-            xyz = (np.asarray(part.assembly_transform) @ np.append(at, 1.0))[:3]
-            fail(f"{part.name}: a wall {thin:.2f} mm thin (minimum {wall:g} mm) at ({xyz[0]:.1f}, {xyz[1]:.1f}, "
-                 f"{xyz[2]:.1f}) mm in the assembly frame")
-        checks.append((f"{part.name}: thinnest wall", _r(thin), _r(0.98 * wall), "mm"))
-        # measured exactly between every pair of nearly opposed faces that share no
-        # vertex, and reported: it finds slivers the samples miss (see the manifest)
+        # the thinnest wall, exact: between every pair of nearly opposed faces that share
+        # no vertex (pipeline.geom.meshcheck.min_wall_thickness)
         exact = mc.min_wall_thickness(vertices, triangles, wall, search_factor=WALL_REACH, blades=False)
-        value = min(exact.thickness_mm, WALL_REACH * wall)
-        where = "" if exact.at is None else " at ({}, {}, {}) mm".format(
-            *(_mm1(c) for c in (np.asarray(part.assembly_transform) @ np.append(np.asarray(exact.at), 1.0))[:3]))
-        measured.append((f"{part.name}: thinnest wall, exact (up to {WALL_REACH * wall:g} mm){where}", value,
-                         wall - 2 * GRID_MM, "mm", value >= wall - 2 * GRID_MM))
+        thin = min(exact.thickness_mm, WALL_REACH * wall)
+        if thin < wall - WALL_GRACE_MM:
+            xyz = (np.asarray(part.assembly_transform) @ np.append(np.asarray(exact.at), 1.0))[:3]
+            fail(f"{part.name}: a wall {thin:.3f} mm thin (minimum {wall:g} mm) at ({_mm1(xyz[0])}, {_mm1(xyz[1])}, "
+                 f"{_mm1(xyz[2])}) mm in the assembly frame")
+        checks.append((f"{part.name}: thinnest wall", _r(thin), _r(wall - WALL_GRACE_MM), "mm"))
         placed[part.name] = so.apply(solid, np.asarray(part.assembly_transform))
 
     # assembled (tiles of one piece are glued into it: removal takes the piece). Parts
@@ -133,9 +130,11 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     # ~1e-5 mm; slivers of coplanar faces stay far below any real feature's 1 mm³.
     X, Y, H = arr.block_mm
     worst, names_p = 0.0, sorted(placed)
+    boxes = {n: np.asarray(placed[n].bounding_box()) for n in names_p}
     for i, a in enumerate(names_p):
         for b in names_p[i + 1:]:
-            worst = max(worst, _thickness(placed[a] ^ placed[b]))
+            if _boxes_overlap(boxes[a], boxes[b], SLIVER_MM):  # else their overlap is at most a sliver
+                worst = max(worst, _thickness(placed[a] ^ placed[b]))
     record("overlap of two parts, mean thickness", worst, SLIVER_MM, "mm", worst <= SLIVER_MM)
     by_piece = {}
     for part in arr.parts:
@@ -183,10 +182,8 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     st = arr.stats
     record("bend radius over the slider's least", arr.bend_radius_mm - arr.slider["min_bend_radius_mm"], 0.0, "mm",
            arr.bend_radius_mm >= arr.slider["min_bend_radius_mm"] - 1e-9)
-    # Measured on the written centreline and reported, not yet a gate: the layout does
-    # not yet choose a loose scale whose curvature allows R everywhere (the channel is
-    # smoothed to R wherever its vertical sections leave room).
-    measured += [(name, value, limit, "rad", value <= limit) for name, value, limit in written_bends(export, arr)]
+    for name, value, limit in written_bends(export, arr):  # on the centreline as written
+        record(name, value, limit, "rad", value <= limit)
 
     # separation
     order = sorted({p.piece: p for p in arr.parts}.values(), key=lambda p: p.removal_order)
@@ -216,8 +213,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     min_gap = min_axis_gap(arr)
     thinnest = min(c[1] for c in checks if c[0].endswith("thinnest wall"))
     return Verification(variant=arr.variant, checks=tuple(checks), min_wall_mm=_r(thinnest),
-                        min_axis_gap_mm=_r(min_gap),
-                        measured=tuple((n, _r(v), _r(lim), u, bool(ok)) for n, v, lim, u, ok in measured))
+                        min_axis_gap_mm=_r(min_gap))
 
 
 def written_bends(export, arr) -> list:
@@ -226,8 +222,8 @@ def written_bends(export, arr) -> list:
     (where a vertical bend's own radius R combines with the plan's curvature) against
     the least radius the leading slider passes (:func:`pipeline.geom.bends.bend_excess`:
     over any stretch of length ℓ the centreline turns at most ℓ / 0.99R + ε, ε one
-    sample's turn: the plan is written at ≤ ``PLAN_SAMPLE_MM`` chords, the vertical
-    bends at 10° steps, whose plan chords reach ``BEND_CHORD`` · R)."""
+    sample's turn on a circle of that radius: the plan is written at ≤ ``PLAN_SAMPLE_MM``
+    chords, the vertical bends at 10° steps, whose chords reach ``BEND_CHORD`` · R)."""
     import json
 
     from pipeline.geom.bends import bend_excess, sample_turn
@@ -237,19 +233,48 @@ def written_bends(export, arr) -> list:
     out = []
     for strand in doc["strands"]:
         p = np.asarray(strand["points"], dtype=np.float64)
-        plan, _, r_plan = bend_excess(p[:, :2], R)
+        # the top view of the horizontal stretches: where the string rises through a
+        # vertical section its plan direction may change, which is no bend in plan
+        # (the 3D check below covers it)
+        worst = [bend_excess(p[a:b, :2], R) for a, b in _horizontal_stretches(p)]
+        plan, _, r_plan = max(worst, key=lambda w: w[0]) if worst else (0.0, None, math.inf)
         out.append((f"strand {strand['id']}: top-view turning beyond the bend radius {R:g} mm "
                     f"(worst stretch {r_plan:.2f} mm)", plan, sample_turn(max(PLAN_SAMPLE_MM, BEND_CHORD * R), R)))
         if r_slider <= 0:  # the slider passes any bend
             continue
         space, _, r_3d = bend_excess(p, r_slider)
         out.append((f"strand {strand['id']}: 3D turning beyond the slider's least radius {r_slider:.3g} mm "
-                    f"(worst stretch {r_3d:.2f} mm)", space, math.radians(10.0)))
+                    f"(worst stretch {r_3d:.2f} mm)", space,
+                    sample_turn(max(PLAN_SAMPLE_MM, BEND_CHORD * R), r_slider)))
+    return out
+
+
+def _horizontal_stretches(p, steep_deg: float = 60.0) -> list:
+    """(start, stop) index ranges of a 3D polyline between its steep parts: a run of
+    segments rising steeper than ``steep_deg`` splits it (a vertical section's hole and
+    the steep half of its bends), and each range keeps one point into either side."""
+    d = np.diff(p, axis=0)
+    plan = np.hypot(d[:, 0], d[:, 1])
+    steep = np.abs(d[:, 2]) > plan * math.tan(math.radians(steep_deg))
+    out, start = [], 0
+    for i, s in enumerate(steep):
+        if s:
+            if i + 1 - start >= 2:
+                out.append((start, i + 1))
+            start = i + 1
+    if len(p) - start >= 2:
+        out.append((start, len(p)))
     return out
 
 
 PLAN_SAMPLE_MM = 0.5  # the channel's plan sampling (pipeline.geom.channel.densify)
 BEND_CHORD = 2 * math.sin(math.radians(5.0))  # a vertical bend's chord over R (10° steps)
+
+
+def _boxes_overlap(a, b, by: float) -> bool:
+    """Whether boxes (x0, y0, z0, x1, y1, z1) overlap by more than ``by`` mm on every axis:
+    solids whose boxes do not can share no volume thicker than that."""
+    return bool(np.all(np.minimum(a[3:], b[3:]) - np.maximum(a[:3], b[:3]) > by))
 
 
 def _thickness(solid) -> float:
@@ -364,37 +389,6 @@ def _area_on_bed(v, tris) -> float:
     on = np.all(np.abs(v[t][:, :, 2]) < 1e-4, axis=1)
     a, b, c = v[t[on, 0]], v[t[on, 1]], v[t[on, 2]]
     return float(0.5 * np.abs(np.cross(b - a, c - a)[:, 2]).sum())
-
-
-def _min_wall(solid, tris, v, samples: int = 600) -> float:
-    """Thinnest wall (mm) between opposing faces: from sampled face centres, a ray into the
-    material to the first face it meets; that counts as a wall when the two faces are
-    within 25° of parallel (dot of normals < −0.9). Acute wedges — a channel leaving a
-    face obliquely — are corners, not walls, and are not measured."""
-    t = np.asarray(tris, dtype=np.int64)
-    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-    nrm = np.cross(b - a, c - a)
-    area = np.linalg.norm(nrm, axis=1)
-    ok = area > 1e-6
-    idx = np.flatnonzero(ok)
-    if len(idx) > samples:  # deterministic, area-weighted spread
-        cdf = np.cumsum(area[idx])
-        picks = np.searchsorted(cdf, (np.arange(samples) + 0.5) / samples * cdf[-1])
-        idx = idx[np.unique(picks)]
-    unit = nrm / np.where(area > 0, area, 1.0)[:, None]
-    best, where = math.inf, np.zeros(3)
-    for i in idx:
-        centre = (a[i] + b[i] + c[i]) / 3
-        n = unit[i]
-        hits = solid.ray_cast(tuple(centre - 1e-4 * n), tuple(centre - 60.0 * n))
-        for h in hits:  # RayHit.distance is a fraction of the segment: use the position
-            dist = float(np.linalg.norm(np.asarray(h.position) - centre))
-            if dist < 1e-3:
-                continue
-            if float(np.dot(np.asarray(h.normal), n)) < -0.9 and dist < best:
-                best, where = dist, centre
-            break
-    return best, where
 
 
 def _bends_off_the_middle(arr) -> float:
