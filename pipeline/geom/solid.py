@@ -197,14 +197,28 @@ def canonical_mesh(solid, rounds: int = 4):
         collapsed = _collapse_folds(v, t, pairs)
         if collapsed is None:
             break
-        v, t = collapsed
+        v2, t2 = _canonical_mesh(collapsed, rounds, SLIVER_TOLERANCE_MM)
+        if not _closed_as_read_back(v2, t2):  # the collapse pinched the surface: keep the folds
+            break
+        v, t = v2, t2
     return v, t
 
 
+def _closed_as_read_back(v, t) -> bool:
+    """Whether the mesh, written as STL and read back (vertices merged by identical
+    float32 coordinates), is closed, 2-manifold, one body and free of fins."""
+    from pipeline.geom import meshcheck as mc
+
+    vr, tr, dropped = mc.read_binary_stl(binary_stl(v, t), with_dropped=True)
+    r = mc.mesh_report(vr, tr, dropped=dropped)
+    return not (r.open_edges or r.nonmanifold_edges or r.misoriented_edges or r.fins or r.dropped_triangles
+                or r.degenerate_triangles) and r.components == 1
+
+
 def _collapse_folds(v, t, pairs):
-    """The mesh with the shortest edge of the smaller triangle of every intersecting pair
-    collapsed (onto its lesser vertex), rebuilt as a manifold and put in canonical
-    order; None when the result is not a valid closed mesh."""
+    """The manifold with the shortest edge of the smaller triangle of every intersecting
+    pair collapsed (onto its lesser vertex); None when nothing could be collapsed or the
+    result is not a valid closed mesh."""
     m = _m()
     v64 = np.asarray(v, dtype=np.float64)
     t64 = np.asarray(t, dtype=np.int64)
@@ -233,11 +247,7 @@ def _collapse_folds(v, t, pairs):
     nt = roots[t64]
     keep = (nt[:, 0] != nt[:, 1]) & (nt[:, 1] != nt[:, 2]) & (nt[:, 2] != nt[:, 0])
     rebuilt = m.Manifold(m.Mesh64(vert_properties=np.ascontiguousarray(v64), tri_verts=nt[keep].astype(np.uint64)))
-    if rebuilt.is_empty():
-        return None
-    mesh = rebuilt.to_mesh64()
-    return _canonical_order(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
-                            np.asarray(mesh.tri_verts, dtype=np.int64))
+    return None if rebuilt.is_empty() else rebuilt
 
 
 def _canonical_mesh(solid, rounds: int, sliver_mm: float):
