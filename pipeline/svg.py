@@ -9,6 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 from xml.sax.saxutils import escape
 
+from pipeline.geom.grid import snap_float
+
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 DATA_FILES = ("templates/svg_frame.svg.j2",)  # part of this module's code version (pipeline.dag)
 PALETTE = ("#fde2c8", "#d5ecd4", "#d6e4f5", "#f4d6e6", "#efeac4", "#dcd6f2", "#cfeeee", "#f2dcd2")
@@ -18,8 +20,6 @@ STRAND_COLOURS = ("#1f3b73", "#9b2d20", "#2e6b30", "#6b2e6b")
 def num(x: float) -> str:
     """Fixed-precision number (0.001 mm) of the value on the grid, no negative zero
     (:mod:`pipeline.geom.grid`: snapping first keeps last-bit noise from a rounding edge)."""
-    from pipeline.geom.grid import snap_float
-
     text = f"{snap_float(x):.3f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
 

@@ -15,6 +15,7 @@ from pipeline.arrangement import arrangement
 from pipeline.diagram import diagram
 from pipeline.errors import CandidateRejected
 from pipeline.geom import channel as ch
+from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
 from pipeline.geom.topology import check_signed_code
 from pipeline.layout import layout
@@ -176,7 +177,8 @@ def test_parts_are_closed_single_volumes_on_the_bed(fixture_of):
     spec, _, _, arr = fixture_of
     bed = sorted(spec.printer["bed_mm"][:2])
     for part in arr.parts:
-        assert so.edge_manifold_report(part.triangles) == (0, 0)
+        report = mc.mesh_report(part.vertices, part.triangles)
+        assert report.open_edges == report.nonmanifold_edges == report.misoriented_edges == 0
         solid = so.from_arrays(part.vertices, part.triangles)
         assert len(solid.decompose()) == 1 and solid.volume() > 0
         v = np.asarray(part.vertices)

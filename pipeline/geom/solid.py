@@ -319,25 +319,6 @@ def from_arrays(vertices, triangles):
                              tri_verts=np.array(triangles, dtype=np.uint32, order="C", copy=True)))
 
 
-def edge_manifold_report(triangles) -> tuple:
-    """(open edges, edges used more than twice or twice the same way) of a triangle list.
-
-    A closed, consistently oriented mesh uses every directed edge exactly once and its
-    reverse exactly once.
-    """
-    t = np.asarray(triangles, dtype=np.int64)
-    if len(t) == 0:
-        return 0, 0
-    e = np.vstack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
-    n = int(e.max()) + 1
-    key = e[:, 0] * n + e[:, 1]
-    rev = e[:, 1] * n + e[:, 0]
-    uniq, counts = np.unique(key, return_counts=True)
-    bad_dup = int((counts > 1).sum())
-    present = np.isin(rev, uniq)
-    return int((~present).sum()), bad_dup
-
-
 STL_RECORD = np.dtype([("n", "<f4", 3), ("a", "<f4", 3), ("b", "<f4", 3), ("c", "<f4", 3), ("attr", "<u2")])
 
 

@@ -14,6 +14,7 @@ import pytest
 
 from conftest import REPO
 from pipeline.geom import solid as so
+from pipeline.geom.meshcheck import mesh_report
 from pipeline.geom.grid import GRID_MM, snap, snap_float, steps
 
 
@@ -64,7 +65,8 @@ def test_canonical_mesh_is_on_the_grid_sorted_and_closed():
     assert np.all(np.diff(np.lexsort((v64[:, 2], v64[:, 1], v64[:, 0]))) == 1)  # vertices sorted
     assert np.all(t[:, 0] < t[:, 1]) and np.all(t[:, 0] < t[:, 2])  # each starts at its least index
     assert len(np.unique(v, axis=0)) == len(v)  # one vertex per position
-    assert so.edge_manifold_report(t) == (0, 0)
+    report = mesh_report(v, t)
+    assert report.open_edges == report.nonmanifold_edges == report.misoriented_edges == 0
     rebuilt = so.from_arrays(v, t)
     assert rebuilt.volume() == pytest.approx(_solid().volume(), rel=1e-5)
 
