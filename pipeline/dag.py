@@ -127,15 +127,80 @@ def root_fingerprint(value) -> str:
 
 
 def library_versions() -> dict:
+    out = {"python": f"{sys.version_info.major}.{sys.version_info.minor}"}
+    listings: dict = {}
+    for lib in KEY_LIBRARIES:
+        found = _dist_info_version(lib, listings)
+        out[lib] = found if found is not None else _metadata_version(lib)
+    return out
+
+
+def _metadata_version(lib: str) -> str:
     from importlib.metadata import PackageNotFoundError, version
 
-    out = {"python": f"{sys.version_info.major}.{sys.version_info.minor}"}
-    for lib in KEY_LIBRARIES:
+    try:
+        return version(lib)
+    except PackageNotFoundError:
+        return "absent"
+
+
+def _normalized(name: str) -> str:
+    """``importlib.metadata``'s name normalisation (PEP 503, dashes as underscores)."""
+    import re
+
+    return re.sub(r"[-_.]+", "-", name).lower().replace("-", "_")
+
+
+def _dist_info_version(lib: str, listings: dict | None = None) -> str | None:
+    """``importlib.metadata.version(lib)`` without importing ``importlib.metadata`` (its import
+    and search are a third of a fully cached build), or None where this short cut cannot be
+    sure to agree: it follows the same search (the first ``sys.path`` entry holding a
+    matching ``.dist-info`` or ``.egg-info``) only in the plain case — one ``.dist-info``
+    there with a METADATA file whose Version header is on one line — and leaves the rest
+    (zip files, eggs, several matches, finders other than the path finder) to
+    ``importlib.metadata``. A test checks both agree."""
+    finders = [f for f in sys.meta_path if hasattr(f, "find_distributions")]
+    if len(finders) != 1 or getattr(finders[0], "__name__", "") != "PathFinder":
+        return None
+    want = _normalized(lib)
+    listings = {} if listings is None else listings  # sys.path entry → {normalized name: [info folders]}
+    for root in sys.path:
+        if not isinstance(root, str) or os.path.basename(root).lower().endswith(".egg"):
+            return None
+        if root not in listings:
+            try:
+                children = os.listdir(root or ".")
+            except OSError:
+                children = None if os.path.exists(root or ".") else []  # None: a zip file, or unlistable
+            infos = None if children is None else {}
+            for c in children or ():
+                low = c.lower()
+                if low.endswith((".dist-info", ".egg-info")):
+                    infos.setdefault(_normalized(low.rpartition(".")[0].partition("-")[0]), []).append(c)
+            listings[root] = infos
+        if listings[root] is None:
+            return None
+        matches = listings[root].get(want, [])
+        if not matches:
+            continue
+        if len(matches) != 1 or not matches[0].lower().endswith(".dist-info"):
+            return None
         try:
-            out[lib] = version(lib)
-        except PackageNotFoundError:
-            out[lib] = "absent"
-    return out
+            text = Path(root or ".", matches[0], "METADATA").read_text(encoding="utf-8")
+        except (OSError, ValueError):
+            return None
+        lines = text.split("\n")
+        for i, line in enumerate(lines):
+            if not line.strip():
+                return None  # end of the headers, no Version
+            name, sep, value = line.partition(":")
+            if sep and name.lower() == "version":
+                following = lines[i + 1] if i + 1 < len(lines) else ""
+                if following[:1] in (" ", "\t") or "\r" in line:
+                    return None  # a folded or unusual header: let the email parser read it
+                return value.lstrip(" \t")
+        return None
+    return None
 
 
 def _strip_docstrings(tree: ast.AST) -> ast.AST:
@@ -159,7 +224,8 @@ def _module_file(module: str, package_dir: Path = PACKAGE_DIR) -> Path | None:
     return None
 
 
-def _pipeline_imports(tree: ast.AST, module: str, package_dir: Path) -> set:
+def _named_imports(tree: ast.AST, module: str) -> set:
+    """Every ``pipeline...`` name an import statement of ``tree`` names, whether or not it is a module."""
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -173,7 +239,11 @@ def _pipeline_imports(tree: ast.AST, module: str, package_dir: Path) -> set:
             if mod.startswith("pipeline"):
                 found.add(mod)
                 found.update(f"{mod}.{a.name}" for a in node.names)  # `from pipeline.geom import planar`
-    return {m for m in found if _module_file(m, package_dir) is not None}
+    return found
+
+
+def _pipeline_imports(tree: ast.AST, module: str, package_dir: Path) -> set:
+    return {m for m in _named_imports(tree, module) if _module_file(m, package_dir) is not None}
 
 
 def _data_files(tree: ast.AST) -> tuple:
@@ -185,24 +255,95 @@ def _data_files(tree: ast.AST) -> tuple:
     return ()
 
 
+CODE_CACHE_FORMAT = 1
+
+
 class CodeVersions:
     """Hash of a module's code, the pipeline modules it imports (transitively) and
-    the data files they declare in ``DATA_FILES``."""
+    the data files they declare in ``DATA_FILES``.
 
-    def __init__(self, package_dir: Path = PACKAGE_DIR):
+    Parsing is most of a fully cached build's time, so with ``store`` (a folder, e.g.
+    ``build/.cache/code``) what one parse finds is kept per source: the file named by
+    the sha256 of the module's name, the Python version and the source bytes holds the
+    module's own hash, the names it imports and its data files' hashes. The hash is the
+    one a parse gives (an entry is only ever written from a parse); the imports are
+    filtered by which module files exist now and the data files are hashed again on
+    every run, so a new module or an edited template counts as it would without the
+    store. Entries are content-addressed and written by temp file + rename, so
+    concurrent runs can only write the same bytes; one that is unreadable or not of the
+    shape written here is a miss (parsed again and rewritten), and a store that cannot
+    be written is not an error (the version is the same, just slower).
+    """
+
+    def __init__(self, package_dir: Path = PACKAGE_DIR, store: Path | None = None):
         self.package_dir = Path(package_dir)
+        self.store = Path(store) if store is not None else None
         self._own: dict = {}
         self._deps: dict = {}
 
+    def _data_hashes(self, data_files) -> str:
+        return "".join(sha256((self.package_dir.parent / rel).read_bytes()) for rel in data_files)
+
+    def _parse(self, module: str, source: bytes) -> dict:
+        # Decoded as ``Path.read_text`` would (universal newlines), so the hash is the one it gave.
+        tree = ast.parse(source.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n"))
+        data_files = list(_data_files(tree))
+        data = self._data_hashes(data_files)
+        return {"format": CODE_CACHE_FORMAT, "module": module,
+                "own": sha256(ast.dump(_strip_docstrings(tree)).encode() + data.encode()),
+                "imports": sorted(_named_imports(tree, module)), "data_files": data_files, "data": data}
+
+    def _entry_path(self, module: str, source: bytes) -> Path:
+        ident = hashlib.sha256(f"{CODE_CACHE_FORMAT}\0{module}\0{sys.version}\0".encode() + source).hexdigest()
+        return self.store / f"{ident}.json"
+
+    def _stored(self, path: Path, module: str) -> dict | None:
+        try:
+            entry = json.loads(path.read_bytes())
+        except (OSError, ValueError):
+            return None
+        ok = (isinstance(entry, dict) and entry.get("format") == CODE_CACHE_FORMAT and entry.get("module") == module
+              and isinstance(entry.get("own"), str) and len(entry["own"]) == 64 and isinstance(entry.get("data"), str)
+              and all(isinstance(entry.get(k), list) and all(isinstance(x, str) for x in entry[k])
+                      for k in ("imports", "data_files")))
+        if not ok:
+            return None
+        try:
+            if self._data_hashes(entry["data_files"]) != entry["data"]:
+                return None  # a template changed under an unchanged module: parse again
+        except OSError:
+            return None
+        return entry
+
+    def _save(self, path: Path, entry: dict) -> None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        except OSError:
+            return
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(json.dumps(entry, sort_keys=True).encode())
+            os.replace(tmp, path)
+        except OSError:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+
     def _read(self, module: str):
         if module not in self._own:
-            path = _module_file(module, self.package_dir)
-            tree = ast.parse(path.read_text(encoding="utf-8"))
-            deps = _pipeline_imports(tree, module, self.package_dir)
-            data = b"".join(sha256((self.package_dir.parent / rel).read_bytes()).encode()
-                            for rel in _data_files(tree))
-            self._own[module] = sha256(ast.dump(_strip_docstrings(tree)).encode() + data)
-            self._deps[module] = deps
+            source = _module_file(module, self.package_dir).read_bytes()
+            entry = None
+            if self.store is not None:
+                path = self._entry_path(module, source)
+                entry = self._stored(path, module)
+            if entry is None:
+                entry = self._parse(module, source)
+                if self.store is not None:
+                    self._save(path, entry)
+            self._own[module] = entry["own"]
+            self._deps[module] = {m for m in entry["imports"] if _module_file(m, self.package_dir) is not None}
         return self._own[module], self._deps[module]
 
     def closure(self, module: str) -> list:

@@ -122,7 +122,7 @@ def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, 
 
 
 def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progress=None, keep=()) -> BuildResult:
-    code, libs = dag.CodeVersions(), dag.library_versions()
+    code, libs = dag.CodeVersions(store=ws.cache.root / "code"), dag.library_versions()
     roots = roots_of(spec, rejected)
     fingerprints = {name: dag.root_fingerprint(value) for name, value in roots.items()}
     values = dict(roots)

@@ -107,6 +107,60 @@ def test_template_is_part_of_the_code_version(tmp_path):
     assert dag.CodeVersions(pkg).version("pipeline.stage") != before
 
 
+def test_stored_code_versions_equal_parsed_ones(tmp_path, monkeypatch):
+    """The per-source store gives the very hash a parse gives, for every stage of the real package."""
+    store = tmp_path / "code"
+    parsed = {s.name: dag.CodeVersions().version(s.module) for s in dag.STAGES}
+    assert {s.name: dag.CodeVersions(store=store).version(s.module) for s in dag.STAGES} == parsed  # writes
+    modules = set().union(*(dag.CodeVersions().closure(s.module) for s in dag.STAGES))
+    assert len(list(store.glob("*.json"))) == len(modules)  # one entry per module source
+    monkeypatch.setattr(dag.CodeVersions, "_parse", lambda self, module, source: pytest.fail(f"{module} parsed again"))
+    assert {s.name: dag.CodeVersions(store=store).version(s.module) for s in dag.STAGES} == parsed  # read back
+
+
+def test_code_store_follows_edits_templates_new_modules_and_damage(tmp_path):
+    pkg = _fake_package(tmp_path, 'DATA_FILES = ("templates/t.j2",)\n\nfrom pipeline.geom import extra\n\n'
+                                  'def f(x):\n    return x\n')
+    (tmp_path / "templates").mkdir()
+    (tmp_path / "templates" / "t.j2").write_text("one")
+    store = tmp_path / "store"
+
+    def both():
+        stored = dag.CodeVersions(pkg, store=store)
+        fresh = dag.CodeVersions(pkg)
+        assert stored.closure("pipeline.stage") == fresh.closure("pipeline.stage")
+        assert stored.version("pipeline.stage") == fresh.version("pipeline.stage")
+        return fresh.version("pipeline.stage"), fresh.closure("pipeline.stage")
+
+    first, closure = both()
+    assert "pipeline.geom.extra" not in closure
+    (tmp_path / "templates" / "t.j2").write_text("two")  # the module's source is unchanged
+    second, _ = both()
+    (pkg / "geom" / "extra.py").write_text("X = 1\n")  # a module that the import now names
+    third, closure = both()
+    assert "pipeline.geom.extra" in closure and len({first, second, third}) == 3
+    for path in store.glob("*.json"):
+        path.write_text('{"format": 1, "own": "short"}')
+    assert both()[0] == third
+    (pkg / "stage.py").write_text((pkg / "stage.py").read_text() + "\nY = 2\n")
+    assert both()[0] != third
+
+
+def test_code_store_that_cannot_be_written_is_not_an_error(tmp_path):
+    (tmp_path / "store").write_text("a file where the folder should be")
+    versions = dag.CodeVersions(store=tmp_path / "store")
+    assert versions.version("pipeline.diagram") == dag.CodeVersions().version("pipeline.diagram")
+
+
+def test_library_versions_agree_with_importlib_metadata():
+    listings = {}
+    for lib in dag.KEY_LIBRARIES + ("pytest", "hypothesis", "knotfix", "no-such-library-x", "pyyaml"):
+        fast = dag._dist_info_version(lib, listings)
+        assert fast is None or fast == dag._metadata_version(lib), lib
+    assert dag.library_versions() == {"python": dag.library_versions()["python"],
+                                      **{lib: dag._metadata_version(lib) for lib in dag.KEY_LIBRARIES}}
+
+
 def test_code_change_reruns_the_stage(workspace, monkeypatch):
     build(workspace)
     real = dag.CodeVersions.version
