@@ -225,7 +225,34 @@ def _merge(intervals) -> np.ndarray:
 
 def _unit_window(pieces, u):
     """Merged window at k = 1 of pieces ``(P, 2, 2)`` on axis u."""
-    return _merge(zip((pieces[:, 0] @ u).tolist(), (pieces[:, 1] @ u).tolist()))
+    return _window_of(pieces[:, 0] @ u, pieces[:, 1] @ u)
+
+
+def _window_of(qa, qb) -> np.ndarray:
+    """:func:`_merge` of the intervals between the projections ``qa``, ``qb`` (P,): the same floats
+    (Python's ``min``/``max`` of each pair, a sort of the pairs, the same merge), on plain floats
+    rather than numpy rows, which is most of the cost at these sizes."""
+    iv = [(b, a) if b < a else (a, b) if b > a else (a, a) for a, b in zip(qa.tolist(), qb.tolist())]
+    iv.sort()
+    out = []
+    for lo, hi in iv:
+        if out and lo <= out[-1][1]:
+            if hi > out[-1][1]:
+                out[-1][1] = hi
+        else:
+            out.append([lo, hi])
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def _hull_of(qa, qb) -> tuple:
+    """(first lo, last hi) of :func:`_window_of` without merging: the least lo and the greatest hi
+    (the last merged piece's end is the running maximum over all pieces); exact unless the extreme
+    is a zero or not finite, which merges."""
+    lo, hi = np.minimum(qa, qb).min(), np.maximum(qa, qb).max()
+    if not (lo and hi and math.isfinite(lo) and math.isfinite(hi)):
+        win = _window_of(qa, qb)
+        return win[0, 0], win[-1, 1]
+    return lo, hi
 
 
 def _scale(win, uc, k):
@@ -662,6 +689,10 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
         uc = float(c @ units[ci])
         return [_scale(win, uc, k) for win in unit_windows(ci)]
 
+    if any(len(pc) == 0 for pc in pieces):
+        # an empty window fails every schedule, so the search below would record nothing
+        return _best_attempt(elements, shown, pieces, w, angles, units, c, max_stretch, cache)
+
     # branch and bound over directions by increasing lower bound; records: (k, ci, centres)
     best_k, records = None, []
     for ci in np.lexsort((np.arange(len(angles)), lbs)):
@@ -691,7 +722,7 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
         records.append((hi, int(ci), cent))
 
     if best_k is None:
-        return _best_attempt(elements, shown, pieces, w, angles, units, c, max_stretch)
+        return _best_attempt(elements, shown, pieces, w, angles, units, c, max_stretch, cache)
 
     # among directions feasible at best_k, the largest slack: visit them by the hull bound of their
     # own order; each one must first beat the best so far with the quick scheduler (one call), only
@@ -720,18 +751,42 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
                    max(slack, 0.0) if slack > -_GEOM_TOL else slack, wins)
 
 
-def _best_attempt(elements, shown, pieces, w, angles, units, c, k):
-    """Infeasible: at stretch k, the direction whose window-midpoint order overlaps least."""
+def _best_attempt(elements, shown, pieces, w, angles, units, c, k, cache=None):
+    """Infeasible: at stretch k, the direction whose window-midpoint order overlaps least.
+
+    The directions are visited in index order and one is skipped when its hull bound cannot beat
+    the best slack so far. The bound needs only the windows' ends, so it is first taken for every
+    direction at once from one product per element (:func:`_rough_bounds`), whose rounding differs
+    from the per-direction projections by far less than a margin: a direction whose rough bound is
+    below the best by more than the margin, in an order no rounding can change, is skipped as the
+    exact bound would skip it; every other one is judged exactly as before. So the same
+    directions are evaluated and the result is the same floats. ``cache`` holds the search's unit
+    windows of ``pieces`` by direction index."""
+    cache = {} if cache is None else cache
+    rough, unsure, margin = _rough_bounds(shown, w, units, c, k)
     best = None
     for ci in range(len(angles)):
-        uc = float(c @ units[ci])
-        wins = [_scale(_unit_window(pc, units[ci]), uc, k) for pc in shown]
-        mid = np.array([(v[0, 0] + v[-1, 1]) / 2 for v in wins])
+        if best is not None and not unsure[ci] and rough[ci] + margin <= best[0]:
+            continue   # the exact hull bound is below the best too
+        u = units[ci]
+        uc = float(c @ u)
+        known = cache.get(ci)
+        if known is not None and all(len(pc) for pc in pieces):
+            proj, unit = None, known
+            ends = np.array([(v[0, 0], v[-1, 1]) for v in unit])
+        else:
+            proj = [(pc[:, 0] @ u, pc[:, 1] @ u) for pc in shown]
+            unit = None
+            ends = np.array([_hull_of(qa, qb) for qa, qb in proj])
+        ends = _scale(ends, uc, k)
+        mid = (ends[:, 0] + ends[:, 1]) / 2
         order = np.lexsort((np.arange(len(w)), mid))
-        bound = _slack_bound(np.array([v[0, 0] for v in wins])[order],
-                             np.array([v[-1, 1] for v in wins])[order], w[order])
+        bound = _slack_bound(ends[:, 0][order], ends[:, 1][order], w[order])
         if best is not None and bound <= best[0]:
             continue   # the hull bound cannot beat the best exact value
+        if unit is None:
+            unit = [_window_of(qa, qb) for qa, qb in proj]
+        wins = [_scale(v, uc, k) for v in unit]
         slack, cent = _max_slack(wins, w, order)
         if best is None or slack > best[0]:
             best = (slack, ci, cent)
@@ -739,6 +794,38 @@ def _best_attempt(elements, shown, pieces, w, angles, units, c, k):
     uc = float(c @ units[ci])
     wins = [_scale(_unit_window(pc, units[ci]), uc, k) if len(pc) else np.zeros((0, 2)) for pc in pieces]
     return _finish(False, elements, shown, pieces, w, angles[ci], units[ci], k, c, cent, slack, wins)
+
+
+def _rough_bounds(shown, w, units, c, k):
+    """(bound (C,), unsure (C,) bool, margin): :func:`_best_attempt`'s hull bound per direction from
+    one matrix product per element, and a margin that covers its difference from the exact one.
+
+    The product rounds differently from the per-direction projections, by a few ulps of the
+    coordinates; ``margin`` is 1e-9 of the problem's scale, millions of times more. The midpoint
+    order is the exact one when neighbouring midpoints are more than twice the margin apart;
+    otherwise (or on a non-finite value) the direction is ``unsure`` and judged exactly."""
+    n, C = len(w), len(units)
+    lo, hi = np.empty((n, C)), np.empty((n, C))
+    for i, pc in enumerate(shown):
+        q = pc.reshape(-1, 2) @ units.T
+        lo[i], hi[i] = q.min(axis=0), q.max(axis=0)
+    uc = units @ c
+    lo, hi = uc + k * (lo - uc), uc + k * (hi - uc)
+    scale = 1.0 + float(np.max(np.abs(np.concatenate([pc.reshape(-1) for pc in shown])))) \
+        + float(np.abs(c).sum()) + float(w.sum())
+    margin = 1e-9 * (1.0 + k) * scale
+    mid = (lo + hi) / 2
+    order = np.argsort(mid, axis=0, kind="stable")
+    unsure = ~np.all(np.isfinite(mid), axis=0)
+    if n >= 2:
+        unsure |= np.any(np.diff(np.take_along_axis(mid, order, 0), axis=0) <= 2 * margin, axis=0)
+    if n < 2:
+        return np.full(C, np.inf), unsure, margin
+    lo, hi, wo = np.take_along_axis(lo, order, 0), np.take_along_axis(hi, order, 0), w[order]
+    g = np.vstack([np.zeros((1, C)), np.cumsum((wo[:-1] + wo[1:]) / 2, axis=0)])
+    i, j = np.triu_indices(n, 1)
+    bound = np.min((hi[j] - lo[i] - (g[j] - g[i])) / (j - i)[:, None], axis=0)
+    return bound, unsure | ~np.isfinite(bound), 4 * margin
 
 
 def _position(pc, u, uc, k, c, p):

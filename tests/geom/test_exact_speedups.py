@@ -1,0 +1,243 @@
+"""The speed-ups of issue #11 give the very floats of the code they replaced.
+
+Each test keeps the replaced code as a reference (copied from before the change) and
+compares bit for bit on random and adversarial inputs: ties, signed zeros, fold-backs,
+collinear neighbours, elements whose whole path is forbidden.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from pipeline.geom import occlusion as occ
+from pipeline.geom import planar
+from pipeline.geom import taut_sleeve as ts
+
+
+def same_bits(a, b) -> bool:
+    return pickle.dumps(a) == pickle.dumps(b)
+
+
+# ------------------------------------------------------------------ occlusion windows
+
+
+def reference_merge(intervals) -> np.ndarray:
+    iv = np.array(sorted((min(a, b), max(a, b)) for a, b in intervals), dtype=np.float64).reshape(-1, 2)
+    out = []
+    for lo, hi in iv:
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def reference_unit_window(pieces, u):
+    return reference_merge(zip((pieces[:, 0] @ u).tolist(), (pieces[:, 1] @ u).tolist()))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_window_of_is_the_old_merge(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 30))
+    values = np.array([0.0, -0.0, 1.0, -1.0, 2.5, 1e-300, -1e-300])
+    qa = rng.choice(values, n) if seed % 3 == 0 else np.round(rng.normal(0, 3, n), int(rng.integers(0, 3)))
+    qb = rng.choice(values, n) if seed % 4 == 0 else qa + np.round(rng.normal(0, 1, n), 1) * (seed % 2)
+    got, want = occ._window_of(qa, qb), reference_merge(zip(qa.tolist(), qb.tolist()))
+    assert got.shape == want.shape and got.dtype == want.dtype
+    assert got.tobytes() == want.tobytes()   # bits: signed zeros included
+    if n:
+        lo, hi = occ._hull_of(qa, qb)
+        assert (float(lo), float(hi)) == (want[0, 0], want[-1, 1])
+        assert math.copysign(1, lo) == math.copysign(1, want[0, 0])
+        assert math.copysign(1, hi) == math.copysign(1, want[-1, 1])
+
+
+def reference_best_attempt(elements, shown, pieces, w, angles, units, c, k):
+    best = None
+    for ci in range(len(angles)):
+        uc = float(c @ units[ci])
+        wins = [occ._scale(reference_unit_window(pc, units[ci]), uc, k) for pc in shown]
+        mid = np.array([(v[0, 0] + v[-1, 1]) / 2 for v in wins])
+        order = np.lexsort((np.arange(len(w)), mid))
+        bound = occ._slack_bound(np.array([v[0, 0] for v in wins])[order],
+                                 np.array([v[-1, 1] for v in wins])[order], w[order])
+        if best is not None and bound <= best[0]:
+            continue
+        slack, cent = occ._max_slack(wins, w, order)
+        if best is None or slack > best[0]:
+            best = (slack, ci, cent)
+    slack, ci, cent = best
+    uc = float(c @ units[ci])
+    wins = [occ._scale(reference_unit_window(pc, units[ci]), uc, k) if len(pc) else np.zeros((0, 2))
+            for pc in pieces]
+    return occ._finish(False, elements, shown, pieces, w, angles[ci], units[ci], k, c, cent, slack, wins)
+
+
+def crowded_elements(rng, n, blocked):
+    """n sections in a small square (so no axis fits them) and ``blocked`` of them wholly forbidden."""
+    out = []
+    for i in range(n):
+        a = rng.uniform(-10, 10, 2)
+        path = a + np.cumsum(rng.normal(0, 2, (int(rng.integers(2, 9)), 2)), axis=0)
+        path = np.round(path, 1)   # ties between projections
+        discs = [(*rng.uniform(-10, 10, 2), rng.uniform(0.5, 3)) for _ in range(int(rng.integers(0, 3)))]
+        if i < blocked:
+            discs.append((*path.mean(axis=0), 100.0))
+        out.append(occ.Element(f"e{i}", float(rng.choice([4.0, 6.0, 9.0])), path, tuple(discs)))
+    for j in range(int(rng.integers(0, 3))):
+        out.append(occ.Element(f"rod{j}", 5.0, np.round(rng.uniform(-10, 10, (1, 2)), 1)))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_best_attempt_is_the_old_one(seed):
+    rng = np.random.default_rng(100 + seed)
+    elements = crowded_elements(rng, int(rng.integers(2, 12)), int(rng.integers(0, 3)))
+    c = np.round(rng.uniform(-5, 5, 2), 1)
+    w = np.array([e.width_mm for e in elements])
+    fixed = np.array([e.fixed for e in elements])
+    pieces = [occ._allowed_pieces(e) for e in elements]
+    shown = [pc if len(pc) else occ._allowed_pieces(occ.Element(e.key, e.width_mm, e.path))
+             for pc, e in zip(pieces, elements)]
+    pts = [np.unique(pc.reshape(-1, 2), axis=0) for pc in shown]
+    owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(pts)])
+    angles = occ._candidate_angles(np.vstack(pts), owner, fixed, 1.0, 2000)
+    units = np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], axis=1)
+    k = float(rng.choice([1.0, 2.0, 8.0]))
+    want = reference_best_attempt(elements, shown, pieces, w, angles, units, c, k)
+    assert same_bits(occ._best_attempt(elements, shown, pieces, w, angles, units, c, k), want)
+    if any(len(pc) == 0 for pc in pieces):   # plan_occlusion goes straight to it, as its search would
+        assert same_bits(occ.plan_occlusion(elements, c, max_stretch=k), want)
+
+
+def test_rough_bounds_cover_the_exact_bound():
+    rng = np.random.default_rng(7)
+    elements = crowded_elements(rng, 9, 1)
+    c = np.zeros(2)
+    w = np.array([e.width_mm for e in elements])
+    shown = [occ._allowed_pieces(occ.Element(e.key, e.width_mm, e.path)) for e in elements]
+    angles = np.arange(0.0, 180.0, 0.5)
+    units = np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], axis=1)
+    rough, unsure, margin = occ._rough_bounds(shown, w, units, c, 3.0)
+    assert 0 < margin < 1e-4 and not unsure.all()
+    for ci in np.flatnonzero(~unsure):
+        wins = [occ._scale(reference_unit_window(pc, units[ci]), float(c @ units[ci]), 3.0) for pc in shown]
+        mid = np.array([(v[0, 0] + v[-1, 1]) / 2 for v in wins])
+        order = np.lexsort((np.arange(len(w)), mid))
+        exact = occ._slack_bound(np.array([v[0, 0] for v in wins])[order],
+                                 np.array([v[-1, 1] for v in wins])[order], w[order])
+        assert abs(exact - rough[ci]) < margin
+
+
+# ------------------------------------------------------------------ parallel pairs
+
+
+def reference_parallel_hits(table, pairs, eps):
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    p0, p1 = table.starts[pairs[:, 0]], table.ends[pairs[:, 0]]
+    q0, q1 = table.starts[pairs[:, 1]], table.ends[pairs[:, 1]]
+    r, s = p1 - p0, q1 - q0
+    lr, ls = np.hypot(*r.T), np.hypot(*s.T)
+    qp = q0 - p0
+    denom = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]
+    adjacent = (table.strand[pairs[:, 0]] == table.strand[pairs[:, 1]]) & (
+        table.index[pairs[:, 1]] - table.index[pairs[:, 0]] == 1)
+    sin = np.abs(denom) / np.maximum(lr * ls, 1e-300)
+    parallel = sin * np.minimum(lr, ls) <= eps
+    hits = []
+    for n in np.flatnonzero(parallel):
+        dist = abs(qp[n, 0] * r[n, 1] - qp[n, 1] * r[n, 0]) / lr[n]
+        if dist > eps:
+            continue
+        b0 = float(qp[n] @ r[n]) / lr[n]
+        b1 = float((q1[n] - p0[n]) @ r[n]) / lr[n]
+        lo, hi = max(0.0, min(b0, b1)), min(lr[n], max(b0, b1))
+        point = tuple(p0[n] + r[n] * lo / lr[n])
+        if hi - lo > eps:
+            hits.append(planar.Hit("overlap", int(pairs[n, 0]), int(pairs[n, 1]), lo / lr[n], 0.0, point, 0.0))
+        elif hi - lo > -eps and not adjacent[n]:
+            hits.append(planar.Hit("touch", int(pairs[n, 0]), int(pairs[n, 1]), lo / lr[n], 0.0, point, 0.0))
+    return hits
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_parallel_pairs_are_decided_as_before(seed):
+    rng = np.random.default_rng(seed)
+    strands = []
+    for _ in range(3):   # straight runs sampled finely, with fold-backs, touches and exact overlaps
+        a, d = rng.uniform(-50, 50, 2), rng.normal(0, 1, 2)
+        d /= np.hypot(*d)
+        t = np.cumsum(rng.choice([0.5, 0.5, 0.25, -0.25, 0.0 + 1e-10], int(rng.integers(5, 40))))
+        strands.append(a + np.outer(t, d) + (rng.normal(0, 1e-10, (len(t), 2)) if seed % 2 else 0.0))
+    strands.append(strands[0][::-1] + (0.0 if seed % 3 else 1e-9))   # lies along strand 0
+    table = planar.segment_table(strands)
+    pairs = planar.candidate_pairs(table)
+    eps = 1e-9
+    hits = planar.decide_pairs(table, pairs, vertex_gap=0.0, eps=eps)
+    want = reference_parallel_hits(table, pairs, eps)
+    got = [h for h in hits if h.kind in ("overlap", "touch")]
+    assert same_bits(sorted(got, key=lambda h: (h.i, h.j)), sorted(want, key=lambda h: (h.i, h.j)))
+    if seed == 0:
+        assert want, "the instances must include overlaps or touches"
+
+
+# ------------------------------------------------------------------ triangulation walk
+
+
+def reference_sleeve(X, S, N, points):
+    pts = [tuple(p) for p in points.tolist()]
+    t = ts._locate(X, S, pts[0])
+    stack = [t]
+    cap = 4 * len(S) + 16
+    for a, b in zip(pts[:-1], pts[1:]):
+        for _ in range(cap):
+            v = S[t]
+            x0, x1, x2 = X[v[0]], X[v[1]], X[v[2]]
+            o = (ts.orient(*x1, *x2, *b), ts.orient(*x2, *x0, *b), ts.orient(*x0, *x1, *b))
+            out = [j for j in range(3) if o[j] < 0]
+            if not out:
+                break
+            if len(out) == 1:
+                j = out[0]
+            else:
+                k = 3 - out[0] - out[1]
+                s = ts.orient(*a, *b, *X[v[k]])
+                if s == 0:
+                    raise ValueError("polyline passes exactly through a disc centre")
+                j = (k + 1) % 3 if s > 0 else (k + 2) % 3
+            nt = N[t][j]
+            if len(stack) >= 2 and stack[-2] == nt:
+                stack.pop()
+            else:
+                stack.append(nt)
+            t = nt
+    return stack
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_sleeve_walk_is_the_old_one(seed):
+    rng = np.random.default_rng(seed)
+    C = np.round(rng.uniform(0, 100, (int(rng.integers(1, 25)), 2)), 0) + 0.5   # points on the grid: edges
+    n = int(rng.integers(2, 400))
+    if seed % 2:   # a fine, winding walk with points exactly on triangle edges
+        t = np.linspace(0, 6 * math.pi, n)
+        P = np.stack([50 + 40 * np.cos(t) * t / 19, 50 + 40 * np.sin(t) * t / 19], axis=1)
+        P = np.round(P * 2) / 2
+    else:
+        P = np.cumsum(rng.normal(0, 3, (n, 2)), axis=0) + 50
+    P = P[np.min(np.hypot(*(P[:, None] - C[None]).transpose(2, 0, 1)), axis=1) > 1e-6]
+    if len(P) < 2:
+        return
+    X, S, N = ts._mesh(C, P)
+    try:
+        want = reference_sleeve(X, S, N, P)
+    except ValueError:
+        with pytest.raises(ValueError):
+            ts._sleeve(X, S, N, P)
+        return
+    assert ts._sleeve(X, S, N, P) == want
