@@ -104,10 +104,7 @@ def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, e
     sin = np.abs(denom) / np.maximum(lr * ls, 1e-300)
     parallel = sin * np.minimum(lr, ls) <= eps
     hits = []
-    for n in np.flatnonzero(parallel):
-        dist = abs(qp[n, 0] * r[n, 1] - qp[n, 1] * r[n, 0]) / lr[n]
-        if dist > eps:
-            continue
+    for n in _parallel_to_decide(parallel, adjacent, qp, r, q1 - p0, lr, eps):
         b0 = float(qp[n] @ r[n]) / lr[n]
         b1 = float((q1[n] - p0[n]) @ r[n]) / lr[n]
         lo, hi = max(0.0, min(b0, b1)), min(lr[n], max(b0, b1))
@@ -132,6 +129,33 @@ def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, e
                         float(u[m]), (float(points[m, 0]), float(points[m, 1])), float(angles[m])))
     hits.sort(key=lambda h: (h.i, h.j))
     return hits
+
+
+def _parallel_to_decide(parallel, adjacent, qp, r, qe, lr, eps) -> np.ndarray:
+    """Indices of the parallel pairs that :func:`decide_pairs` must decide one by one: within
+    ``eps`` of one line (the same products as the loop, so the same bits) and not clearly
+    without a hit.
+
+    Most parallel pairs are neighbours along a finely sampled strand, whose overlap hi − lo is
+    about 0 and so far from ``eps``. That is found here for all pairs at once from the projections
+    b0, b1 as elementwise products; the loop's 2-vector ``@`` may round them differently (BLAS,
+    fused multiply-add) by a few ulps, and ``margin`` is 1e-13 of their magnitude, hundreds of
+    times more. A pair is dropped only when hi − lo is below its threshold (``eps`` for neighbours,
+    ``-eps`` otherwise) by more than that, where the loop would add no hit either."""
+    idx = np.flatnonzero(parallel)
+    if len(idx) == 0:
+        return idx
+    qp, r, qe, lr = qp[idx], r[idx], qe[idx], lr[idx]
+    dist = np.abs(qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / lr
+    with np.errstate(divide="ignore", invalid="ignore"):
+        b0 = (qp[:, 0] * r[:, 0] + qp[:, 1] * r[:, 1]) / lr
+        b1 = (qe[:, 0] * r[:, 0] + qe[:, 1] * r[:, 1]) / lr
+        size = (np.abs(qp * r).sum(axis=1) + np.abs(qe * r).sum(axis=1)) / lr + lr + 1.0
+    margin = 1e-13 * size
+    overlap = np.minimum(lr, np.maximum(b0, b1)) - np.maximum(0.0, np.minimum(b0, b1))
+    threshold = np.where(adjacent[idx], eps, -eps)
+    clearly_none = np.isfinite(overlap) & np.isfinite(margin) & (overlap + margin < threshold)
+    return idx[~(dist > eps) & ~clearly_none]
 
 
 def min_pair_distance(points) -> float:
