@@ -226,6 +226,27 @@ def _locate(X, S, p) -> int:
     raise RuntimeError(f"point {tuple(p)} not inside the triangulation frame")
 
 
+def _certain_triangles(X, S, pts) -> np.ndarray:
+    """(n,) int: for each point of ``pts`` (n, 2), a triangle of ``S`` that certainly holds it in its
+    interior — all three orientations against its edges pass the float filter of :func:`orient`
+    and are positive — or -1. Vectorised over points and triangles, in blocks of points."""
+    V = np.asarray(X, dtype=np.float64)[np.asarray(S, dtype=np.int64)]   # (T, 3, 2)
+    out = np.full(len(pts), -1, dtype=np.int64)
+    step = max(1, 200_000 // max(1, len(V)))
+    for lo in range(0, len(pts), step):
+        q = pts[lo:lo + step]
+        ok = np.ones((len(q), len(V)), dtype=bool)
+        for u, v in ((1, 2), (2, 0), (0, 1)):
+            ax, ay, bx, by = V[:, u, 0], V[:, u, 1], V[:, v, 0], V[:, v, 1]
+            l = (bx - ax)[None, :] * (q[:, 1, None] - ay[None, :])
+            r = (by - ay)[None, :] * (q[:, 0, None] - ax[None, :])
+            det = l - r
+            ok &= (det > 0) & (np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
+        hit = ok.any(axis=1)
+        out[lo:lo + step][hit] = ok[hit].argmax(axis=1)
+    return out
+
+
 def _sleeve(X, S, N, points) -> list[int]:
     """Freely reduced sequence of triangles the polyline passes through.
 
@@ -233,12 +254,23 @@ def _sleeve(X, S, N, points) -> list[int]:
     A segment leaving triangle t through edge j is pushed as the neighbour;
     stepping straight back across the edge just crossed pops it instead, which
     is free reduction of the edge-crossing word.
+
+    A segment whose end is certainly inside the current triangle changes nothing (the walk's
+    first three orientations are positive and certified), and most segments of a finely sampled
+    string are such: each end point's certain triangle is found for all points at once
+    (:func:`_certain_triangles`, the same filtered signs) and such segments are skipped; only
+    the others walk.
     """
-    pts = [tuple(p) for p in points.tolist()]
+    arr = np.asarray(points, dtype=np.float64)
+    pts = [tuple(p) for p in arr.tolist()]
     t = _locate(X, S, pts[0])
     stack = [t]
     cap = 4 * len(S) + 16
-    for a, b in zip(pts[:-1], pts[1:]):
+    certain = _certain_triangles(X, S, arr).tolist()
+    for k in range(len(pts) - 1):
+        if certain[k + 1] == t:
+            continue
+        a, b = pts[k], pts[k + 1]
         for _ in range(cap):
             v = S[t]
             x0, x1, x2 = X[v[0]], X[v[1]], X[v[2]]
@@ -249,12 +281,12 @@ def _sleeve(X, S, N, points) -> list[int]:
             if len(out) == 1:
                 j = out[0]
             else:
-                # Beyond two edges: they share vertex k; the ray passes on one side of it.
-                k = 3 - out[0] - out[1]
-                s = orient(*a, *b, *X[v[k]])
+                # Beyond two edges: they share vertex kk; the ray passes on one side of it.
+                kk = 3 - out[0] - out[1]
+                s = orient(*a, *b, *X[v[kk]])
                 if s == 0:
                     raise ValueError("polyline passes exactly through a disc centre")
-                j = (k + 1) % 3 if s > 0 else (k + 2) % 3
+                j = (kk + 1) % 3 if s > 0 else (kk + 2) % 3
             nt = N[t][j]
             if nt < 0:
                 raise RuntimeError("walk left the triangulation frame")
