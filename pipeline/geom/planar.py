@@ -46,15 +46,27 @@ def segment_table(polylines) -> SegmentTable:
 
 
 def candidate_pairs(table: SegmentTable) -> np.ndarray:
-    """(m, 2) int: segment pairs i < j whose bounding boxes meet (STRtree query)."""
-    import shapely
+    """(m, 2) int: segment pairs i < j whose bounding boxes meet (touching counts), sorted.
 
-    coords = np.stack([table.starts, table.ends], axis=1)
-    lines = shapely.linestrings(coords)
-    tree = shapely.STRtree(lines)
-    a, b = tree.query(lines)
-    keep = a < b
-    pairs = np.stack([a[keep], b[keep]], axis=1)
+    A sweep over the boxes sorted by their left edge: each box is paired with the boxes whose
+    left edge lies in its x-range, then the y-ranges are compared. The comparisons are the ones
+    an envelope index (shapely's STRtree, which this replaces) makes, so the pairs are the same;
+    a test checks both. Cost O(n log n + p) for p pairs overlapping in x."""
+    lo = np.minimum(table.starts, table.ends)
+    hi = np.maximum(table.starts, table.ends)
+    n = len(lo)
+    if n < 2:
+        return np.empty((0, 2), dtype=np.int64)
+    order = np.argsort(lo[:, 0], kind="stable")
+    x0 = lo[order, 0]
+    end = np.searchsorted(x0, hi[order, 0], side="right")    # boxes p < q < end[p] meet p in x
+    count = np.maximum(end - np.arange(n) - 1, 0)
+    p = np.repeat(np.arange(n), count)
+    q = p + 1 + (np.arange(len(p)) - np.repeat(np.cumsum(count) - count, count))
+    a, b = order[p], order[q]
+    meet = (lo[b, 1] <= hi[a, 1]) & (lo[a, 1] <= hi[b, 1])
+    a, b = a[meet], b[meet]
+    pairs = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1).astype(np.int64)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 

@@ -241,3 +241,32 @@ def test_sleeve_walk_is_the_old_one(seed):
             ts._sleeve(X, S, N, P)
         return
     assert ts._sleeve(X, S, N, P) == want
+
+
+# ------------------------------------------------------------------ candidate pairs
+
+
+def reference_candidate_pairs(table):
+    import shapely
+
+    lines = shapely.linestrings(np.stack([table.starts, table.ends], axis=1))
+    a, b = shapely.STRtree(lines).query(lines)
+    keep = a < b
+    pairs = np.stack([a[keep], b[keep]], axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+@pytest.mark.parametrize("seed", range(25))
+def test_candidate_pairs_are_the_envelope_index_pairs(seed):
+    rng = np.random.default_rng(seed)
+    strands = []
+    for _ in range(int(rng.integers(1, 4))):
+        n = int(rng.integers(2, 300))
+        steps = rng.normal(0, [0.5, 5.0, 30.0][seed % 3], (n, 2))
+        pts = np.cumsum(steps, axis=0)
+        if seed % 2:   # on a grid: shared edges, touching boxes, vertical and horizontal segments
+            pts = np.round(pts)
+        strands.append(pts)
+    table = planar.segment_table(strands)
+    got, want = planar.candidate_pairs(table), reference_candidate_pairs(table)
+    assert got.shape == want.shape and np.array_equal(got, want)
