@@ -194,12 +194,26 @@ def _root(con, diagram, move, certify, disc_r, length):
     """Solve length(t) = target by bracketing then Brent; return (tight, strands) or a reason."""
     from scipy.optimize import brentq
 
+    moves, values = {}, {}
+
+    def moved_at(t):
+        # move and measure are pure in t: Brent's root is a point it evaluated, and it is
+        # checked and returned, so each t is moved (carried, re-solved) once, not three times
+        key = float(t).hex()   # -0.0 apart from 0.0
+        if key not in moves:
+            moves[key] = move(t)
+        return moves[key]
+
     def f(t):
-        moved, new = move(t)
-        if not _admissible(moved, disc_r):
-            return None
-        got = _measure(con, diagram, moved, new, certify)
-        return None if got is None else got - con.length_mm
+        key = float(t).hex()
+        if key not in values:
+            moved, new = moved_at(t)
+            if not _admissible(moved, disc_r):
+                values[key] = None
+            else:
+                got = _measure(con, diagram, moved, new, certify)
+                values[key] = None if got is None else got - con.length_mm
+        return values[key]
 
     sign = 1.0 if length < con.length_mm else -1.0
     lo, f_lo = 0.0, length - con.length_mm
@@ -220,7 +234,7 @@ def _root(con, diagram, move, certify, disc_r, length):
             if check is None or abs(check) > SOLVE_TOLERANCE * con.length_mm:
                 # Brent closed in on where the move stops being admissible, not on a root.
                 return f"the length jumps at {reached:.1f} mm where the move stops keeping the knot"
-            return move(root)
+            return moved_at(root)
         lo, f_lo = t, value
         step *= 2.0
     return f"moving that way reaches only {reached:.1f} mm (from {length:.1f} mm)"
