@@ -233,7 +233,7 @@ def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
     d = np.asarray(after, dtype=np.float64).reshape(-1, 2) - b
     if not len(b) or not np.any(d):
         return pts.copy()
-    dist = np.hypot(*(pts[:, None, :] - b[None, :, :]).transpose(2, 0, 1))
+    dist = np.hypot(pts[:, 0, None] - b[None, :, 0], pts[:, 1, None] - b[None, :, 1])  # no (n, m, 2) copy
     w = 1.0 / np.maximum(dist, 1e-9) ** power
     out = pts + (w @ d) / w.sum(axis=1, keepdims=True)
     out[0], out[-1] = pts[0], pts[-1]
