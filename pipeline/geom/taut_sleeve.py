@@ -86,7 +86,11 @@ def orient_many(a, b, c) -> np.ndarray:
     unsure = ~(np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
     if unsure.any():
         det = det.copy()
-        for idx in zip(*np.nonzero(unsure)):
+        # Two equal points make the determinant exactly 0 (what the rationals give), as when a
+        # loop is routed through the centre it winds about: no Fraction needed for those.
+        same = (np.all(a == b, axis=-1) | np.all(b == c, axis=-1) | np.all(a == c, axis=-1)) & unsure
+        det[same] = 0.0
+        for idx in zip(*np.nonzero(unsure & ~same)):
             det[idx] = _orient_exact(*a[idx], *b[idx], *c[idx])
     return det
 

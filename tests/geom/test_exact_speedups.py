@@ -270,3 +270,15 @@ def test_candidate_pairs_are_the_envelope_index_pairs(seed):
     table = planar.segment_table(strands)
     got, want = planar.candidate_pairs(table), reference_candidate_pairs(table)
     assert got.shape == want.shape and np.array_equal(got, want)
+
+
+def test_orient_many_signs_are_exact_with_repeated_points():
+    rng = np.random.default_rng(3)
+    pts = np.round(rng.uniform(-3, 3, (400, 3, 2)), 1)
+    pts[::4, 2] = pts[::4, 0]       # c == a
+    pts[1::4, 1] = pts[1::4, 2]     # b == c
+    pts[2::8, 1] = pts[2::8, 0]     # a == b
+    pts[3::8, 2] = 2 * pts[3::8, 1] - pts[3::8, 0]   # collinear, distinct
+    got = ts.orient_many(pts[:, 0], pts[:, 1], pts[:, 2])
+    want = [ts._orient_exact(*p[0], *p[1], *p[2]) for p in pts]
+    assert np.array_equal(np.sign(got), want) and (np.array(want) == 0).sum() > 100
