@@ -11,15 +11,18 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 KNOTS = REPO / "knots"
+TEST_KNOTS = REPO / "tests" / "knots"  # small test-only knots (not in the library, no goldens)
 LIBRARY = sorted(p.stem for p in KNOTS.glob("*.yaml") if p.name != "defaults.yaml")
 
 
 def copy_knots(target: Path, names=None) -> Path:
-    """Copy defaults.yaml and the named knots (all when None) into ``target``."""
+    """Copy defaults.yaml and the named knots (all of the library when None) into ``target``;
+    a name not in knots/ comes from tests/knots/."""
     target.mkdir(parents=True, exist_ok=True)
     shutil.copy(KNOTS / "defaults.yaml", target / "defaults.yaml")
     for name in names or LIBRARY:
-        shutil.copy(KNOTS / f"{name}.yaml", target / f"{name}.yaml")
+        source = KNOTS / f"{name}.yaml"
+        shutil.copy(source if source.exists() else TEST_KNOTS / f"{name}.yaml", target / f"{name}.yaml")
     return target
 
 

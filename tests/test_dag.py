@@ -1,5 +1,9 @@
 """The cache rules themselves (DESIGN §4): what is recomputed when, and that
-interrupted or concurrent builds stay coherent."""
+interrupted or concurrent builds stay coherent.
+
+The rules do not depend on the knot, so the builds here are of ``tests/knots/tiny.yaml``:
+the overhand with the spool plan, which builds every stage in seconds (the printed pieces'
+booleans and checks are the goldens' and test_arrangement's business)."""
 
 from __future__ import annotations
 
@@ -16,8 +20,17 @@ from pipeline import dag
 from pipeline.loader import load_knot
 from pipeline.runner import Workspace, build_knot, run_stages
 
-KNOT = "overhand"
+KNOT = "tiny"
+OTHER = "tiny-thick"                  # a second small knot, for builds of several knots
+NEEDS = ["overhand", KNOT, OTHER]     # the tiny knots extend the overhand
 STAGES = [s.name for s in dag.upstream("files")]
+EXTRA = "previews/extra.svg"          # a file dropped by hand into the published folder
+
+
+@pytest.fixture
+def workspace(tmp_path):
+    """A Workspace over the tiny knots (and the overhand they extend), building into tmp."""
+    return Workspace(tmp_path, copy_knots(tmp_path / "knots", NEEDS), tmp_path / "build")
 
 
 def states(**cached):
@@ -110,9 +123,10 @@ def test_template_is_part_of_the_code_version(tmp_path):
 def test_stored_code_versions_equal_parsed_ones(tmp_path, monkeypatch):
     """The per-source store gives the very hash a parse gives, for every stage of the real package."""
     store = tmp_path / "code"
-    parsed = {s.name: dag.CodeVersions().version(s.module) for s in dag.STAGES}
+    fresh = dag.CodeVersions()
+    parsed = {s.name: fresh.version(s.module) for s in dag.STAGES}
     assert {s.name: dag.CodeVersions(store=store).version(s.module) for s in dag.STAGES} == parsed  # writes
-    modules = set().union(*(dag.CodeVersions().closure(s.module) for s in dag.STAGES))
+    modules = set().union(*(fresh.closure(s.module) for s in dag.STAGES))
     assert len(list(store.glob("*.json"))) == len(modules)  # one entry per module source
     monkeypatch.setattr(dag.CodeVersions, "_parse", lambda self, module, source: pytest.fail(f"{module} parsed again"))
     assert {s.name: dag.CodeVersions(store=store).version(s.module) for s in dag.STAGES} == parsed  # read back
@@ -238,7 +252,7 @@ KILL_SCRIPT = textwrap.dedent("""
 
 
 def test_killed_build_then_clean_rebuild(tmp_path):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     done = subprocess.run([sys.executable, "-c", KILL_SCRIPT, KNOT, str(tmp_path)], cwd=REPO)
     assert done.returncode == -9
     assert not (tmp_path / "build" / KNOT).exists()
@@ -257,7 +271,7 @@ def _published_matches_manifest(out: Path) -> bool:
 
 
 def test_concurrent_builds_of_one_knot(tmp_path):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     args = [sys.executable, "-m", "pipeline", "--knots-dir", str(tmp_path / "knots"),
             "--build-dir", str(tmp_path / "build"), "build", "--force", KNOT]
     procs = [subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]
@@ -267,11 +281,11 @@ def test_concurrent_builds_of_one_knot(tmp_path):
 
 
 def test_process_pool_builds_several_knots(tmp_path):
-    copy_knots(tmp_path / "knots", ["overhand", "double-coin"])
+    copy_knots(tmp_path / "knots", NEEDS)
     done = run_cli("--knots-dir", tmp_path / "knots", "--build-dir", tmp_path / "build",
-                   "build", "--jobs", "2", "overhand", "double-coin")
+                   "build", "--jobs", "2", KNOT, OTHER)
     assert done.returncode == 0, done.stderr
-    for name in ("overhand", "double-coin"):
+    for name in (KNOT, OTHER):
         assert _published_matches_manifest(tmp_path / "build" / name)
 
 
@@ -279,7 +293,7 @@ HEAVY = ("numpy", "scipy", "shapely", "trimesh", "manifold3d", "networkx", "jinj
 
 
 def test_cached_build_imports_no_heavy_library(tmp_path):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     ws_args = ["--knots-dir", str(tmp_path / "knots"), "--build-dir", str(tmp_path / "build")]
     assert run_cli(*ws_args, "build", KNOT).returncode == 0
     probe = ("import sys; from pipeline.cli import main; rc = main(%r); "
@@ -290,7 +304,7 @@ def test_cached_build_imports_no_heavy_library(tmp_path):
 
 
 def test_progress_lines_name_each_stage(tmp_path):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     args = ["--knots-dir", tmp_path / "knots", "--build-dir", tmp_path / "build", "build", KNOT]
     first, second = run_cli(*args), run_cli(*args)
     for stage in STAGES:
@@ -302,7 +316,7 @@ def test_outputs_identical_across_folders_and_processes(tmp_path):
     outs = []
     for i in range(2):
         root = tmp_path / f"clone{i}"
-        copy_knots(root / "knots", [KNOT])
+        copy_knots(root / "knots", NEEDS)
         assert run_cli("--knots-dir", root / "knots", "--build-dir", root / "build", "build", KNOT).returncode == 0
         out = root / "build" / KNOT
         outs.append({str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()})
@@ -323,16 +337,16 @@ def test_workspace_default_paths():
 
 # ------------------------------------------------------- environment faults (issue #12)
 #
-# One overhand build is shared (module scope); each test copies it. Faults a root user
+# One tiny build is shared (module scope); each test copies it. Faults a root user
 # cannot get with chmod (a read-only or full disk) come through the KNOTFIX_FAULTS hook
 # of pipeline/fsutil.py, in a subprocess or (monkeypatch.setenv) in-process.
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """A folder holding knots/ (overhand) and build/ with overhand built and published."""
+    """A folder holding knots/ (the tiny knots) and build/ with the tiny knot built and published."""
     root = tmp_path_factory.mktemp("built")
-    copy_knots(root / "knots", [KNOT])
+    copy_knots(root / "knots", NEEDS)
     done = run_cli("--knots-dir", root / "knots", "--build-dir", root / "build", "build", KNOT)
     assert done.returncode == 0, done.stderr
     return root
@@ -365,7 +379,7 @@ def assert_environment_error(done, path_text, os_error):
 
 
 def test_build_dir_that_is_a_file(tmp_path):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     (tmp_path / "file").write_text("not a folder")
     for build_dir in (tmp_path / "file", tmp_path / "file" / "sub"):
         done = _cli(tmp_path, "build", KNOT, build_dir=build_dir)
@@ -375,7 +389,7 @@ def test_build_dir_that_is_a_file(tmp_path):
 
 
 def test_locks_is_a_file(tmp_path):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     (tmp_path / "build").mkdir()
     (tmp_path / "build" / ".locks").write_text("")
     done = _cli(tmp_path, "build", KNOT)
@@ -385,7 +399,7 @@ def test_locks_is_a_file(tmp_path):
 
 @pytest.mark.parametrize("point", ["mkdir", "lock", "write"])
 def test_read_only_build_dir(tmp_path, point):
-    copy_knots(tmp_path / "knots", [KNOT])
+    copy_knots(tmp_path / "knots", NEEDS)
     done = _cli(tmp_path, "build", KNOT, env={"KNOTFIX_FAULTS": f"{point}=EROFS"})
     assert_environment_error(done, str(tmp_path / "build"), "Read-only file system (EROFS)")
     assert "read-only" in done.stderr.split("fix: ")[1]
@@ -394,7 +408,7 @@ def test_read_only_build_dir(tmp_path, point):
 
 def test_full_disk_while_staging_cleans_up_at_once(copy_of_built):
     out = copy_of_built / "build" / KNOT
-    (out / "parts" / "extra.stl").write_bytes(b"dropped in by hand")  # so the cached build publishes again
+    (out / EXTRA).write_bytes(b"dropped in by hand")  # so the cached build publishes again
     before = snapshot(out)
     done = _cli(copy_of_built, "build", KNOT, env={"KNOTFIX_FAULTS": "stage@3=ENOSPC"})
     assert_environment_error(done, str(copy_of_built / "build" / ".staging" / KNOT), "No space left on device (ENOSPC)")
@@ -450,15 +464,15 @@ def test_killed_at_the_swap_leaves_a_complete_folder(copy_of_built, point, holds
     """renameat2(RENAME_EXCHANGE): stopped just before or just after the swap, and killed
     there, build/<knot>/ is the old complete folder or the new complete one."""
     out = copy_of_built / "build" / KNOT
-    (out / "parts" / "extra.stl").write_bytes(b"x")  # old = with the extra file, new = without
+    (out / EXTRA).write_bytes(b"x")  # old = with the extra file, new = without
     proc = _build_stopped_at(copy_of_built, f"{point}=stop")
     try:
-        assert (out / "parts" / "extra.stl").exists() == (holds == "old")
+        assert (out / EXTRA).exists() == (holds == "old")
         assert _published_matches_manifest(out) == (holds == "new")
         assert (out / "manifest.json").exists()
     finally:
         _kill(proc)
-    assert (out / "manifest.json").exists() and (out / "parts" / "extra.stl").exists() == (holds == "old")
+    assert (out / "manifest.json").exists() and (out / EXTRA).exists() == (holds == "old")
     ok = _cli(copy_of_built, "build", KNOT)
     assert ok.returncode == 0, ok.stderr
     assert _published_matches_manifest(out)
@@ -469,7 +483,7 @@ def test_fallback_without_exchange_publishes(copy_of_built):
     """Where renameat2 says EINVAL (a file system without RENAME_EXCHANGE) the two-rename
     fallback publishes the same folder."""
     out = copy_of_built / "build" / KNOT
-    (out / "parts" / "extra.stl").write_bytes(b"x")
+    (out / EXTRA).write_bytes(b"x")
     done = _cli(copy_of_built, "build", KNOT, env={"KNOTFIX_FAULTS": "renameat2=EINVAL"})
     assert done.returncode == 0, done.stderr
     assert _published_matches_manifest(out)
@@ -479,12 +493,12 @@ def test_fallback_killed_between_its_renames_is_recovered(copy_of_built):
     """Killed in the fallback's window (old folder aside, new not yet in), the old folder
     is put back by the next knotfix build, which then publishes the new one."""
     out = copy_of_built / "build" / KNOT
-    (out / "parts" / "extra.stl").write_bytes(b"x")
+    (out / EXTRA).write_bytes(b"x")
     proc = _build_stopped_at(copy_of_built, "renameat2=EINVAL,aside=stop")
     _kill(proc)
     assert not out.exists()  # the window the fallback cannot close: the old folder is parked
     (parked,) = (copy_of_built / "build" / ".staging").glob(f"{KNOT}.old.*")
-    assert (parked / "parts" / "extra.stl").exists()
+    assert (parked / EXTRA).exists()
     done = _cli(copy_of_built, "build", KNOT)
     assert done.returncode == 0, done.stderr
     assert "put the previous one back" in done.stderr
@@ -545,7 +559,7 @@ def test_malformed_publish_record_republishes(copy_of_built, capsys, record):
     assert build_knot(KNOT, ws, progress=None).published is False
 
 
-@pytest.mark.parametrize("extra", ["parts/extra.stl", "previews/notes.txt", "empty-folder/"])
+@pytest.mark.parametrize("extra", ["previews/extra.stl", "previews/notes.txt", "empty-folder/"])
 def test_extra_file_in_the_published_folder_is_removed(copy_of_built, extra):
     ws = _ws(copy_of_built)
     out = ws.out_dir(KNOT)
