@@ -230,11 +230,25 @@ def _locate(X, S, p) -> int:
     raise RuntimeError(f"point {tuple(p)} not inside the triangulation frame")
 
 
-def _certain_triangles(X, S, pts) -> np.ndarray:
-    """(n,) int: for each point of ``pts`` (n, 2), a triangle of ``S`` that certainly holds it in its
-    interior — all three orientations against its edges pass the float filter of :func:`orient`
-    and are positive — or -1. Vectorised over points and triangles, in blocks of points."""
-    V = np.asarray(X, dtype=np.float64)[np.asarray(S, dtype=np.int64)]   # (T, 3, 2)
+def _certain_in(V, pts, guess) -> np.ndarray:
+    """(n,) int: ``guess[i]`` where point i certainly lies inside that triangle of ``V`` (T, 3, 2)
+    — all three orientations against its edges pass the float filter of :func:`orient` and are
+    positive — else -1 (a guess of -1 gives -1)."""
+    valid = guess >= 0
+    W = V[np.where(valid, guess, 0)]                                     # (n, 3, 2)
+    ok = valid.copy()
+    for u, v in ((1, 2), (2, 0), (0, 1)):
+        ax, ay, bx, by = W[:, u, 0], W[:, u, 1], W[:, v, 0], W[:, v, 1]
+        l = (bx - ax) * (pts[:, 1] - ay)
+        r = (by - ay) * (pts[:, 0] - ax)
+        det = l - r
+        ok &= (det > 0) & (np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
+    return np.where(ok, guess, -1)
+
+
+def _certain_any(V, pts) -> np.ndarray:
+    """(n,) int: a triangle of ``V`` that certainly holds each point (as :func:`_certain_in`),
+    testing every triangle, or -1."""
     out = np.full(len(pts), -1, dtype=np.int64)
     step = max(1, 200_000 // max(1, len(V)))
     for lo in range(0, len(pts), step):
@@ -248,6 +262,27 @@ def _certain_triangles(X, S, pts) -> np.ndarray:
             ok &= (det > 0) & (np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
         hit = ok.any(axis=1)
         out[lo:lo + step][hit] = ok[hit].argmax(axis=1)
+    return out
+
+
+def _certain_triangles(X, S, pts, every: int = 8) -> np.ndarray:
+    """(n,) int: for each point of ``pts`` (n, 2), a triangle of ``S`` that certainly holds it in its
+    interior (:func:`_certain_in`), or -1 — a -1 only costs the walk a step, so not every such
+    triangle need be found.
+
+    Every ``every``-th point is tested against all triangles; each point then tries the triangle
+    of the sampled point before it and, failing that, of the one after (a string runs through
+    few triangles), so the cost is O(n·T/every + n) rather than O(n·T)."""
+    V = np.asarray(X, dtype=np.float64)[np.asarray(S, dtype=np.int64)]   # (T, 3, 2)
+    n = len(pts)
+    if n <= 4 * every:
+        return _certain_any(V, pts)
+    sampled = _certain_any(V, pts[::every])
+    before = np.repeat(sampled, every)[:n]
+    after = np.repeat(np.r_[sampled[1:], sampled[-1:]], every)[:n]
+    out = _certain_in(V, pts, before)
+    miss = np.flatnonzero(out < 0)
+    out[miss] = _certain_in(V, pts[miss], after[miss])
     return out
 
 
@@ -266,7 +301,7 @@ def _sleeve(X, S, N, points) -> list[int]:
     the others walk.
     """
     arr = np.asarray(points, dtype=np.float64)
-    pts = [tuple(p) for p in arr.tolist()]
+    pts = arr.tolist()
     t = _locate(X, S, pts[0])
     stack = [t]
     cap = 4 * len(S) + 16

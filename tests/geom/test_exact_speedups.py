@@ -241,6 +241,10 @@ def test_sleeve_walk_is_the_old_one(seed):
             ts._sleeve(X, S, N, P)
         return
     assert ts._sleeve(X, S, N, P) == want
+    V = np.asarray(X)[np.asarray(S)]
+    full = ts._certain_any(V, P)
+    found = ts._certain_triangles(X, S, P)
+    assert np.all((found == full) | (found == -1))   # never a wrong triangle (a -1 only walks)
 
 
 # ------------------------------------------------------------------ candidate pairs
