@@ -35,6 +35,13 @@ all: $(addprefix build/,$(KNOTS)) ## build every knot in knots/ (use -j2 for par
 test: $(STAMP) ## run the test suite
 	$(PY) -m pytest
 
+# The edit loop: the loader, the diagram, the geometry and the cache rules (on the tiny test
+# knot of tests/knots/), without the tests marked slow; no knot's printed pieces are built.
+FAST_TESTS := tests/test_loader.py tests/test_diagram.py tests/geom tests/test_dag.py
+.PHONY: test-fast
+test-fast: $(STAMP) ## the fast tests (≤ 2 min): loader, diagram, geometry, cache rules on a tiny knot
+	$(PY) -m pytest -m "not slow" $(FAST_TESTS)
+
 # The fuzzer runs in `make test` with a fixed budget and seed; this runs a larger budget from a
 # random seed (printed, so a failure can be replayed: make fuzz FUZZ_SEED=<seed>).
 FUZZ_EXAMPLES ?= 3000

@@ -1,28 +1,106 @@
 """``make bench``: speed targets, measured (not asserted in the test suite).
 
-Runs every ``bench/bench_*.py`` (each prints its own lines) and the end-to-end
-cached-build timing: a second ``make build/cloverleaf`` must show every stage
-cached and take under 1.5 s wall.
+Runs every ``bench/bench_*.py`` (each prints its own lines), then the end-to-end timings
+of the cloverleaf (issue #11), printed and written to ``build/bench.md``:
+
+* cold build: ``BENCH_COLD_RUNS`` (3) builds, each in a fresh process with an empty stage
+  cache in a temp folder (the parsed code versions of ``build/.cache/code`` are copied in,
+  as after any earlier build; a first-ever build parses them too, ~0.5 s more). CPU seconds
+  per stage (the process's CPU time between the runner's progress reports, threads
+  included) and in total (the whole process: interpreter, imports, stages, publishing);
+  median and every run. Target: total ≤ 10 s.
+* cached build: a second ``make build/cloverleaf`` must show every stage cached; wall
+  seconds, median of 5. Target: ≤ 0.3 s.
+
+``BENCH_ONLY=end-to-end`` skips the ``bench_*.py`` scripts.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import resource
 import runpy
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-TARGET_S = 1.5
+TARGET_S = 0.3          # cached build, wall
+COLD_TARGET_S = 10.0    # cold build, CPU
+REPORT = REPO / "build" / "bench.md"
+
+# Run in a fresh process: build one knot through the runner and print, as JSON, the CPU time
+# (time.process_time: this process, all threads) each stage took, between progress reports.
+COLD_DRIVER = """
+import json, sys, time
+from pipeline.runner import Workspace, build_knot
+name, knots, build = sys.argv[1:4]
+cpu, last = {}, [time.process_time()]
+def progress(knot, run):
+    now = time.process_time()
+    cpu[run.stage] = cpu.get(run.stage, 0.0) + now - last[0]
+    last[0] = now
+    if run.cached:
+        raise SystemExit(f"{run.stage} was cached in a cold build")
+build_knot(name, Workspace(".", knots, build), progress=progress)
+print(json.dumps(cpu))
+"""
 
 
-def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> bool:
+def cold_build(knot: str = "cloverleaf", runs: int = 3):
+    """[(per-stage CPU dict, total CPU s, wall s)] for ``runs`` cold builds of ``knot``."""
+    out = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory(prefix="knotfix-bench-") as tmp:
+            code = REPO / "build" / ".cache" / "code"
+            if code.is_dir():
+                shutil.copytree(code, Path(tmp) / ".cache" / "code")
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            start = time.perf_counter()
+            run = subprocess.run([sys.executable, "-c", COLD_DRIVER, knot, str(REPO / "knots"), tmp],
+                                 cwd=REPO, capture_output=True, text=True)
+            wall = time.perf_counter() - start
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if run.returncode != 0:
+            raise RuntimeError(f"cold build of {knot} failed:\n{run.stderr[-3000:]}")
+        total = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        out.append((json.loads(run.stdout.strip().splitlines()[-1]), total, wall))
+    return out
+
+
+def cold_report(knot: str, runs) -> tuple:
+    """(markdown lines, ok) for the cold builds."""
+    stages = list(runs[0][0])
+    head = "| stage | median CPU s | " + " | ".join(f"run {i + 1}" for i in range(len(runs))) + " |"
+    lines = [f"### `{knot}` cold build (CPU seconds, {len(runs)} runs)", "", head,
+             "|---|---:|" + "---:|" * len(runs)]
+    for stage in stages:
+        vals = [r[0].get(stage, 0.0) for r in runs]
+        lines.append(f"| {stage} | {statistics.median(vals):.2f} | " + " | ".join(f"{v:.2f}" for v in vals) + " |")
+    rest = [t - sum(r.values()) for r, t, _ in runs]
+    lines.append(f"| (interpreter, imports, load, publish) | {statistics.median(rest):.2f} | "
+                 + " | ".join(f"{v:.2f}" for v in rest) + " |")
+    totals = [t for _, t, _ in runs]
+    walls = [w for _, _, w in runs]
+    median = statistics.median(totals)
+    ok = median <= COLD_TARGET_S
+    lines.append(f"| **total CPU** | **{median:.2f}** | " + " | ".join(f"{v:.2f}" for v in totals) + " |")
+    lines.append(f"| wall | {statistics.median(walls):.2f} | " + " | ".join(f"{v:.2f}" for v in walls) + " |")
+    lines += ["", f"Target: total CPU ≤ {COLD_TARGET_S:g} s: **{'PASS' if ok else 'FAIL'}**", ""]
+    return lines, ok
+
+
+def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> tuple:
+    """(markdown lines, ok) for a fully cached ``make build/<knot>``."""
     first = subprocess.run(["make", "-s", f"build/{knot}"], cwd=REPO, capture_output=True, text=True)
     if first.returncode != 0:
         print(f"cached build: make build/{knot} failed:\n{first.stderr}")
-        return False
+        return [f"cached build: make build/{knot} failed"], False
     times, all_cached = [], True
     for _ in range(repeats):
         start = time.perf_counter()
@@ -31,25 +109,36 @@ def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> bool:
         stage_lines = [line for line in run.stderr.splitlines() if line.startswith(f"[{knot}] ") and "done" not in line]
         all_cached &= all(line.endswith("cached") for line in stage_lines)
     median = statistics.median(times)
-    ok = all_cached and median < TARGET_S
-    print(f"cached `make build/{knot}`: median {median:.3f} s over {repeats} (min {min(times):.3f}, "
-          f"max {max(times):.3f}); every stage cached: {all_cached}; target < {TARGET_S} s: "
-          f"{'PASS' if ok else 'FAIL'}")
-    return ok
+    ok = all_cached and median <= TARGET_S
+    lines = [f"### `{knot}` fully cached (`make build/{knot}`, wall seconds, {repeats} runs)", "",
+             f"median {median:.3f} s (min {min(times):.3f}, max {max(times):.3f}); every stage cached: "
+             f"{all_cached}", "", f"Target: ≤ {TARGET_S} s wall: **{'PASS' if ok else 'FAIL'}**", ""]
+    return lines, ok
 
 
 def main() -> int:
     ok = True
-    for script in sorted((REPO / "bench").glob("bench_*.py")):
-        print(f"== {script.name}")
-        try:
-            result = runpy.run_path(str(script), run_name="__main__")
-            ok &= result.get("OK", True) is not False
-        except SystemExit as exc:
-            ok &= not exc.code
+    if os.environ.get("BENCH_ONLY") != "end-to-end":
+        for script in sorted((REPO / "bench").glob("bench_*.py")):
+            print(f"== {script.name}")
+            try:
+                result = runpy.run_path(str(script), run_name="__main__")
+                ok &= result.get("OK", True) is not False
+            except SystemExit as exc:
+                ok &= not exc.code
     print("== end-to-end")
-    ok &= cached_make_build()
-    return 0 if ok else 1
+    cached, cached_ok = cached_make_build()   # first, so that build/.cache/code is filled
+    cold, cold_ok = cold_report("cloverleaf", cold_build("cloverleaf", int(os.environ.get("BENCH_COLD_RUNS", "3"))))
+    load = os.getloadavg()
+    lines = ["# knotfix bench", "", f"{time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} CPUs, load average "
+             f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end (CPU seconds are those of the build's process)",
+             "", *cold, *cached]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    REPORT.parent.mkdir(parents=True, exist_ok=True)
+    REPORT.write_text(text)
+    print(f"written: {REPORT.relative_to(REPO)}")
+    return 0 if ok and cached_ok and cold_ok else 1
 
 
 if __name__ == "__main__":
