@@ -23,15 +23,15 @@ meta is treated as missing and rebuilt.
 
 from __future__ import annotations
 
-import ast
 import hashlib
 import json
 import os
-import pickle
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+# ast, pickle and tempfile are imported where they are used: a fully cached build parses
+# nothing, unpickles nothing and writes nothing, and their imports were a tenth of it.
 
 PICKLE_PROTOCOL = 5
 CACHE_FORMAT = 1
@@ -203,7 +203,9 @@ def _dist_info_version(lib: str, listings: dict | None = None) -> str | None:
     return None
 
 
-def _strip_docstrings(tree: ast.AST) -> ast.AST:
+def _strip_docstrings(tree):
+    import ast
+
     for node in ast.walk(tree):
         if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
             body = node.body
@@ -224,8 +226,10 @@ def _module_file(module: str, package_dir: Path = PACKAGE_DIR) -> Path | None:
     return None
 
 
-def _named_imports(tree: ast.AST, module: str) -> set:
+def _named_imports(tree, module: str) -> set:
     """Every ``pipeline...`` name an import statement of ``tree`` names, whether or not it is a module."""
+    import ast
+
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -242,13 +246,15 @@ def _named_imports(tree: ast.AST, module: str) -> set:
     return found
 
 
-def _pipeline_imports(tree: ast.AST, module: str, package_dir: Path) -> set:
+def _pipeline_imports(tree, module: str, package_dir: Path) -> set:
     return {m for m in _named_imports(tree, module) if _module_file(m, package_dir) is not None}
 
 
-def _data_files(tree: ast.AST) -> tuple:
+def _data_files(tree) -> tuple:
     """Literal ``DATA_FILES = ("templates/x.j2", ...)`` of a module: files (relative to the
     repository root) that are part of its code version, like templates and fonts."""
+    import ast
+
     for node in tree.body:
         if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "DATA_FILES" for t in node.targets):
             return tuple(ast.literal_eval(node.value))
@@ -280,11 +286,19 @@ class CodeVersions:
         self.store = Path(store) if store is not None else None
         self._own: dict = {}
         self._deps: dict = {}
+        self._files: dict = {}
+
+    def _file(self, module: str):
+        if module not in self._files:
+            self._files[module] = _module_file(module, self.package_dir)
+        return self._files[module]
 
     def _data_hashes(self, data_files) -> str:
         return "".join(sha256((self.package_dir.parent / rel).read_bytes()) for rel in data_files)
 
     def _parse(self, module: str, source: bytes) -> dict:
+        import ast
+
         # Decoded as ``Path.read_text`` would (universal newlines), so the hash is the one it gave.
         tree = ast.parse(source.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n"))
         data_files = list(_data_files(tree))
@@ -316,6 +330,8 @@ class CodeVersions:
         return entry
 
     def _save(self, path: Path, entry: dict) -> None:
+        import tempfile
+
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -333,7 +349,7 @@ class CodeVersions:
 
     def _read(self, module: str):
         if module not in self._own:
-            source = _module_file(module, self.package_dir).read_bytes()
+            source = self._file(module).read_bytes()
             entry = None
             if self.store is not None:
                 path = self._entry_path(module, source)
@@ -343,7 +359,7 @@ class CodeVersions:
                 if self.store is not None:
                     self._save(path, entry)
             self._own[module] = entry["own"]
-            self._deps[module] = {m for m in entry["imports"] if _module_file(m, self.package_dir) is not None}
+            self._deps[module] = {m for m in entry["imports"] if self._file(m) is not None}
         return self._own[module], self._deps[module]
 
     def closure(self, module: str) -> list:
@@ -378,6 +394,8 @@ def stage_key(stage: Stage, input_fingerprints: dict, code: CodeVersions, libs: 
 
 def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` via a temp file in the same folder and a rename."""
+    import tempfile
+
     from pipeline import fsutil
 
     fsutil.makedirs(path.parent)
@@ -448,6 +466,8 @@ class Cache:
             data = payload.read_bytes()
         except OSError as exc:
             raise KeyError(key) from exc
+        import pickle
+
         if sha256(data) != info["sha256"]:
             self.note(f"cache entry {payload} does not match its record; recomputing {stage}")
             raise KeyError(key)
@@ -458,6 +478,8 @@ class Cache:
 
     def store(self, stage: str, key: str, value) -> str:
         """Store ``value``; return its fingerprint (sha256 of the pickled bytes)."""
+        import pickle
+
         from pipeline import fsutil
 
         data = pickle.dumps(value, protocol=PICKLE_PROTOCOL)

@@ -27,7 +27,6 @@ import os
 import stat
 import sys
 import time
-import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -274,6 +273,8 @@ def _clean_staging(ws: Workspace, name: str) -> Path:
 
 def publish(ws: Workspace, name: str, files: dict, files_key: str) -> None:
     """Write ``files`` (relative path → bytes) as build/<name>/, atomically. Caller holds the lock."""
+    import uuid  # only when publishing (a fully cached build of an unchanged folder does not)
+
     staging_root = _clean_staging(ws, name)
     fsutil.repair_folders(ws.build_dir, staging_root, ws.cache.note)
     staging = staging_root / f"{name}.{os.getpid()}.{uuid.uuid4().hex[:8]}"
