@@ -86,7 +86,11 @@ def orient_many(a, b, c) -> np.ndarray:
     unsure = ~(np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
     if unsure.any():
         det = det.copy()
-        for idx in zip(*np.nonzero(unsure)):
+        # Two equal points make the determinant exactly 0 (what the rationals give), as when a
+        # loop is routed through the centre it winds about: no Fraction needed for those.
+        same = (np.all(a == b, axis=-1) | np.all(b == c, axis=-1) | np.all(a == c, axis=-1)) & unsure
+        det[same] = 0.0
+        for idx in zip(*np.nonzero(unsure & ~same)):
             det[idx] = _orient_exact(*a[idx], *b[idx], *c[idx])
     return det
 
@@ -226,6 +230,62 @@ def _locate(X, S, p) -> int:
     raise RuntimeError(f"point {tuple(p)} not inside the triangulation frame")
 
 
+def _certain_in(V, pts, guess) -> np.ndarray:
+    """(n,) int: ``guess[i]`` where point i certainly lies inside that triangle of ``V`` (T, 3, 2)
+    — all three orientations against its edges pass the float filter of :func:`orient` and are
+    positive — else -1 (a guess of -1 gives -1)."""
+    valid = guess >= 0
+    W = V[np.where(valid, guess, 0)]                                     # (n, 3, 2)
+    ok = valid.copy()
+    for u, v in ((1, 2), (2, 0), (0, 1)):
+        ax, ay, bx, by = W[:, u, 0], W[:, u, 1], W[:, v, 0], W[:, v, 1]
+        l = (bx - ax) * (pts[:, 1] - ay)
+        r = (by - ay) * (pts[:, 0] - ax)
+        det = l - r
+        ok &= (det > 0) & (np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
+    return np.where(ok, guess, -1)
+
+
+def _certain_any(V, pts) -> np.ndarray:
+    """(n,) int: a triangle of ``V`` that certainly holds each point (as :func:`_certain_in`),
+    testing every triangle, or -1."""
+    out = np.full(len(pts), -1, dtype=np.int64)
+    step = max(1, 200_000 // max(1, len(V)))
+    for lo in range(0, len(pts), step):
+        q = pts[lo:lo + step]
+        ok = np.ones((len(q), len(V)), dtype=bool)
+        for u, v in ((1, 2), (2, 0), (0, 1)):
+            ax, ay, bx, by = V[:, u, 0], V[:, u, 1], V[:, v, 0], V[:, v, 1]
+            l = (bx - ax)[None, :] * (q[:, 1, None] - ay[None, :])
+            r = (by - ay)[None, :] * (q[:, 0, None] - ax[None, :])
+            det = l - r
+            ok &= (det > 0) & (np.abs(det) > CCW_ERRBOUND * (np.abs(l) + np.abs(r)))
+        hit = ok.any(axis=1)
+        out[lo:lo + step][hit] = ok[hit].argmax(axis=1)
+    return out
+
+
+def _certain_triangles(X, S, pts, every: int = 8) -> np.ndarray:
+    """(n,) int: for each point of ``pts`` (n, 2), a triangle of ``S`` that certainly holds it in its
+    interior (:func:`_certain_in`), or -1 — a -1 only costs the walk a step, so not every such
+    triangle need be found.
+
+    Every ``every``-th point is tested against all triangles; each point then tries the triangle
+    of the sampled point before it and, failing that, of the one after (a string runs through
+    few triangles), so the cost is O(n·T/every + n) rather than O(n·T)."""
+    V = np.asarray(X, dtype=np.float64)[np.asarray(S, dtype=np.int64)]   # (T, 3, 2)
+    n = len(pts)
+    if n <= 4 * every:
+        return _certain_any(V, pts)
+    sampled = _certain_any(V, pts[::every])
+    before = np.repeat(sampled, every)[:n]
+    after = np.repeat(np.r_[sampled[1:], sampled[-1:]], every)[:n]
+    out = _certain_in(V, pts, before)
+    miss = np.flatnonzero(out < 0)
+    out[miss] = _certain_in(V, pts[miss], after[miss])
+    return out
+
+
 def _sleeve(X, S, N, points) -> list[int]:
     """Freely reduced sequence of triangles the polyline passes through.
 
@@ -233,12 +293,23 @@ def _sleeve(X, S, N, points) -> list[int]:
     A segment leaving triangle t through edge j is pushed as the neighbour;
     stepping straight back across the edge just crossed pops it instead, which
     is free reduction of the edge-crossing word.
+
+    A segment whose end is certainly inside the current triangle changes nothing (the walk's
+    first three orientations are positive and certified), and most segments of a finely sampled
+    string are such: each end point's certain triangle is found for all points at once
+    (:func:`_certain_triangles`, the same filtered signs) and such segments are skipped; only
+    the others walk.
     """
-    pts = [tuple(p) for p in points.tolist()]
+    arr = np.asarray(points, dtype=np.float64)
+    pts = arr.tolist()
     t = _locate(X, S, pts[0])
     stack = [t]
     cap = 4 * len(S) + 16
-    for a, b in zip(pts[:-1], pts[1:]):
+    certain = _certain_triangles(X, S, arr).tolist()
+    for k in range(len(pts) - 1):
+        if certain[k + 1] == t:
+            continue
+        a, b = pts[k], pts[k + 1]
         for _ in range(cap):
             v = S[t]
             x0, x1, x2 = X[v[0]], X[v[1]], X[v[2]]
@@ -249,12 +320,12 @@ def _sleeve(X, S, N, points) -> list[int]:
             if len(out) == 1:
                 j = out[0]
             else:
-                # Beyond two edges: they share vertex k; the ray passes on one side of it.
-                k = 3 - out[0] - out[1]
-                s = orient(*a, *b, *X[v[k]])
+                # Beyond two edges: they share vertex kk; the ray passes on one side of it.
+                kk = 3 - out[0] - out[1]
+                s = orient(*a, *b, *X[v[kk]])
                 if s == 0:
                     raise ValueError("polyline passes exactly through a disc centre")
-                j = (k + 1) % 3 if s > 0 else (k + 2) % 3
+                j = (kk + 1) % 3 if s > 0 else (kk + 2) % 3
             nt = N[t][j]
             if nt < 0:
                 raise RuntimeError("walk left the triangulation frame")
