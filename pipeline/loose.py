@@ -354,6 +354,9 @@ def _min_channel_gap(diagram, strands, spacing) -> float:
         return math.inf
     a, b = pairs[:, 0], pairs[:, 1]
     near_along = (owner[a] == owner[b]) & (np.abs(svals[a] - svals[b]) < spacing * 2.0)
+    a, b = a[~near_along], b[~near_along]  # those never count: the crossing test needs only the rest
+    if not len(a):
+        return math.inf
     # Near a crossing the two passes must come together: exclude points within reach of
     # one (a crossing at angle θ needs spacing / sin θ of each pass, plus a margin).
     from pipeline.geom.topology import plane_crossings
@@ -367,7 +370,7 @@ def _min_channel_gap(diagram, strands, spacing) -> float:
         at_crossing = np.any((da < reach) & (db < reach), axis=1)
     else:
         at_crossing = np.zeros(len(a), dtype=bool)
-    keep = ~near_along & ~at_crossing
+    keep = ~at_crossing
     if not keep.any():
         return math.inf
     return float(np.min(np.hypot(*(pts[a[keep]] - pts[b[keep]]).T)))
