@@ -112,7 +112,7 @@ def test_best_attempt_is_the_old_one(seed):
     want = reference_best_attempt(elements, shown, pieces, w, angles, units, c, k)
     assert same_bits(occ._best_attempt(elements, shown, pieces, w, angles, units, c, k), want)
     if any(len(pc) == 0 for pc in pieces):   # plan_occlusion goes straight to it, as its search would
-        assert same_bits(occ.plan_occlusion(elements, c, max_stretch=k), want)
+        assert same_bits(occ.plan_occlusion(elements, c, max_stretch=k, max_candidates=600), want)
 
 
 def test_rough_bounds_cover_the_exact_bound():
