@@ -158,10 +158,10 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     # the string's place
     capsules = string_capsules(arr, s)
     rods = rod_bodies(arr)
-    tube = so.swept_union(capsules)
     rod_solid = so.swept_union(rods) if rods else None
     for name in names:
-        hit = so.overlap_volume(pieces[name], tube)
+        near = _near(capsules, pieces[name].bounding_box())
+        hit = so.overlap_volume(pieces[name], so.swept_union(near)) if near else 0.0
         record(f"{name}: string inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
         if rod_solid is not None:
             hit = so.overlap_volume(pieces[name], rod_solid)
@@ -195,7 +195,8 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
         for k, mv in enumerate(part.moves):
             mv = np.asarray(mv, dtype=np.float64)
             back = -mv
-            hit = so.overlap_volume(moving, so.swept_union(capsules, back))
+            near = _near(capsules, moving.bounding_box(), back)
+            hit = so.overlap_volume(moving, so.swept_union(near, back)) if near else 0.0
             record(f"removal {part.removal_order}.{k + 1} ({part.piece}): sweeps the string", hit, VOLUME_EPS_MM3,
                    "mm³", hit <= VOLUME_EPS_MM3)
             if rods:
@@ -269,6 +270,22 @@ def _horizontal_stretches(p, steep_deg: float = 60.0) -> list:
 
 PLAN_SAMPLE_MM = 0.5  # the channel's plan sampling (pipeline.geom.channel.densify)
 BEND_CHORD = 2 * math.sin(math.radians(5.0))  # a vertical bend's chord over R (10° steps)
+
+
+def _near(point_sets, box, move=(0.0, 0.0, 0.0)) -> list:
+    """The convex bodies (point sets) whose sweep by ``move`` can meet ``box`` (x0, y0, z0,
+    x1, y1, z1): the others are disjoint from anything inside it, so leaving them out of a
+    boolean changes no overlap (and the tube a piece is tested against stays small)."""
+    b = np.asarray(box, dtype=np.float64)
+    mv = np.asarray(move, dtype=np.float64)
+    out = []
+    for pts in point_sets:
+        p = np.asarray(pts, dtype=np.float64)
+        lo = np.minimum(p.min(axis=0), p.min(axis=0) + mv)
+        hi = np.maximum(p.max(axis=0), p.max(axis=0) + mv)
+        if np.all(lo <= b[3:]) and np.all(hi >= b[:3]):
+            out.append(pts)
+    return out
 
 
 def _boxes_overlap(a, b, by: float) -> bool:
