@@ -31,9 +31,11 @@ build/%: $(STAMP) FORCE ## build/<knot>: design the fixtures of knots/<knot>.yam
 .PHONY: all
 all: $(addprefix build/,$(KNOTS)) ## build every knot in knots/ (use -j2 for parallel)
 
+# Two workers (pytest-xdist), a test file per worker: module fixtures are built once.
+TEST_JOBS ?= 2
 .PHONY: test
-test: $(STAMP) ## run the test suite
-	$(PY) -m pytest
+test: $(STAMP) ## run the test suite (TEST_JOBS workers, default 2)
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
 
 # The edit loop: the loader, the diagram, the geometry and the cache rules (on the tiny test
 # knot of tests/knots/), without the tests marked slow; no knot's printed pieces are built.
