@@ -450,21 +450,33 @@ def _fin_length(segment, regions, wall) -> float:
     d = (b - a) / length
     n = max(2, int(length / 0.25) + 1)
     pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
-    geoms = shapely.points(pts)
-    bad = np.zeros(n, dtype=bool)
+    (bad,) = _fin_flags(shapely.points(pts), regions, wall, [d])
+    return float(bad.sum()) * length / (n - 1)
+
+
+def _fin_flags(geoms, regions, wall, directions) -> list:
+    """Per cut direction (unit 2-vectors), which points (shapely) a cut through them in
+    that direction would leave a fin at: within a wall of a region's edge running within
+    25° of the cut, the point outside the region (a groove crossed is no fin)."""
+    import shapely
+
+    flags = [np.zeros(len(geoms), dtype=bool) for _ in directions]
     for region in regions:
         boundary = region.boundary
         dist = shapely.distance(geoms, boundary)
-        cand = (dist < wall) & (dist > 1e-9) & ~shapely.contains(region, geoms)
-        if not cand.any():
+        cand = np.flatnonzero((dist < wall) & (dist > 1e-9))
+        if not len(cand):
             continue
-        lines = shapely.shortest_line(geoms[cand], boundary)
-        coords = shapely.get_coordinates(lines).reshape(-1, 2, 2)
+        cand = cand[~shapely.contains(region, geoms[cand])]
+        if not len(cand):
+            continue
+        coords = shapely.get_coordinates(shapely.shortest_line(geoms[cand], boundary)).reshape(-1, 2, 2)
         v = coords[:, 0] - coords[:, 1]
         norm = np.linalg.norm(v, axis=1)
-        parallel = np.abs(v @ d) / np.where(norm > 0, norm, 1.0) < 0.42  # edge within 25° of the cut
-        bad[np.flatnonzero(cand)[parallel]] = True
-    return float(bad.sum()) * length / (n - 1)
+        norm = np.where(norm > 0, norm, 1.0)
+        for bad, d in zip(flags, directions):
+            bad[cand[np.abs(v @ np.asarray(d, dtype=np.float64)) / norm < 0.42]] = True  # edge within 25°
+    return flags
 
 
 def _steps_clear_of_grooves(cut, elems, route, dim, rods, rod_hole, X, Y):
@@ -571,29 +583,13 @@ def _stair_between(a, b, default, regions, cores, wall, levels) -> list:
 
 def _fault_raster(xs, ys, regions, cores, wall):
     """(bad_v, bad_h): (len(ys), len(xs)) bools, whether a vertical / horizontal cut
-    through each point there leaves a fin (within a wall of a groove edge running within
-    25° of the cut, the point outside the groove) or crosses a steep bend's core."""
+    through each point there leaves a fin (:func:`_fin_flags`) or crosses a steep bend's
+    core."""
     import shapely
 
     gx, gy = np.meshgrid(xs, ys)
     pts = shapely.points(gx.ravel(), gy.ravel())
-    bad_v = np.zeros(len(pts), dtype=bool)
-    bad_h = np.zeros(len(pts), dtype=bool)
-    for region in regions:
-        boundary = region.boundary
-        dist = shapely.distance(pts, boundary)
-        cand = np.flatnonzero((dist < wall) & (dist > 1e-9))
-        if not len(cand):
-            continue
-        cand = cand[~shapely.contains(region, pts[cand])]
-        if not len(cand):
-            continue
-        coords = shapely.get_coordinates(shapely.shortest_line(pts[cand], boundary)).reshape(-1, 2, 2)
-        w = coords[:, 0] - coords[:, 1]
-        norm = np.linalg.norm(w, axis=1)
-        norm = np.where(norm > 0, norm, 1.0)
-        bad_v[cand[np.abs(w[:, 1]) / norm < 0.42]] = True  # the edge within 25° of a vertical cut
-        bad_h[cand[np.abs(w[:, 0]) / norm < 0.42]] = True
+    bad_v, bad_h = _fin_flags(pts, regions, wall, [(0.0, 1.0), (1.0, 0.0)])
     if cores is not None and not cores.is_empty:
         inside = shapely.contains(cores, pts)
         bad_v |= inside
@@ -602,7 +598,7 @@ def _fault_raster(xs, ys, regions, cores, wall):
     return bad_v.reshape(shape), bad_h.reshape(shape)
 
 
-def _free_ends(cut, first, last, regions, wall, rho, X, Y, cores=None):
+def _free_ends(cut, first, last, regions, wall, rho, X, Y, cores):
     """Past the first and the last element the cut is free: where its flat end would run
     along a groove, step it to the level (within the block, rib room kept) that does not."""
     lo_y, hi_y = RIB[1] / 2 + 3.0, Y - RIB[1] / 2 - 3.0
