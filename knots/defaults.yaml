@@ -17,6 +17,13 @@ fixture:
   air_inlets: auto             # auto | on | off: extra air inlets (Fig 4.2) on strands over 2 spacings
   air_inlet_spacing_mm: 200.0  # one extra air inlet per this much channel
   min_tension_ratio: 0.25      # below this share of the end tension, recommend a powered rod
+  drive: auto                  # passive | linkage | cam | auto: what moves the sliders (pipeline/drive)
+  drive_shaft: d-shaft-5       # d-shaft-5 (a NEMA 17 stepper's 5 mm D-shaft) | servo-horn
+  base_thickness_mm: 6.0       # the base plate the tracks are cut through
+  slider_height_mm: 8.0        # a carriage's height above the plate (it keeps its rod square)
+  crank_pin_diameter_mm: 4.0   # bought steel dowel pins on the crank disc
+  end_tension_n: 2.0           # the pull on each string end (a 200 g weight), N
+  slider_friction_mu: 0.3      # a printed carriage on a printed plate (PLA on PLA)
 printer:
   bed_mm: [250, 210, 210]      # x, y, z build volume
   nozzle_mm: 0.4               # nozzle width: the least wall (tolerance.min_wall_mm) is at least one

@@ -667,6 +667,73 @@ class Arrangement:
     notes: tuple
 
 
+# --------------------------------------------------------------------------- drive
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Stage ``drive``: the tightening fixture's hardware (:mod:`pipeline.drive.stage`).
+
+    All lengths in mm, in the layout's plan frame, z = 0 on the base plate's top.
+
+    Attributes
+    ----------
+    mechanism : str
+        ``passive``, ``linkage``, ``cam``, or ``none`` (no moving rods, or nothing passed).
+    reasons : tuple of (kind, passed, note)
+        The mechanisms tried, in order, and why each was taken or not.
+    mech : pipeline.drive.synthesis.Mechanism or None
+        Shafts, input range (degrees), turning sense and per slider its track, group,
+        layer and crank/coupler/cam numbers.
+    stack : pipeline.drive.check.Stack or None
+        The parts' sizes and heights.
+    report : dict
+        The kinematic certificate (:func:`pipeline.drive.check.kinematic_report`).
+    fixed : tuple of (name, (x, y), radius)
+        Mount columns and legs under the plate.
+    schedule : tuple of (θ degrees, rope length mm)
+        The taut string followed at the mechanism's own schedule.
+    pull_length_mm, torque_nm, torque_at_deg : float
+        Rope pulled in over the motion; the motor torque needed (with margin) and where.
+    parts : tuple of Part
+    joints : tuple of (kind, position mm, tab centres mm)
+        The base plate's tile joints (``x``: a plane x = const; ``y``: within a strip).
+    hardware : tuple of (item, quantity, spec)
+    kinematics : tuple of (θ, s₁, s₂, …)
+        Every slider's offset from its tight position (mm), every 10° of input.
+    rod_length_mm : tuple of (rod id, length)
+    stationary : tuple of (rod id, (x, y))
+    plate_outline : tuple of (x, y)
+    notes : tuple of str
+    """
+
+    mechanism: str
+    reasons: tuple
+    mech: Any
+    stack: Any
+    report: dict
+    fixed: tuple
+    schedule: tuple
+    pull_length_mm: float
+    torque_nm: float
+    torque_at_deg: float
+    parts: tuple
+    joints: tuple
+    hardware: tuple
+    kinematics: tuple
+    rod_length_mm: tuple
+    stationary: tuple
+    plate_outline: tuple
+    notes: tuple
+
+    @classmethod
+    def none(cls, why: str, reasons=()) -> "Drive":
+        """No drive: ``why`` says so."""
+        return cls(mechanism="none", reasons=tuple(reasons), mech=None, stack=None, report={}, fixed=(),
+                   schedule=(), pull_length_mm=0.0, torque_nm=0.0, torque_at_deg=0.0, parts=(), joints=(),
+                   hardware=(), kinematics=(), rod_length_mm=(), stationary=(), plate_outline=(), notes=(why,))
+
+
 @dataclass(frozen=True)
 class Verification:
     """Stage ``verify``: the certificates the fixture passed (it raises when one fails).

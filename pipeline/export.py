@@ -20,7 +20,7 @@ from pipeline.previews import curve_svg, diagram_svg, layout_svg, occlusion_svg,
 JSON_DECIMALS = 4  # string-path.json: 1e-4 mm, 10⁶ × the noise on those values
 
 
-def export(knot, diagram, rods, curve, layout, arrangement) -> Encoded:
+def export(knot, diagram, rods, curve, layout, arrangement, drive) -> Encoded:
     """The encoded output files of one candidate.
 
     Parameters
@@ -31,6 +31,8 @@ def export(knot, diagram, rods, curve, layout, arrangement) -> Encoded:
     arrangement : Arrangement
         Its parts become ``parts/<name>.stl`` and its string path ``string-path.json``;
         the spool variant gives ``previews/spool.svg`` instead.
+    drive : Drive
+        Its parts become ``parts/<name>.stl`` too, with ``previews/drive.svg``.
 
     Returns
     -------
@@ -56,6 +58,13 @@ def export(knot, diagram, rods, curve, layout, arrangement) -> Encoded:
             out[f"parts/{part.name}.stl"] = binary_stl(part.vertices, part.triangles)
         out["string-path.json"] = string_path_bytes(arrangement)
         names = tuple(p.name for p in arrangement.parts)
+    if drive.mechanism != "none":
+        from pipeline.drive.preview import drive_svg
+        from pipeline.geom.solid import binary_stl
+
+        out["previews/drive.svg"] = drive_svg(drive, knot.title)
+        for part in drive.parts:
+            out[f"parts/{part.name}.stl"] = binary_stl(part.vertices, part.triangles)
     return Encoded(files=tuple(sorted(out.items())), parts=names)
 
 

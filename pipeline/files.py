@@ -17,7 +17,7 @@ import math
 from pipeline import __version__
 
 
-def files(knot, material, diagram, rods, curve, layout, arrangement, export, verify) -> dict:
+def files(knot, material, diagram, rods, curve, layout, arrangement, drive, export, verify) -> dict:
     """Output files for one knot.
 
     Parameters
@@ -30,6 +30,8 @@ def files(knot, material, diagram, rods, curve, layout, arrangement, export, ver
     curve : Curve
     layout : Layout
     arrangement : Arrangement
+    drive : Drive
+        Its parts join the manifest's ``parts`` and its numbers the ``drive`` entry.
     export : Encoded
         The encoded files (STL parts, string path, previews).
     verify : Verification
@@ -40,7 +42,7 @@ def files(knot, material, diagram, rods, curve, layout, arrangement, export, ver
     dict of str → bytes
     """
     out = dict(export.files)
-    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out, arrangement, verify)
+    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out, arrangement, verify, drive)
     return out
 
 
@@ -64,9 +66,10 @@ def stl_volume_bbox(data: bytes):
     return volume, [[round(float(x), 4) for x in pts.min(axis=0)], [round(float(x), 4) for x in pts.max(axis=0)]]
 
 
-def _parts_manifest(arrangement, outputs) -> list:
+def _parts_manifest(arrangement, outputs, drive=None) -> list:
     out = []
-    for part in sorted(arrangement.parts, key=lambda p: p.name):
+    extra = tuple(drive.parts) if drive is not None else ()
+    for part in sorted(tuple(arrangement.parts) + extra, key=lambda p: p.name):
         volume, bbox = stl_volume_bbox(outputs[f"parts/{part.name}.stl"])
         out.append({"name": part.name, "file": f"parts/{part.name}.stl", "role": part.role, "colour": part.colour,
                     "piece": part.piece, "volume_mm3": round(volume, 3), "bbox_mm": bbox,
@@ -95,7 +98,34 @@ def _arrangement_manifest(arrangement, verify) -> dict:
                        "smallest_axis_gap_mm": verify.min_axis_gap_mm}}
 
 
-def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, arrangement, verify) -> bytes:
+def _drive_manifest(drive) -> dict:
+    """The drive's entry: mechanism, why, its numbers, the kinematic table, hardware."""
+    out = {"mechanism": drive.mechanism, "candidates": [{"kind": k, "passed": ok, "note": n} for k, ok, n in drive.reasons],
+           "notes": list(drive.notes)}
+    mech = drive.mech
+    if mech is None:
+        return out
+    out.update({
+        "input_deg": mech.input_deg, "sense": "ccw" if mech.sense >= 0 else "cw",
+        "shafts_mm": [[round(x, 3), round(y, 3)] for x, y in mech.shafts],
+        "sliders": [{"slider": s.index, "rods": list(s.rods), "tight_mm": [round(v, 3) for v in s.tight],
+                     "track_mm": round(s.stroke_mm, 3), "group": s.group, "shaft": s.shaft, "layer": s.layer,
+                     "crank_mm": round(s.crank_mm, 3), "coupler_mm": round(s.coupler_mm, 3),
+                     "arm_mm": round(s.arm_mm, 3), "finish_deg": round(s.finish_deg, 3)} for s in mech.sliders],
+        "check": {k: v for k, v in drive.report.items() if k != "failures"},
+        "pull_length_mm": round(drive.pull_length_mm, 3),
+        "motor_torque_nm": round(drive.torque_nm, 4),
+        "pull_schedule": [[round(t, 3), round(length, 3)] for t, length in drive.schedule],
+        "kinematics": {"columns": ["input_deg"] + [f"slider-{s.index}_mm" for s in mech.sliders],
+                       "rows": [list(r) for r in drive.kinematics]},
+        "rod_length_mm": {str(r): round(x, 3) for r, x in drive.rod_length_mm},
+        "tiles": [{"plate": j[0], "joint": j[1], "at_mm": j[2], "dovetails_mm": list(j[3])} for j in drive.joints],
+        "hardware": [{"item": i, "quantity": q, "spec": sp} for i, q, sp in drive.hardware]})
+    return out
+
+
+def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, arrangement, verify,
+                   drive=None) -> bytes:
     manifest = {
         "name": knot.name,
         "title": knot.title,
@@ -131,8 +161,10 @@ def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, 
         "arrangement": _arrangement_manifest(arrangement, verify),
         "files": {rel: {"sha256": hashlib.sha256(data).hexdigest(), "size": len(data)}
                   for rel, data in sorted(outputs.items())},
-        "parts": _parts_manifest(arrangement, outputs),
+        "parts": _parts_manifest(arrangement, outputs, drive),
     }
+    if drive is not None and (drive.mechanism != "none" or drive.reasons):
+        manifest["drive"] = _drive_manifest(drive)
     return (json.dumps(_rounded(manifest), indent=2, sort_keys=True) + "\n").encode()
 
 

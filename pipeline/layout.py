@@ -106,7 +106,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     rod_unit = rod_units(diagram, rods, units)
     units = centred_on_rods(units, rod_unit, tight)
     passive = fixture.get("tightening", "sliders") == "none"  # pulling the ends tightens it: no rods, no drive
-    carriage = 0.0 if passive else float(fixture.get("slider_carriage_mm", 2.0 * fixture["rod_diameter_mm"])) + clearance
+    carriage = 0.0 if passive else float(fixture["slider_carriage_mm"]) + clearance
     setup = LooseSetup(diagram, rods, frame, units, rod_unit, tight, stationary, tight_strands, carriage, certify,
                    wall, clearance, string_d, printer, fixture)
     chosen, candidates, laid = None, [], []
@@ -202,7 +202,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
         layout_rods = tuple(
             LayoutRod(id=i, stationary=i in stationary, loose=tuple(map(float, loose[i])),
                       tight=tuple(map(float, tight[i])), group=motion.group_of.get(i, -1),
-                      finish_t=motion.finish_of.get(i, 0.0), height_mm=float(fixture.get("rod_height_mm", 60.0)),
+                      finish_t=motion.finish_of.get(i, 0.0), height_mm=float(fixture["rod_height_mm"]),
                       tilt_deg=0.0)
             for i in sorted(tight))
         return Layout(

@@ -245,6 +245,13 @@ KNOT_SCHEMA = Map(
             "air_inlets": Str(choices=("auto", "on", "off")),
             "air_inlet_spacing_mm": Num(20.0, 2000.0, "mm"),
             "min_tension_ratio": Num(0.0, 1.0, "(fraction of the end tension)"),
+            "drive": Str(choices=("auto", "passive", "linkage", "cam")),
+            "drive_shaft": Str(choices=("d-shaft-5", "servo-horn")),
+            "base_thickness_mm": Num(3.0, 30.0, "mm"),
+            "slider_height_mm": Num(3.0, 50.0, "mm"),
+            "crank_pin_diameter_mm": Num(2.0, 12.0, "mm"),
+            "end_tension_n": Num(0.05, 100.0, "N"),
+            "slider_friction_mu": Num(0.0, 2.0, "(dimensionless)"),
         }),
         "printer": Map({"bed_mm": ListOf(Num(20.0, 2000.0, "mm"), exact_len=3),
                         "nozzle_mm": Num(0.1, 2.0, "mm", why="printer nozzles are 0.1 to 2 mm wide")}),
@@ -260,6 +267,9 @@ DEFAULTS_SCHEMA = Map({k: KNOT_SCHEMA.keys[k] for k in ("material", "fixture", "
 REQUIRED_PARAMS = (
     ("material", "string_diameter_mm"),
     ("fixture", "arrangement"), ("fixture", "tightening"), ("fixture", "channel_mm"), ("fixture", "rod_diameter_mm"),
+    ("fixture", "rod_height_mm"), ("fixture", "slider_carriage_mm"), ("fixture", "drive"), ("fixture", "drive_shaft"),
+    ("fixture", "base_thickness_mm"), ("fixture", "slider_height_mm"), ("fixture", "crank_pin_diameter_mm"),
+    ("fixture", "end_tension_n"), ("fixture", "slider_friction_mu"), ("material", "friction_mu"),
     ("printer", "bed_mm"),
 )
 

@@ -41,7 +41,7 @@ def tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance):
     tight : dict — possibly backed-off tight positions
     backoffs : list of (rod id, fraction of the track kept)
     """
-    carriage = float(fixture.get("slider_carriage_mm", 2.0 * fixture["rod_diameter_mm"]))
+    carriage = float(fixture["slider_carriage_mm"])
     need = carriage + tolerance.clearance_mm
     moving = sorted(i for i in tight if i not in stationary)
     ideal, tight = dict(tight), dict(tight)
@@ -208,38 +208,81 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     if found is None:
         raise KnotError("the loose layout does not keep the knot", where="fixture")
     loose_paths = tuple(paths)
-    schedule = [(0.0, float(sum(p.length for p in paths)))]
-    previous = centres_at(0.0)
-    for t in times[1:]:
-        current = centres_at(t)
-        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
-        pts = np.asarray(current)
-        gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
-        if gaps.min() < 2 * rods.disc_radius_mm:
-            a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
-            raise KnotError(f"rods {ids[a]} and {ids[b]} would collide at motion parameter {t:.3f}",
-                            where="fixture", fix="try fixture.tight: reduce, or report this knot")
-        try:
-            paths = taut_strings(carried, current, rods.disc_radius_mm)
-        except (ValueError, RuntimeError) as exc:
-            raise KnotError(f"at motion parameter {t:.3f} the taut string cannot be followed ({exc})",
-                            where="fixture", fix="report this knot") from None
-        previous = current
-        ok = test(paths) is not None
-        length = float(sum(p.length for p in paths))
-        if not ok:
-            raise KnotError(f"at motion parameter {t:.3f} the taut string loses the knot's crossings",
-                            where="fixture", fix="try fixture.tight: reduce, a larger loose layout, or report it")
-        if length > schedule[-1][1] + LENGTH_SLACK_MM:
-            raise KnotError(f"at motion parameter {t:.3f} the rope would lengthen by "
-                            f"{length - schedule[-1][1]:.3f} mm (the string would go slack)", where="fixture",
-                            fix="try fixture.tight: reduce, or report this knot")
-        schedule.append((float(t), length))
+    schedule, paths = follow_motion(paths, centres_at, 0.0, times[1:], ids, rods.disc_radius_mm, test,
+                                    what="motion parameter")
     tension, low = _tension(paths, ids, stationary, material, fixture)
     group_of = {i: g for g, (_, members) in enumerate(groups) for i in members}
     return Motion(loose_paths=loose_paths, tight_paths=tuple(paths), groups=tuple((float(t), tuple(m)) for t, m in groups),
                   group_of=group_of, finish_of=finish, schedule=tuple(schedule), steps=len(times) - 1,
                   tension=tuple(tension), low_tension_rods=tuple(low))
+
+
+def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: float, test, *, what: str, on_step=None):
+    """Follow the taut string through a rod motion, step by step (module docstring).
+
+    Parameters
+    ----------
+    paths : list of TautPath
+        The taut string at the first configuration, ``centres_at(start)``.
+    centres_at : callable
+        Time → rod centres (list of (2,) float, mm, in ``ids`` order).
+    start : float
+        The time of the first configuration.
+    times : sequence of float
+        The steps after ``start``, increasing; each must move no rod by
+        more than a quarter of a disc radius (the caller's refinement).
+    ids : list of int
+        Rod ids, in the order of the centres (for messages).
+    disc_radius_mm : float
+    test : callable
+        The cell test (:func:`pipeline.geom.tautcheck.cell_test`): the certificate.
+    what : str
+        What the times are, for messages (``motion parameter``, ``input angle``).
+    on_step : callable, optional
+        Called as ``on_step(t, paths, centres)`` after each certified step.
+
+    Returns
+    -------
+    schedule : list of (t, rope length mm), the first entry at the start
+    paths : list of TautPath at the last step
+
+    Raises
+    ------
+    KnotError
+        When rods collide, the string cannot be followed, loses a crossing or lengthens.
+    """
+    from pipeline.curve import taut_strings
+
+    schedule = [(float(start), float(sum(p.length for p in paths)))]
+    previous = centres_at(start)
+    for t in times:
+        current = centres_at(t)
+        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
+        pts = np.asarray(current)
+        gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
+        if gaps.min() < 2 * disc_radius_mm:
+            a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+            raise KnotError(f"rods {ids[a]} and {ids[b]} would collide at {what} {t:.3f}",
+                            where="fixture", fix="try fixture.tight: reduce, or report this knot")
+        try:
+            paths = taut_strings(carried, current, disc_radius_mm)
+        except (ValueError, RuntimeError) as exc:
+            raise KnotError(f"at {what} {t:.3f} the taut string cannot be followed ({exc})",
+                            where="fixture", fix="report this knot") from None
+        previous = current
+        ok = test(paths) is not None
+        length = float(sum(p.length for p in paths))
+        if not ok:
+            raise KnotError(f"at {what} {t:.3f} the taut string loses the knot's crossings",
+                            where="fixture", fix="try fixture.tight: reduce, a larger loose layout, or report it")
+        if length > schedule[-1][1] + LENGTH_SLACK_MM:
+            raise KnotError(f"at {what} {t:.3f} the rope would lengthen by "
+                            f"{length - schedule[-1][1]:.3f} mm (the string would go slack)", where="fixture",
+                            fix="try fixture.tight: reduce, or report this knot")
+        schedule.append((float(t), length))
+        if on_step is not None:
+            on_step(t, paths, current)
+    return schedule, paths
 
 
 def carry_curve(points, before, after, power: int = 4) -> np.ndarray:

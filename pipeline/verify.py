@@ -50,7 +50,7 @@ WALL_REACH = 2.5  # walls are measured exactly up to this many minimum walls thi
 WALL_GRACE_MM = 0.005
 
 
-def verify(arrangement, export, diagram, material, tolerance, printer) -> Verification:
+def verify(arrangement, export, diagram, material, tolerance, printer, drive=None) -> Verification:
     """Run every check (module docstring) on an arrangement and its encoded parts.
 
     Parameters
@@ -64,6 +64,8 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     material : dict
     tolerance : Tolerance
     printer : dict
+    drive : Drive, optional
+        Its mechanism and parts (:func:`pipeline.drive.check.verify_drive`).
 
     Raises
     ------
@@ -71,6 +73,14 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
         With the first check that fails.
     """
     arr = arrangement
+    if drive is not None and drive.mechanism != "none":
+        from dataclasses import replace
+
+        from pipeline.drive.check import verify_drive
+
+        rows = verify_drive(drive, export, printer, tolerance)
+        done = verify(arrangement, export, diagram, material, tolerance, printer)
+        return replace(done, checks=tuple(done.checks) + tuple(rows))
     if arr.variant == "spool":
         return _verify_spool(arr)
     from pipeline.geom import meshcheck as mc

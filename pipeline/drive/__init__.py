@@ -1,0 +1,1 @@
+"""The ``drive`` stage: tightening hardware (see :mod:`pipeline.drive.stage`)."""

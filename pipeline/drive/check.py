@@ -1,0 +1,359 @@
+"""The drive's kinematic certificate (DESIGN §5 "The drive works"), shared by the drive
+stage (to choose a mechanism) and verify (to re-check the one written).
+
+The mechanism is simulated at ``STEP_DEG`` steps of the input, from its own numbers
+(shaft, crank radius, coupler length, phases; cam profiles) and nothing else:
+
+* every slider runs monotonically from its loose to its tight position and ends
+  within ``END_MM`` of it;
+* the finish order meets the layout's groups: a slider arrives at the input angle of
+  its group (``Θ·t_g``), and sliders of earlier groups hold still from there on;
+* pressure angles stay within ``PRESSURE_LIMIT_DEG``;
+* nothing that moves touches anything else, on the parts' real outlines in plan, per
+  height band (:class:`Stack`): carriages above the plate and collars below it (discs),
+  couplers (capsules, each in its own layer) against the rods and crank pins that pass
+  through that layer, every moving part against the mount's columns and the legs, and
+  the cam plates' slots, which must keep a wall between each other. Each pair is
+  measured over all steps at once, with ``clearance_mm`` of play required.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.drive import kinematics as kin
+from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
+
+STEP_DEG = 1.0
+END_MM = 0.2
+HOLD_MM = 1e-6
+ARM_MM = 30.0  # a linkage slider's arm under the plate: rod to coupler pin, outward along the track  # a slider "holds still" when it moves less than this after its finish
+
+
+@dataclass(frozen=True)
+class Stack:
+    """Sizes and heights of the drive's parts (mm); z = 0 is the base plate's top.
+
+    Layers count down from 0 under the collars; a coupler (or the cam plate) in layer k
+    occupies [top(k) − link, top(k)].
+    """
+
+    rod_r: float
+    carriage_r: float
+    carriage_h: float
+    plate_t: float
+    collar_h: float
+    link_t: float
+    link_w: float
+    pin_r: float
+    arm_mm: float
+    gap: float
+    disc_t: float
+    clearance: float
+    wall: float
+
+    @property
+    def pitch(self) -> float:
+        return self.link_t + self.gap
+
+    def layer_top(self, k: int) -> float:
+        return -self.plate_t - self.collar_h - self.gap - k * self.pitch
+
+    def disc_top(self, layers: int) -> float:
+        return self.layer_top(max(layers, 1) - 1) - self.link_t - self.gap
+
+
+def stack_of(fixture, tolerance) -> Stack:
+    rod_d = float(fixture["rod_diameter_mm"])
+    return Stack(rod_r=rod_d / 2, carriage_r=float(fixture["slider_carriage_mm"]) / 2,
+                 carriage_h=float(fixture["slider_height_mm"]), plate_t=float(fixture["base_thickness_mm"]),
+                 collar_h=4.0, link_t=5.0, link_w=rod_d + 4 * tolerance.min_wall_mm + 2 * tolerance.clearance_mm,
+                 pin_r=float(fixture["crank_pin_diameter_mm"]) / 2, arm_mm=ARM_MM, gap=1.0, disc_t=6.0,
+                 clearance=tolerance.clearance_mm, wall=tolerance.min_wall_mm)
+
+
+def thetas(mech, step_deg: float = STEP_DEG) -> np.ndarray:
+    end = mech.input_deg if mech.kind != "passive" else 180.0
+    n = int(math.ceil(end / step_deg - 1e-9))
+    return np.linspace(0.0, end, n + 1)
+
+
+def _seg_point(a, b, p):
+    """Distance (steps,) from points p to segments ab, all (steps, 2)."""
+    ab, ap = b - a, p - a
+    t = np.clip(np.einsum("ij,ij->i", ap, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18), 0.0, 1.0)
+    q = a + t[:, None] * ab
+    return np.hypot(*(p - q).T)
+
+
+def _seg_seg(a, b, c, d):
+    """Distance between segments ab and cd per step (no crossing test needed for the
+    use here: the endpoint distances bound it from above; crossings give 0)."""
+    out = np.minimum.reduce([_seg_point(a, b, c), _seg_point(a, b, d), _seg_point(c, d, a), _seg_point(c, d, b)])
+    # proper crossings
+    def orient(p, q, r):
+        return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+    cross = (np.sign(orient(a, b, c)) * np.sign(orient(a, b, d)) < 0) & (np.sign(orient(c, d, a)) * np.sign(orient(c, d, b)) < 0)
+    return np.where(cross, 0.0, out)
+
+
+def motion_table(mech, th) -> dict:
+    """Per slider: s (mm from tight) and pin positions (steps, 2) at input angles ``th``."""
+    out = {}
+    for s in mech.sliders:
+        sv = slider_s_at(mech, s, th)
+        out[s.index] = (sv, np.asarray(s.tight)[None, :] + sv[:, None] * np.asarray(s.u)[None, :])
+    return out
+
+
+def crank_pins(mech, s, th):
+    shaft = mech.shafts[s.shaft]
+    psi = math.radians(s.dead_deg) - mech.sense * np.radians(mech.input_deg - th)
+    return kin.crank_pin(shaft, s.crank_mm, psi)
+
+
+def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_deg: float = STEP_DEG) -> dict:
+    """Simulate ``mech`` at ``STEP_DEG`` steps and measure every check (module docstring).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    stack : Stack
+    stationary : dict of rod id → (x, y)
+        Stationary rods (they stand in the plate; only carriages can meet them).
+    fixed : sequence of (name, (x, y), radius mm)
+        Columns and legs under the plate.
+    bed : (short, long) mm, optional
+        The cam plates must fit it.
+    step_deg : float
+        The simulation step; the certificate is ``STEP_DEG``, coarser steps only screen
+        candidates.
+
+    Returns
+    -------
+    dict: ``end_error_mm``, ``monotone`` (worst forward step, mm: ≤ 0 is monotone),
+    ``hold_mm`` (worst move after a finish), ``order_ok``, ``pressure_deg``,
+    ``clearance_mm`` (least gap found) and ``clash`` (what met, or None), ``failures``
+    (list of str: each check that failed).
+    """
+    th = thetas(mech, step_deg)
+    table = motion_table(mech, th)
+    fails = []
+    end = max(abs(float(sv[-1])) for sv, _ in table.values())
+    worst_step = max((float(np.max(np.diff(sv))) for sv, _ in table.values()), default=0.0)
+    if end > END_MM:
+        fails.append(f"a slider ends {end:.3f} mm from its tight position (limit {END_MM} mm)")
+    if worst_step > HOLD_MM:
+        fails.append(f"a slider moves back by {worst_step:.3f} mm during the motion (not monotone)")
+    # order: each slider is at its tight position at its group's angle and holds still from
+    # there on, and no slider of a later group is there yet
+    hold, order_ok = 0.0, True
+    if mech.kind != "passive":
+        at = {}
+        for s in mech.sliders:
+            sv, _ = table[s.index]
+            k = int(np.argmin(np.abs(th - s.finish_deg)))
+            at[s.index] = k
+            if abs(float(sv[k])) > END_MM:
+                order_ok = False
+            hold = max(hold, float(np.ptp(sv[k:])))
+        for s in mech.sliders:
+            for o in mech.sliders:
+                if o.finish_t > s.finish_t and abs(float(table[o.index][0][at[s.index]])) <= END_MM:
+                    order_ok = False
+        if hold > HOLD_MM:
+            order_ok = False
+        if not order_ok:
+            fails.append("the sliders do not finish in the layout's group order")
+    pressure = _pressure(mech, th, table)
+    if pressure > PRESSURE_LIMIT_DEG:
+        fails.append(f"pressure angle {pressure:.1f}° (limit {PRESSURE_LIMIT_DEG:g}°)")
+    gap, clash = _clearances(mech, stack, th, table, stationary, fixed)
+    if gap < stack.clearance:
+        fails.append(f"{clash} come {gap:.2f} mm close (need {stack.clearance:g} mm)")
+    size = None
+    if mech.kind == "cam":
+        size, slot_gap, slot_clash = _cam_plates(mech, stack, th, table)
+        need = 2 * (stack.rod_r + stack.clearance) + stack.wall
+        if slot_gap < need:
+            fails.append(f"cam slots {slot_clash} come {slot_gap:.2f} mm apart centre to centre (need {need:.2f} mm)")
+        if bed is not None and 2 * size > 2 * max(bed):
+            fails.append(f"a cam plate {2 * size:.0f} mm across is more than two beds wide ({max(bed):.0f} mm)")
+    return {"end_error_mm": end, "monotone": worst_step, "hold_mm": hold, "order_ok": order_ok,
+            "pressure_deg": pressure, "clearance_mm": gap, "clash": clash, "cam_radius_mm": size,
+            "steps": len(th), "failures": fails}
+
+
+def _pressure(mech, th, table) -> float:
+    if mech.kind == "passive":
+        return 0.0
+    worst = 0.0
+    for s in mech.sliders:
+        sv, x = table[s.index]
+        if mech.kind == "linkage":
+            force = x + s.arm_mm * np.asarray(s.u)[None, :] - crank_pins(mech, s, th)
+        else:
+            moving = th < s.finish_deg
+            if not np.any(moving):
+                continue
+            ds = np.gradient(sv, np.radians(th))
+            tangent = kin.cam_slot_direction(s.tight, s.u, mech.shafts[s.shaft], sv, ds * mech.sense)
+            force = kin.normal_of(tangent)[moving]
+        worst = max(worst, float(kin.pressure_angle_deg(force, s.u).max()))
+    return worst
+
+
+def _clearances(mech, st: Stack, th, table, stationary, fixed):
+    """The least gap (mm) between moving parts and what they could meet, and who."""
+    best, who = math.inf, None
+
+    def note(gap, what):
+        nonlocal best, who
+        g = float(np.min(gap))
+        if g < best:
+            best, who = g, what
+
+    rods = []  # (name, slider, points (steps, 2))
+    for s in mech.sliders:
+        _, x = table[s.index]
+        rods.append((f"rod {s.rods[0]}", s, x))
+        for rod, off in zip(s.rods[1:], s.offsets):
+            rods.append((f"rod {rod}", s, x + np.asarray(off)[None, :]))
+    # carriages above the plate and collars below it: discs around every rod
+    for a in range(len(rods)):
+        for b in range(a + 1, len(rods)):
+            if rods[a][1] is rods[b][1]:
+                continue  # one carriage
+            note(np.hypot(*(rods[a][2] - rods[b][2]).T) - 2 * st.carriage_r,
+                 f"the carriages of {rods[a][0]} and {rods[b][0]}")
+        for sid, p in sorted(stationary.items()):
+            note(np.hypot(*(rods[a][2] - np.asarray(p)[None, :]).T) - st.carriage_r - st.rod_r,
+                 f"the carriage of {rods[a][0]} and stationary rod {sid}")
+    below = [(name, x, st.rod_r) for name, _, x in rods]
+    if mech.kind == "linkage":
+        layer = {s.index: s.layer for s in mech.sliders}
+        pins = {s.index: crank_pins(mech, s, th) for s in mech.sliders}
+        arm = {s.index: table[s.index][1] + s.arm_mm * np.asarray(s.u)[None, :] for s in mech.sliders}
+        sl = list(mech.sliders)
+        for k, s in enumerate(sl):  # the arms, all in one band under the plate
+            for o in sl[k + 1:]:
+                note(_seg_seg(table[s.index][1], arm[s.index], table[o.index][1], arm[o.index]) - st.link_w,
+                     f"the arms of sliders {s.index} and {o.index}")
+        for s in mech.sliders:
+            a, b = pins[s.index], arm[s.index]
+            for o in mech.sliders:
+                if o is s:
+                    continue
+                if layer[o.index] > layer[s.index]:  # o's arm pin reaches down through s's layer
+                    note(_seg_point(a, b, arm[o.index]) - st.link_w / 2 - st.pin_r,
+                         f"the coupler of slider {s.index} and the arm pin of slider {o.index}")
+                if layer[o.index] < layer[s.index]:  # o's crank pin rises through s's layer
+                    note(_seg_point(a, b, pins[o.index]) - st.link_w / 2 - st.pin_r,
+                         f"the coupler of slider {s.index} and the crank pin of slider {o.index}")
+                if layer[o.index] <= layer[s.index]:  # o's crank pin beside s's arm pin
+                    note(np.hypot(*(pins[o.index] - b).T) - 2 * st.pin_r,
+                         f"the crank pin of slider {o.index} and the arm pin of slider {s.index}")
+            below.append((f"the coupler of slider {s.index}", (a, b), st.link_w / 2))
+            below.append((f"the crank pin of slider {s.index}", pins[s.index], st.pin_r))
+            below.append((f"the arm of slider {s.index}", (table[s.index][1], b), st.link_w / 2))
+    discs = crank_discs(mech, st) if mech.kind == "linkage" else []
+    for a in range(len(discs)):  # crank discs share one band
+        for b in range(a + 1, len(discs)):
+            note(np.array([np.hypot(*(np.asarray(discs[a][0]) - np.asarray(discs[b][0])))]) - discs[a][1] - discs[b][1],
+                 f"crank discs {a + 1} and {b + 1}")
+    for name, p, r in fixed:
+        for k, (centre, radius) in enumerate(discs):
+            note(np.array([np.hypot(*(np.asarray(p) - np.asarray(centre)))]) - radius - r,
+                 f"crank disc {k + 1} and {name}")
+        q = np.broadcast_to(np.asarray(p, dtype=np.float64), (len(th), 2))
+        for what, geom, rr in below:
+            d = _seg_point(geom[0], geom[1], q) if isinstance(geom, tuple) else np.hypot(*(geom - q).T)
+            note(d - rr - r, f"{what} and {name}")
+    return best, who
+
+
+def crank_discs(mech, st):
+    """(centre, radius) of each shaft's crank disc: it holds its sliders' crank pins."""
+    out = []
+    for k, shaft in enumerate(mech.shafts):
+        reach = max((s.crank_mm for s in mech.sliders if s.shaft == k), default=0.0)
+        out.append((shaft, reach + st.pin_r + 2 * st.wall + 2.0))
+    return out
+
+
+def cam_slot(mech, s, th, x):
+    """The slot's centreline in the plate's frame (steps, 2): the pin's path seen from
+    the plate, R(−sense·θ)·(X − O)."""
+    o = np.asarray(mech.shafts[s.shaft])
+    a = -mech.sense * np.radians(th)
+    rel = x - o[None, :]
+    return np.stack([np.cos(a) * rel[:, 0] - np.sin(a) * rel[:, 1], np.sin(a) * rel[:, 0] + np.cos(a) * rel[:, 1]],
+                    axis=1)
+
+
+def _cam_plates(mech, st, th, table):
+    """(largest plate radius mm, least slot-to-slot centreline distance mm, which pair)."""
+    slots = {s.index: cam_slot(mech, s, th, table[s.index][1]) for s in mech.sliders}
+    radius = max(float(np.max(np.hypot(*sl.T))) for sl in slots.values()) + st.rod_r + st.clearance + 2 * st.wall
+    best, who = math.inf, None
+    sliders = list(mech.sliders)
+    for i, a in enumerate(sliders):
+        for b in sliders[i + 1:]:
+            if a.shaft != b.shaft:
+                continue
+            pa, pb = slots[a.index], slots[b.index]
+            d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1]).min()
+            if d < best:
+                best, who = float(d), f"of sliders {a.index} and {b.index}"
+    return radius, best, who
+
+
+def verify_drive(drive, export, printer, tolerance) -> list:
+    """Verify's checks of the drive (DESIGN §5): the kinematic certificate re-run from the
+    mechanism's numbers, the rope never lengthening along the recorded schedule, and
+    every drive part's STL read back as a slicer reads it — closed, one volume, flat on
+    the bed, inside it. Returns (name, value, limit, unit) rows; raises KnotError on the
+    first failure (a drive that fails is no candidate to retry: the build stops)."""
+    from pipeline.errors import KnotError
+    from pipeline.geom import meshcheck as mc
+
+    rows = []
+
+    def need(name, value, limit, unit, ok):
+        rows.append((name, round(float(value), 6), round(float(limit), 6), unit))
+        if not ok:
+            raise KnotError(f"the {drive.mechanism} drive fails verify: {name} = {value:.4g} {unit} "
+                            f"(limit {limit:.4g} {unit})", where="fixture.drive",
+                            fix="try another fixture.drive, or report this knot")
+
+    bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
+    report = kinematic_report(drive.mech, drive.stack, dict(drive.stationary), fixed=drive.fixed, bed=bed[:2])
+    if report["failures"]:
+        raise KnotError(f"the {drive.mechanism} drive fails verify: {report['failures'][0]}", where="fixture.drive",
+                        fix="try another fixture.drive, or report this knot")
+    need("drive: largest end error", report["end_error_mm"], END_MM, "mm", report["end_error_mm"] <= END_MM)
+    need("drive: worst pressure angle", report["pressure_deg"], PRESSURE_LIMIT_DEG, "°",
+         report["pressure_deg"] <= PRESSURE_LIMIT_DEG)
+    need("drive: least clearance between moving parts", report["clearance_mm"], drive.stack.clearance, "mm",
+         report["clearance_mm"] >= drive.stack.clearance)
+    lengths = [length for _, length in drive.schedule]
+    growth = max((b - a for a, b in zip(lengths, lengths[1:])), default=0.0)
+    need("drive: largest rope lengthening along the schedule", growth, 1e-6, "mm", growth <= 1e-6)
+    for part in drive.parts:
+        data = export.file(f"parts/{part.name}.stl")
+        v, t, dropped = mc.read_binary_stl(data, with_dropped=True)
+        m = mc.mesh_report(v, t, dropped=dropped)
+        bad = m.open_edges + m.nonmanifold_edges + m.misoriented_edges + m.degenerate_triangles + m.dropped_triangles
+        need(f"{part.name}: bad edges or triangles", bad, 0, "", bad == 0)
+        need(f"{part.name}: pieces in the mesh", m.components, 1, "volumes", m.components == 1)
+        need(f"{part.name}: volume", m.volume_mm3, 0.0, "mm³", m.volume_mm3 > 0)
+        vv = np.asarray(v, dtype=np.float64)
+        lo, hi = vv.min(axis=0), vv.max(axis=0)
+        size = sorted((hi - lo)[:2].tolist()) + [float(hi[2] - lo[2])]
+        need(f"{part.name}: lowest point", lo[2], 0.0, "mm", abs(lo[2]) < 1e-4)
+        over = max(a - b for a, b in zip(size, bed))
+        need(f"{part.name}: footprint over the bed", over, 0.0, "mm", over <= 1e-6)
+    return rows

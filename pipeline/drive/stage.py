@@ -1,0 +1,495 @@
+"""Stage ``drive``: the tightening fixture's hardware (thesis §4.3.2–§4.3.4, DESIGN §1).
+
+Takes the layout's tracks, groups and taut string, and gives the mechanism that moves
+every slider from its loose to its tight position from one motor, with its printed
+parts and bought hardware. ``fixture.drive`` picks the mechanism; ``auto`` tries, in
+order of simplicity, and keeps the first that passes every check:
+
+1. **passive** — sliders pulled by the string to the closed ends of their slots (the
+   end stops). Certified only when, at every step of the layout's motion, the string's
+   pull along each track (capstan tension at its contacts, from ``end_tension_n``)
+   beats the slider's friction (``slider_friction_mu``) by ``PASSIVE_MARGIN``, and the
+   layout has one tightening group (passive sliders keep no order).
+2. **linkage** — one shaft, a crank–slider per slider, all ending at their folded dead
+   centres at the end of the input (:mod:`pipeline.drive.synthesis`); one group only.
+3. **cam** — a slotted plate per shaft, with dwells for the earlier groups; shafts
+   turned together by a timing belt when one plate cannot hold every slot.
+
+Every candidate is simulated by :func:`pipeline.drive.check.kinematic_report`. The one
+kept is then followed by the taut string at its own schedule (the rope never
+lengthens, the signed Gauss code holds; :func:`pipeline.tightening.follow_motion`),
+which also gives the pull length against the input angle and the motor's torque.
+
+Returns a :class:`~pipeline.artifacts.Drive`; ``mechanism == "none"`` when the layout
+has no moving rods (the string's ends are pulled) or no mechanism passes (the reasons
+say why, and the build says so).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from pipeline.artifacts import Drive
+from pipeline.drive import check as ck
+from pipeline.drive import parts as pp
+from pipeline.drive import synthesis as sy
+
+PASSIVE_MARGIN = 2.0
+TORQUE_MARGIN = 2.0
+STEP_FRACTION = 0.25  # of the disc radius: the largest rod move per re-solved step
+FINE_DEG = 0.25
+ROD_DENSITY_G_MM3 = 7.85e-3  # steel
+MAX_LAYER_ORDERS = 120
+BELTED_ARM_MM = 80.0  # a belted linkage's arms: its shafts stand clear of each other's cranks
+SCREEN_DEG = 10.0  # candidates are screened at this input step before the 1° certificate
+NEMA17_TORQUE_NM = 0.40  # a 48 mm NEMA 17's holding torque
+RUN_SECONDS = 20.0  # the tightening's duration the motor speed is given for
+
+
+def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, printer) -> Drive:
+    """The drive of one candidate (module docstring).
+
+    Parameters
+    ----------
+    layout : Layout
+        Tracks (loose → tight), groups, shared sliders, loose taut string.
+    arrangement : Arrangement
+        Its rods must stand ``rods_straight_above_mm`` straight; its variant says
+        whether an arrangement block sits over the rods.
+    rods : RodSet
+        The disc radius the taut string is followed with.
+    diagram : Diagram
+        For the cell test (the signed Gauss code certificate).
+    material, fixture, tolerance, printer : parameter groups
+        ``fixture.drive``, ``drive_shaft``, ``base_thickness_mm``, ``slider_carriage_mm``,
+        ``slider_height_mm``, ``crank_pin_diameter_mm``, ``end_tension_n``,
+        ``slider_friction_mu``, ``rod_height_mm``; ``printer.bed_mm``.
+    """
+    if fixture["tightening"] == "none" or not layout.tracks:
+        return Drive.none("no moving rods: the string's ends are pulled (no tightening hardware)")
+    stack = ck.stack_of(fixture, tolerance)
+    sliders = sy.sliders_of(layout)
+    stationary = {r.id: tuple(r.tight) for r in layout.rods if all(r.id not in s.rods for s in sliders)}
+    bed = sorted(float(b) for b in printer["bed_mm"][:2])
+    wanted = fixture["drive"]
+    kinds = ("passive", "linkage", "cam") if wanted == "auto" else (wanted,)
+    reasons, chosen = [], None
+    for kind in kinds:
+        mech, note, extra = _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture)
+        reasons.append((kind, mech is not None, note))
+        if mech is not None:
+            chosen = (mech, extra)
+            break
+    if chosen is None:
+        return Drive.none("no mechanism passes: " + "; ".join(f"{k}: {n}" for k, _, n in reasons), reasons=reasons)
+    mech, (report, fixed, schedule, forces) = chosen
+    return _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary, layout, arrangement,
+                     fixture, material, bed)
+
+
+def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture):
+    """(mechanism, note, (report, fixed, schedule, forces)) for the first candidate of
+    ``kind`` that passes, or (None, why not, None)."""
+    from pipeline.errors import KnotError
+
+    if kind == "passive":
+        if len({s.finish_t for s in sliders}) > 1:
+            return None, f"{len({s.finish_t for s in sliders})} tightening groups need an order passive sliders cannot keep", None
+        mech = sy.passive_candidate(sliders)
+        report = ck.kinematic_report(mech, stack, stationary)
+        if report["failures"]:
+            return None, report["failures"][0], None
+        try:
+            schedule, forces = follow(mech, layout, rods, diagram, material)
+        except KnotError as exc:
+            return None, exc.what, None
+        ok, why = passive_certificate(mech, forces, fixture, stack)
+        if not ok:
+            return None, why, None
+        return mech, why, (report, (), schedule, forces)
+    if kind == "linkage":
+        candidates = sy.linkage_candidates(sliders, stack.arm_mm)
+        belted = sy.belted_linkage(sliders, BELTED_ARM_MM)
+        candidates = candidates + ([belted] if belted is not None else [])
+        if not candidates:
+            groups = len({s.finish_t for s in sliders})
+            why = (f"{groups} tightening groups: a crank–slider cannot dwell" if groups > 1
+                   else "no shaft position keeps every pressure angle within 50°")
+            return None, why, None
+    else:
+        candidates = sy.cam_candidates(sliders, layout.unit_centres)
+    last = "no candidate"
+    for mech in candidates:
+        if kind == "linkage":
+            mech, report = _layer_order(mech, stack, stationary)
+        else:
+            report = ck.kinematic_report(mech, stack, stationary, bed=bed)
+        if report["failures"]:
+            last = report["failures"][0]
+            continue
+        fixed = _fixed_parts(mech, stack, stationary, layout)
+        if fixed is None:
+            last = "no place for the motor mount's columns clear of the moving parts"
+            continue
+        report = ck.kinematic_report(mech, stack, stationary, fixed=fixed, bed=bed)
+        if report["failures"]:
+            last = report["failures"][0]
+            continue
+        try:
+            schedule, forces = follow(mech, layout, rods, diagram, material)
+        except KnotError as exc:
+            last = exc.what
+            continue
+        note = (f"worst pressure angle {report['pressure_deg']:.1f}°, end error {report['end_error_mm']:.4f} mm, "
+                f"least clearance {report['clearance_mm']:.2f} mm")
+        return mech, note, (report, fixed, schedule, forces)
+    return None, last, None
+
+
+def _layer_order(mech, stack, stationary):
+    """The coupler layers: the first order (by the shaft's angle to each slider, then
+    permutations) in which nothing touches; the last report when none is clear."""
+    from dataclasses import replace
+
+    shaft = np.mean(np.asarray(mech.shafts), axis=0)
+    by_angle = sorted(mech.sliders, key=lambda s: math.atan2(s.tight[1] - shaft[1], s.tight[0] - shaft[0]))
+    orders = itertools.islice(itertools.permutations(range(len(by_angle))), MAX_LAYER_ORDERS)
+    best = None
+    for order in orders:
+        layer = {s.index: order[k] for k, s in enumerate(by_angle)}
+        m = replace(mech, sliders=tuple(replace(s, layer=layer[s.index]) for s in mech.sliders))
+        report = ck.kinematic_report(m, stack, stationary, step_deg=SCREEN_DEG)
+        if not report["failures"]:
+            report = ck.kinematic_report(m, stack, stationary)
+            if not report["failures"]:
+                return m, report
+        if best is None or report["clearance_mm"] > best[1]["clearance_mm"]:
+            best = (m, report)
+    return best
+
+
+def _fixed_parts(mech, stack, stationary, layout):
+    """Columns of the motor mount (three, spread around the shaft) and the legs (the
+    plate's corners): positions clear of every moving part; None when the columns find
+    no room."""
+    positions = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
+    positions += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
+    positions += [np.asarray(o) for o in mech.shafts]
+    fixed = []
+    for k, shaft in enumerate(mech.shafts):
+        ring = []
+        for radius in (40.0, 55.0, 70.0, 90.0, 110.0):
+            for a in np.radians(np.arange(0.0, 360.0, 7.5)):
+                p = np.asarray(shaft) + radius * np.array([math.cos(a), math.sin(a)])
+                probe = [(f"column", tuple(p), pp.COLUMN_D_MM / 2)]
+                rep = ck.kinematic_report(mech, stack, stationary, fixed=probe, step_deg=SCREEN_DEG)
+                if rep["clearance_mm"] >= stack.clearance + 2.0:
+                    ring.append((radius, float(a), tuple(map(float, p))))
+            if len(ring) >= 3:
+                break
+        pick = _spread(ring, 3)
+        if pick is None:
+            return None
+        fixed += [(f"mount column {k + 1}.{n + 1}", p, pp.COLUMN_D_MM / 2) for n, p in enumerate(pick)]
+    from shapely.geometry import MultiPoint
+
+    hull = MultiPoint([tuple(p) for p in positions + [np.asarray(f[1]) for f in fixed]]).convex_hull
+    corners = np.asarray(hull.minimum_rotated_rectangle.exterior.coords)[:4]
+    centre = np.asarray(hull.centroid.coords[0])
+    for n, c in enumerate(corners):
+        p = c + (centre - c) / max(np.hypot(*(centre - c)), 1e-9) * 5.0
+        fixed.append((f"leg {n + 1}", tuple(map(float, p)), pp.LEG_D_MM / 2))
+    return tuple(fixed)
+
+
+def _spread(ring, n):
+    """``n`` ring points spread as evenly as the free angles allow (largest least gap)."""
+    if len(ring) < n:
+        return None
+    angles = [a for _, a, _ in ring]
+    best, pick = -1.0, None
+    for combo in itertools.combinations(range(len(ring)), n):
+        a = sorted(angles[k] for k in combo)
+        gaps = [(a[(i + 1) % n] - a[i]) % (2 * math.pi) or 2 * math.pi for i in range(n)]
+        if min(gaps) > best + 1e-9:
+            best, pick = min(gaps), [ring[k][2] for k in combo]
+    return pick if best >= math.radians(60.0) else None
+
+
+# ---------------------------------------------------------------- the taut string
+
+
+def follow(mech, layout, rods, diagram, material):
+    """Follow the taut string through the mechanism's own schedule.
+
+    The input range is walked on a ``FINE_DEG`` grid and a step is taken whenever some
+    rod has moved ``STEP_FRACTION`` of a disc radius since the last: the steps are
+    dense where the sliders move fast and sparse where they dwell. Returns the schedule
+    ((θ deg, rope mm), ...) and per step the string's force on every moving rod (per
+    unit end tension: ((θ, {rod: (fx, fy)}), ...)).
+    """
+    from pipeline.geom.tautcheck import cell_test
+    from pipeline.tightening import follow_motion
+
+    ids = sorted(r.id for r in layout.rods)
+    loose = {r.id: tuple(r.loose) for r in layout.rods}
+    end = mech.input_deg if mech.kind != "passive" else 180.0
+    fine = np.linspace(0.0, end, int(round(end / FINE_DEG)) + 1)
+    stationary = {i: loose[i] for i in ids if all(i not in s.rods for s in mech.sliders)}
+
+    def centres_at(theta):
+        return sy.rod_positions(mech, mech.sliders, ids, stationary, float(theta))
+
+    limit = STEP_FRACTION * rods.disc_radius_mm
+    steps, last = [], np.asarray(centres_at(0.0))
+    for theta in fine[1:]:
+        here = np.asarray(centres_at(theta))
+        if np.max(np.hypot(*(here - last).T)) >= limit or theta == fine[-1]:
+            steps.append(float(theta))
+            last = here
+    forces = []
+    mu = float(material["friction_mu"])
+
+    def on_step(theta, paths, centres):
+        forces.append((float(theta), string_forces(paths, ids, mu)))
+
+    test = cell_test(diagram, material["string_diameter_mm"])
+    schedule, _ = follow_motion(list(layout.loose_paths), centres_at, 0.0, steps, ids, rods.disc_radius_mm, test,
+                                what="input angle", on_step=on_step)
+    return tuple(schedule), tuple(forces)
+
+
+def string_forces(paths, ids, mu: float) -> dict:
+    """The string's force on each rod per unit end tension, (fx, fy): at a contact the
+    string pulls the rod by T·(t_out − t_in), with T the capstan tension there (the
+    smaller of the values walking in from either end, as in the layout's estimate)."""
+    out = {}
+    for path in paths:
+        wraps = [c.wrap for c in path.contacts]
+        total = float(sum(wraps))
+        before = 0.0
+        for c in path.contacts:
+            t = max(math.exp(-mu * before), math.exp(-mu * (total - before - c.wrap))) * math.exp(-mu * c.wrap)
+            before += c.wrap
+            arc = path.pieces[c.piece]
+            sg = 1.0 if arc.sweep > 0 else -1.0
+            a0, a1 = arc.start_angle, arc.start_angle + arc.sweep
+            t_in = np.array([-math.sin(a0), math.cos(a0)]) * sg
+            t_out = np.array([-math.sin(a1), math.cos(a1)]) * sg
+            f = t * (t_out - t_in)
+            rod = ids[c.disc]
+            prev = out.get(rod, (0.0, 0.0))
+            out[rod] = (prev[0] + float(f[0]), prev[1] + float(f[1]))
+    return out
+
+
+def _slider_force(s, f):
+    """(along the track toward tight, across it) components of the string's force on a
+    slider (the sum over its rods), per unit end tension."""
+    fx = sum(f.get(r, (0.0, 0.0))[0] for r in s.rods)
+    fy = sum(f.get(r, (0.0, 0.0))[1] for r in s.rods)
+    along = -(fx * s.u[0] + fy * s.u[1])
+    across = abs(fx * s.u[1] - fy * s.u[0])
+    return along, across
+
+
+def _weight_n(s, stack, fixture) -> float:
+    length = float(fixture["rod_height_mm"]) + stack.carriage_h + stack.plate_t + stack.collar_h + 10.0
+    grams = ROD_DENSITY_G_MM3 * math.pi * stack.rod_r ** 2 * length * len(s.rods) + 2.0
+    return grams * 9.81e-3
+
+
+def passive_certificate(mech, forces, fixture, stack):
+    """(ok, note): every slider's pull along its track beats friction by the margin at
+    every step before it arrives (module docstring)."""
+    tension = float(fixture["end_tension_n"])
+    mu_s = float(fixture["slider_friction_mu"])
+    worst = (math.inf, None, None)
+    for theta, f in forces:
+        for s in mech.sliders:
+            if float(sy.slider_s_at(mech, s, np.array([theta]))[0]) <= ck.END_MM:
+                continue  # at its end stop
+            along, across = _slider_force(s, f)
+            along, across = along * tension, across * tension
+            friction = mu_s * (across + _weight_n(s, stack, fixture))
+            ratio = along / friction if friction > 0 else math.inf
+            if ratio < worst[0]:
+                worst = (ratio, s, theta)
+    ratio, s, theta = worst
+    if s is None:
+        return True, "no slider left its stop"
+    if ratio < PASSIVE_MARGIN:
+        return False, (f"slider {s.index} (rod {s.rods[0]}) is pulled only {max(ratio, 0.0):.2f}× its friction at "
+                       f"t = {theta / 180:.2f} (margin {PASSIVE_MARGIN:g}×): it would stop short, as in the thesis' "
+                       "Fig 4.30c")
+    return True, f"the least pull is {ratio:.2f}× the friction (slider {s.index}, t = {theta / 180:.2f})"
+
+
+def torque(mech, forces, stack, fixture):
+    """(largest input torque N·m with the margin, at θ deg): the string's pull and the
+    sliders' friction through each slider's speed ds/dθ (virtual work)."""
+    tension = float(fixture["end_tension_n"])
+    mu_s = float(fixture["slider_friction_mu"])
+    best = (0.0, 0.0)
+    for theta, f in forces:
+        total = 0.0
+        for s in mech.sliders:
+            h = 0.5
+            a = float(sy.slider_s_at(mech, s, np.array([max(theta - h, 0.0)]))[0])
+            b = float(sy.slider_s_at(mech, s, np.array([min(theta + h, mech.input_deg)]))[0])
+            speed = abs(b - a) / math.radians(min(theta + h, mech.input_deg) - max(theta - h, 0.0))  # mm/rad
+            along, across = _slider_force(s, f)
+            total += speed * (abs(along) * tension + mu_s * (abs(across) * tension + _weight_n(s, stack, fixture)))
+        if total > best[0]:
+            best = (total, theta)
+    return TORQUE_MARGIN * best[0] / 1000.0, best[1]
+
+
+# ------------------------------------------------------------------------ assembly
+
+
+def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary, layout, arrangement, fixture,
+              material, bed):
+    from shapely.geometry import Point
+    from shapely.ops import unary_union
+
+    from pipeline.geom import solid as so
+
+    parts, notes = [], []
+    slots = pp.slot_regions(mech, stack)
+    holes = [r for _, r in slots]
+    holes += [pp._circle(p, stack.rod_r, 128) for p in stationary.values()]
+    holes += [pp._circle(p, pp.M3_CLEAR_MM / 2, 24) for _, p, _ in fixed]
+    keep_out = unary_union(holes)
+    points = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
+    points += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
+    points += [np.asarray(p) for _, p, _ in fixed] + [np.asarray(o) for o in mech.shafts]
+    outline = pp.plate_region(points, keep_out)
+    plate_parts, joints = pp.base_plate_parts(outline, holes, keep_out, bed, stack)
+    parts += plate_parts
+    if mech.kind != "cam":
+        joints = tuple(("base-plate",) + j for j in joints)
+    parts += pp.slider_parts(mech, stack)
+    th = ck.thetas(mech)
+    table = ck.motion_table(mech, th)
+    layers = len(mech.sliders) if mech.kind == "linkage" else 1
+    if mech.kind == "linkage":
+        parts += pp.linkage_parts(mech, stack, fixture["drive_shaft"])
+    elif mech.kind == "cam":
+        cams, cam_joints = pp.cam_parts(mech, stack, fixture["drive_shaft"], th, table, bed)
+        parts += cams
+        joints = tuple(("base-plate",) + j for j in joints) + tuple(cam_joints)
+    mount_top = stack.disc_top(layers) - stack.disc_t - stack.gap if mech.kind == "linkage" else \
+        stack.layer_top(0) - stack.link_t - stack.gap
+    if mech.kind != "passive":
+        for k, shaft in enumerate(mech.shafts):
+            cols = [p for name, p, _ in fixed if name.startswith(f"mount column {k + 1}.")]
+            mount = pp.mount_parts(shaft, cols, mount_top, stack)[0]
+            if len(mech.shafts) > 1:  # the motor on the first shaft; the others turn in bearings
+                from dataclasses import replace
+
+                name = "motor-mount" if k == 0 else f"shaft-mount-{k + 1}"
+                mount = replace(mount, name=name, piece=name)
+            parts.append(mount)
+    legs = [p for name, p, _ in fixed if name.startswith("leg")]
+    if not legs:  # passive: legs at the plate's corners
+        corners = np.asarray(outline.minimum_rotated_rectangle.exterior.coords)[:4]
+        centre = np.asarray(outline.centroid.coords[0])
+        legs = [tuple(c + (centre - c) / np.hypot(*(centre - c)) * 25.0) for c in corners]
+    table_z = (mount_top - stack.disc_t - pp.MOTOR_LENGTH_MM - 5.0) if mech.kind != "passive" else \
+        (-stack.plate_t - stack.collar_h - 20.0)
+    parts += pp.leg_parts(legs, -stack.plate_t - table_z, stack)
+    del so, Point
+    # the rods' lengths: above the plate, through carriage and plate, down to their layer
+    rod_len = {}
+    height = float(fixture["rod_height_mm"])
+    for s in mech.sliders:
+        bottom = stack.layer_top(s.layer) - stack.link_t if mech.kind == "linkage" else \
+            stack.layer_top(0) - stack.link_t
+        for r in s.rods:
+            rod_len[r] = height + (0.0 - bottom)
+    for r in stationary:
+        rod_len[r] = height + stack.plate_t
+    need = float(arrangement.rods_straight_above_mm or 0.0)
+    if arrangement.variant == "six-piece" and need > height:
+        notes.append(f"the six-piece fixture needs {need:.1f} mm of straight rod; rod_height_mm is {height:g} mm")
+    hardware = _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed)
+    pull = schedule[0][1] - schedule[-1][1]
+    tq, at = torque(mech, forces, stack, fixture) if mech.kind != "passive" else (0.0, 0.0)
+    kin_rows = []
+    for theta in np.arange(0.0, (mech.input_deg or 180.0) + 1e-9, 10.0):
+        row = [round(float(theta), 3)]
+        for s in mech.sliders:
+            row.append(round(float(sy.slider_s_at(mech, s, np.array([theta]))[0]), 4))
+        kin_rows.append(tuple(row))
+    if fixture["tightening"] == "tilted":
+        notes.append("fixture.tightening: tilted is built as straight rods on sliders: the tilted-rod fixture "
+                     "(§4.2, Theorem 2) is not built yet")
+    if arrangement.variant == "six-piece":
+        notes.append("the six-piece fixture's seat over the rods is not built yet: stand the block on spacers "
+                     f"{arrangement.free_below_mm:.1f} mm above the plate, clear of the bottom pieces' drop")
+    return Drive(mechanism=mech.kind, reasons=tuple(reasons), mech=mech, stack=stack, report=_plain(report),
+                 fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=float(tq),
+                 torque_at_deg=float(at), parts=tuple(parts), joints=tuple(joints), hardware=tuple(hardware),
+                 kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())),
+                 stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
+                     outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
+
+
+def _plain(report):
+    return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in report.items()}
+
+
+def _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed):
+    """Bought parts: (item, quantity, spec)."""
+    out = []
+    d = 2 * stack.rod_r
+    lengths = {}
+    for r, length in rod_len.items():
+        key = math.ceil(length / 5.0) * 5.0
+        lengths[key] = lengths.get(key, 0) + 1
+    for key, n in sorted(lengths.items()):
+        out.append(("steel rod", n, f"⌀{d:g} mm × {key:g} mm, ground (h6), ends chamfered"))
+    if mech.kind == "linkage":
+        pins = {}
+        for s in mech.sliders:
+            length = stack.disc_t + (stack.layer_top(s.layer) - stack.disc_top(len(mech.sliders)))
+            key = math.ceil(length / 2.0) * 2.0
+            pins[key] = pins.get(key, 0) + 1
+        for key, n in sorted(pins.items()):
+            out.append(("dowel pin (crank pin)", n, f"⌀{2 * stack.pin_r:g} mm × {key:g} mm, steel"))
+        out.append(("e-clip", 2 * len(mech.sliders), f"for ⌀{2 * stack.pin_r:g} mm pins and ⌀{d:g} mm rod ends"))
+    if mech.kind != "passive":
+        tq, _ = torque(mech, forces, stack, fixture)
+        speed = mech.input_deg / 360.0 / RUN_SECONDS * 60.0
+        ratio = max(1, math.ceil(tq / NEMA17_TORQUE_NM))
+        motor = "NEMA 17 stepper, 48 mm, 5 mm D-shaft" if fixture["drive_shaft"] == "d-shaft-5" else \
+            "hobby servo (metal gears), 25T horn"
+        spec = f"{motor}; needs {tq:.3f} N·m (×{TORQUE_MARGIN:g} margin) over {mech.input_deg:g}° at {speed:.2f} rpm"
+        if ratio > 1 and fixture["drive_shaft"] == "d-shaft-5":
+            spec += f"; with a {ratio}:1 planetary gearbox"
+        out.append(("motor", 1, spec))
+        out.append(("M3 × 8 screw", 4 * len(mech.shafts), "motor to mount"))
+        out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("mount")), "mount columns to plate"))
+        if len(mech.shafts) > 1:
+            idle = len(mech.shafts) - 1
+            out.append(("GT2 pulley, 20 teeth, 5 mm bore", len(mech.shafts), "one per shaft (1:1, all turn together)"))
+            out.append(("625ZZ ball bearing (5 × 16 × 5 mm)", 2 * idle, "two per idle shaft, in its shaft mount"))
+            out.append(("steel shaft", idle, "⌀5 mm × 60 mm, with a flat for the crank and the pulley"))
+            out.append(("GT2 timing belt, closed loop", 1, f"length {_belt_mm(mech.shafts):.0f} mm or the next size up"))
+    out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("leg")) or 4, "legs to plate"))
+    tension = float(fixture["end_tension_n"])
+    out.append(("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g ({tension:g} N) on each "
+                f"string end; pull length {schedule[0][1] - schedule[-1][1]:.1f} mm in all"))
+    return out
+
+
+def _belt_mm(shafts) -> float:
+    from shapely.geometry import MultiPoint
+
+    hull = MultiPoint([tuple(p) for p in shafts]).convex_hull
+    r = 6.4  # a 20-tooth GT2 pulley's pitch radius
+    return float(hull.length if hull.geom_type != "Point" else 0.0) + 2 * math.pi * r

@@ -1,0 +1,211 @@
+"""The drive stage: closed-form kinematics, synthesis on synthetic tracks, and the
+cloverleaf's built drive checked on its written STLs and manifest (DESIGN §5 "The
+drive works")."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.drive import check as ck
+from pipeline.drive import kinematics as kin
+from pipeline.drive import synthesis as sy
+from pipeline.params import Tolerance
+
+FIXTURE = {"rod_diameter_mm": 6.0, "slider_carriage_mm": 9.0, "slider_height_mm": 8.0, "base_thickness_mm": 6.0,
+           "crank_pin_diameter_mm": 4.0}
+STACK = ck.stack_of(FIXTURE, Tolerance())
+
+
+def _slider(index, tight, u, stroke, finish_t=1.0, group=0):
+    u = np.asarray(u, dtype=float) / np.hypot(*u)
+    return sy.Slider(index=index, rods=(index,), tight=tuple(map(float, tight)), u=tuple(map(float, u)),
+                     stroke_mm=float(stroke), group=group, finish_t=finish_t, offsets=())
+
+
+def _star(n, d_tight=40.0, stroke=60.0, start_deg=90.0, finish=None):
+    """``n`` radial tracks around the origin, tight ``d_tight`` from it."""
+    out = []
+    for k in range(n):
+        a = math.radians(start_deg + 360.0 * k / n)
+        u = (math.cos(a), math.sin(a))
+        out.append(_slider(k + 1, (d_tight * u[0], d_tight * u[1]), u, stroke,
+                           finish_t=(finish[k] if finish else 1.0)))
+    return tuple(out)
+
+
+# ------------------------------------------------------------------ closed form
+
+
+def test_in_line_crank_slider_stroke_is_twice_the_crank_and_ends_at_its_dead_centre():
+    r, length = 30.0, 75.0
+    tight, u = np.array([length - r, 0.0]), np.array([1.0, 0.0])  # folded dead centre at l − r
+    psi = np.radians(np.arange(180.0, -1.0, -1.0))  # from the dead centre (crank at 180°) back to 0°
+    s = kin.slider_s(tight, u, kin.crank_pin((0.0, 0.0), r, psi), length)
+    assert s[0] == pytest.approx(0.0, abs=1e-12)
+    assert s[-1] == pytest.approx(2 * r, abs=1e-9)  # the extended dead centre, l + r from the shaft
+    # the closed form x = r cos ψ + √(l² − r² sin² ψ), measured from l − r
+    expect = r * np.cos(psi) + np.sqrt(length ** 2 - (r * np.sin(psi)) ** 2) - (length - r)
+    assert np.max(np.abs(s - expect)) < 1e-9
+
+
+def test_overrun_past_the_dead_centre_is_second_order():
+    r, length = 40.0, 52.0
+    tight, u = np.array([length - r, 0.0]), np.array([1.0, 0.0])
+    for deg in (1.0, 2.0, 5.0):
+        psi = math.pi + math.radians(deg)  # past the folded dead centre: back out by r δ² (1 − r/l) / 2
+        s = float(kin.slider_s(tight, u, kin.crank_pin((0.0, 0.0), r, np.array([psi])), length)[0])
+        assert s == pytest.approx(kin.overrun_mm(r, length, deg), rel=0.02)
+        psi = math.radians(deg)  # past the extended dead centre (2r out): back in by r δ² (1 + r/l) / 2
+        s = float(kin.slider_s(tight, u, kin.crank_pin((0.0, 0.0), r, np.array([psi])), length)[0])
+        assert 2 * r - s == pytest.approx(kin.overrun_mm(r, length, deg, folded=False), rel=0.02)
+    assert kin.overrun_mm(40.0, 52.0, 5.0, folded=False) > 0.2  # the issue's figure: 5° is more than 0.2 mm
+
+
+def test_cycloidal_profile_starts_and_ends_at_rest():
+    x = np.linspace(0.0, 1.0, 2001)
+    f = kin.cycloidal(x)
+    v = np.gradient(f, x)
+    assert f[0] == 0.0 and f[-1] == pytest.approx(1.0) and abs(v[0]) < 1e-3 and abs(v[-1]) < 1e-3
+    assert np.all(np.diff(f) >= 0)
+
+
+def test_pressure_angle_of_a_coupler_along_the_track_is_zero():
+    assert kin.pressure_angle_deg(np.array([[2.0, 0.0]]), (1.0, 0.0))[0] == pytest.approx(0.0)
+    assert kin.pressure_angle_deg(np.array([[1.0, 1.0]]), (1.0, 0.0))[0] == pytest.approx(45.0)
+
+
+# -------------------------------------------------------------------- synthesis
+
+
+def test_opposite_tracks_rule_out_one_shaft_and_the_belted_linkage_reaches_every_target():
+    sliders = _star(4, d_tight=40.0, stroke=80.0)
+    assert sy.opposite_pairs(sliders) == [(1, 3), (2, 4)]
+    assert sy.linkage_candidates(sliders, STACK.arm_mm) == []
+    mech = sy.belted_linkage(sliders, 80.0)
+    for order in [(0, 1, 2, 3), (3, 2, 1, 0)]:
+        from dataclasses import replace
+
+        m = replace(mech, sliders=tuple(replace(s, layer=order[k]) for k, s in enumerate(mech.sliders)))
+        rep = ck.kinematic_report(m, STACK, {})
+        assert not rep["failures"], rep["failures"]
+        assert rep["end_error_mm"] <= ck.END_MM and rep["monotone"] <= ck.HOLD_MM
+        assert rep["pressure_deg"] == pytest.approx(30.0, abs=0.01)  # asin(r / l) with l = 2r
+    th = ck.thetas(mech)
+    table = ck.motion_table(mech, th)
+    for s in mech.sliders:
+        sv, _ = table[s.index]
+        assert sv[0] == pytest.approx(s.stroke_mm, abs=1e-6) and abs(sv[-1]) < 1e-9
+
+
+def test_one_shaft_linkage_for_three_tracks_at_120_degrees_reaches_its_targets():
+    """Three tracks at 120° share one shaft: every candidate ends at its dead centres, moves
+    monotonically and keeps the pressure angle within the limit (its parts' clearances
+    are the report's other half, tested on the belted case)."""
+    sliders = _star(3, d_tight=45.0, stroke=50.0)
+    found = sy.linkage_candidates(sliders, STACK.arm_mm)
+    assert found and all(len(m.shafts) == 1 for m in found)
+    best = found[0]
+    assert best.input_deg == 180.0 and np.hypot(*best.shafts[0]) < 1e-6  # the tracks' common point
+    th = ck.thetas(best)
+    for s in best.sliders:
+        sv, _ = ck.motion_table(best, th)[s.index]
+        assert sv[0] == pytest.approx(s.stroke_mm, abs=1e-6) and abs(sv[-1]) < 1e-9 and np.all(np.diff(sv) <= 1e-9)
+        assert s.crank_mm == pytest.approx(s.stroke_mm / 2, rel=1e-6)  # in-line, a half turn: stroke = 2r
+
+
+def test_a_crank_slider_cannot_keep_two_groups_but_a_cam_can():
+    sliders = _star(3, d_tight=30.0, stroke=25.0, finish=[0.5, 1.0, 1.0])
+    assert sy.linkage_candidates(sliders, STACK.arm_mm) == [] and sy.belted_linkage(sliders, 80.0) is None
+    passed = None
+    for mech in sy.cam_candidates(sliders, ()):
+        rep = ck.kinematic_report(mech, STACK, {}, bed=(210.0, 250.0))
+        if not rep["failures"]:
+            passed = (mech, rep)
+            break
+    assert passed is not None
+    mech, rep = passed
+    assert rep["order_ok"] and rep["hold_mm"] <= ck.HOLD_MM and rep["pressure_deg"] <= sy.PRESSURE_LIMIT_DEG
+    first = next(s for s in mech.sliders if s.finish_t == 0.5)
+    assert first.finish_deg == pytest.approx(mech.input_deg / 2)
+    th = ck.thetas(mech)
+    sv, _ = ck.motion_table(mech, th)[first.index]
+    assert np.all(np.abs(sv[th >= first.finish_deg]) < 1e-9)  # it dwells while the rest finish
+
+
+def test_the_report_catches_a_collision_and_a_short_stroke():
+    from dataclasses import replace
+
+    sliders = _star(4, d_tight=40.0, stroke=80.0)
+    mech = sy.belted_linkage(sliders, 80.0)
+    crowded = replace(mech, sliders=tuple(replace(s, layer=k) for k, s in enumerate(mech.sliders)))
+    column = [("a column on a shaft", mech.shafts[0], 5.0)]
+    rep = ck.kinematic_report(crowded, STACK, {}, fixed=column)
+    assert any("column" in f for f in rep["failures"])
+    short = replace(crowded, sliders=tuple(replace(s, crank_mm=s.crank_mm * 0.9) if k == 0 else s
+                                           for k, s in enumerate(crowded.sliders)))
+    rep = ck.kinematic_report(short, STACK, {})
+    assert rep["failures"]
+
+
+# ---------------------------------------------------------- the cloverleaf built
+
+
+@pytest.fixture(scope="module")
+def cloverleaf(tmp_path_factory):
+    from conftest import copy_knots
+    from pipeline.runner import Workspace, build_knot
+
+    root = tmp_path_factory.mktemp("drive")
+    ws = Workspace(root, copy_knots(root / "knots", ["cloverleaf"]), root / "build")
+    build_knot("cloverleaf", ws, progress=None)
+    out = ws.out_dir("cloverleaf")
+    return out, json.loads((out / "manifest.json").read_text())
+
+
+@pytest.mark.slow
+def test_cloverleaf_builds_a_linkage_after_passive_sliders_fail(cloverleaf):
+    _, manifest = cloverleaf
+    drive = manifest["drive"]
+    assert drive["mechanism"] == "linkage"
+    first, chosen = drive["candidates"][0], drive["candidates"][-1]
+    assert first["kind"] == "passive" and not first["passed"] and "friction" in first["note"]
+    assert chosen["kind"] == "linkage" and chosen["passed"]
+    assert len(drive["sliders"]) == 4 and len(drive["shafts_mm"]) == 4  # belted: opposite tracks
+    check = drive["check"]
+    assert check["end_error_mm"] <= 0.2 and check["pressure_deg"] <= 50 and check["clearance_mm"] >= 0.3
+    rows = drive["kinematics"]["rows"]
+    for k, s in enumerate(drive["sliders"], 1):
+        col = [r[k] for r in rows]
+        assert col[0] == pytest.approx(s["track_mm"], abs=1e-3) and abs(col[-1]) <= 0.2
+        assert all(b <= a + 1e-6 for a, b in zip(col, col[1:]))
+    lengths = [x for _, x in drive["pull_schedule"]]
+    assert all(b <= a + 1e-6 for a, b in zip(lengths, lengths[1:]))
+    assert drive["pull_length_mm"] == pytest.approx(lengths[0] - lengths[-1], abs=1e-3)
+    items = {h["item"] for h in drive["hardware"]}
+    assert {"motor", "steel rod", "GT2 timing belt, closed loop"} <= items
+
+
+@pytest.mark.slow
+def test_cloverleaf_drive_parts_read_back_closed_flat_and_on_the_bed(cloverleaf):
+    from pipeline.geom import meshcheck as mc
+
+    out, manifest = cloverleaf
+    roles = {p["name"]: p["role"] for p in manifest["parts"]}
+    assert sum(r == "base-plate" for r in roles.values()) >= 2  # 483 × 422 mm: tiled
+    for role in ("slider", "coupler", "crank", "motor-mount", "leg"):
+        assert role in roles.values()
+    bed = sorted([250.0, 210.0])
+    for name, role in roles.items():
+        v, t = mc.read_binary_stl((out / "parts" / f"{name}.stl").read_bytes())
+        r = mc.mesh_report(v, t)
+        assert r.open_edges == r.nonmanifold_edges == r.misoriented_edges == 0 and r.components == 1, name
+        lo, hi = np.asarray(v).min(axis=0), np.asarray(v).max(axis=0)
+        assert abs(lo[2]) < 1e-4, name
+        assert sorted((hi - lo)[:2].tolist()) <= [bed[0] + 1e-6, bed[1] + 1e-6] or \
+            all(a <= b + 1e-6 for a, b in zip(sorted((hi - lo)[:2].tolist()), bed)), name
+    svg = (out / "previews" / "drive.svg").read_text()
+    assert svg.count("<animate ") == 8  # x and y of four rods
