@@ -79,11 +79,14 @@ def test_without_defaults_file(lib):
     with pytest.raises(KnotError, match="string_diameter_mm is not set") as err:
         load_knot("knot", lib)
     assert "defaults.yaml" in err.value.fix
-    params = ("material: {string_diameter_mm: 3.5}\nprinter: {bed_mm: [250, 210, 210]}\n"
-              "fixture: {arrangement: auto, tightening: sliders, channel_mm: 7.5, rod_diameter_mm: 6}")
+    # every parameter a stage reads must be set: knots/defaults.yaml is their one source
+    params = ("material: {string_diameter_mm: 3.5, friction_mu: 0.1}\nprinter: {bed_mm: [250, 210, 210]}\n"
+              "fixture: {arrangement: auto, tightening: sliders, channel_mm: 7.5, rod_diameter_mm: 6, "
+              "rod_height_mm: 60, slider_carriage_mm: 9, drive: auto, drive_shaft: d-shaft-5, base_thickness_mm: 6, "
+              "slider_height_mm: 8, crank_pin_diameter_mm: 4, end_tension_n: 2, slider_friction_mu: 0.3}")
     write(lib, "knot", knot_text("knot", params))
     spec = load_knot("knot", lib)
-    assert spec.material == {"string_diameter_mm": 3.5}
+    assert spec.material == {"string_diameter_mm": 3.5, "friction_mu": 0.1}
     assert spec.tolerance == Tolerance()
 
 
