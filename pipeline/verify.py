@@ -25,6 +25,14 @@ and the removal moves — so it certifies what is written, not how it was made:
   cropped to where their swept boxes meet. Six-piece: pieces stay above the base plane
   at ``free_below_mm`` under the block.
 
+Speed (issue #11) without changing an answer: a boolean is skipped only where an exact
+certificate (:mod:`pipeline.geom.clearance`) shows its result is 0.0 — a piece whose
+triangles keep a positive distance from every string or rod hull, with no hull inside
+it (winding number) nor it inside a hull, is disjoint from their union; and where an
+axis-parallel move's whole sweep (the piece and the prisms its front faces sweep)
+overlaps the other piece by far less than ``VOLUME_EPS_MM3``, so does every sample.
+Otherwise the boolean runs as before, so every recorded number is the boolean's own.
+
 A failed check raises :class:`~pipeline.errors.CandidateRejected` naming it.
 """
 
@@ -161,10 +169,10 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
     rod_solid = so.swept_union(rods) if rods else None
     for name in names:
         near = _near(capsules, pieces[name].bounding_box())
-        hit = so.overlap_volume(pieces[name], so.swept_union(near)) if near else 0.0
+        hit = _hull_overlap(pieces[name], near)
         record(f"{name}: string inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
         if rod_solid is not None:
-            hit = so.overlap_volume(pieces[name], rod_solid)
+            hit = _hull_overlap(pieces[name], rods, union=rod_solid)
             record(f"{name}: rods inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
     from pipeline.geom.channel import top_view_fault
 
@@ -196,11 +204,11 @@ def verify(arrangement, export, diagram, material, tolerance, printer) -> Verifi
             mv = np.asarray(mv, dtype=np.float64)
             back = -mv
             near = _near(capsules, moving.bounding_box(), back)
-            hit = so.overlap_volume(moving, so.swept_union(near, back)) if near else 0.0
+            hit = _hull_overlap(moving, near, back)
             record(f"removal {part.removal_order}.{k + 1} ({part.piece}): sweeps the string", hit, VOLUME_EPS_MM3,
                    "mm³", hit <= VOLUME_EPS_MM3)
             if rods:
-                hit = so.overlap_volume(moving, so.swept_union(rods, back))
+                hit = _hull_overlap(moving, rods, back)
                 record(f"removal {part.removal_order}.{k + 1} ({part.piece}): sweeps a rod", hit, VOLUME_EPS_MM3,
                        "mm³", hit <= VOLUME_EPS_MM3)
                 low = moving.bounding_box()[2] + min(0.0, float(mv[2]))
@@ -286,6 +294,21 @@ def _near(point_sets, box, move=(0.0, 0.0, 0.0)) -> list:
         if np.all(lo <= b[3:]) and np.all(hi >= b[:3]):
             out.append(pts)
     return out
+
+
+def _hull_overlap(solid, point_sets, move=(0.0, 0.0, 0.0), union=None) -> float:
+    """``overlap_volume(solid, swept_union(point_sets, move))`` (mm³; ``union``: that
+    union if already made), with the boolean skipped where the solid is certainly
+    disjoint from every hull (:func:`pipeline.geom.clearance.hulls_clear`), whose
+    overlap is then exactly 0.0."""
+    from pipeline.geom import clearance
+    from pipeline.geom import solid as so
+
+    if not point_sets:
+        return 0.0
+    if clearance.hulls_clear(solid, *clearance.swept_hulls(point_sets, move)):
+        return 0.0
+    return so.overlap_volume(solid, union if union is not None else so.swept_union(point_sets, move))
 
 
 def _boxes_overlap(a, b, by: float) -> bool:
@@ -393,12 +416,31 @@ def sampled_collision(moving, other, move, step: float) -> float:
     if moving_c.is_empty():
         return 0.0
     n = max(1, int(math.ceil(float(np.linalg.norm(move)) / step)))
+    if _sweep_certified(moving_c, other_c, move, n):
+        return 0.0
     worst = 0.0
     for i in range(n + 1):
         worst = max(worst, _thickness(so.translate(moving_c, move * (i / n)) ^ other_c))
         if worst > SLIVER_MM:
             break
     return worst
+
+
+def _sweep_certified(moving_c, other_c, move, samples: int) -> bool:
+    """Whether the whole move is certainly clear (:func:`pipeline.geom.clearance.sweep_clear`:
+    every sample then overlaps by far less than VOLUME_EPS_MM3, so each sample's
+    thickness is 0.0 and so is the loop's answer). Tried where it is cheaper than the
+    samples: no more prisms than samples (a prism costs about what a sample does)."""
+    from pipeline.geom import clearance
+    from pipeline.geom.grid import snap
+
+    w = snap(move)
+    if not clearance.axis_parallel(w):
+        return False
+    faces = clearance.front_faces(moving_c, w, other_c.bounding_box())
+    if len(faces) > samples:
+        return False
+    return clearance.sweep_clear(moving_c, other_c, move, faces)
 
 
 def _area_on_bed(v, tris) -> float:

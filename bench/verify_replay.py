@@ -1,0 +1,52 @@
+"""Replay captured verify calls (bench/verify_capture.py) and compare: the result (every
+check's name and numbers) or the rejection must equal the captured one exactly.
+
+    .venv/bin/python bench/verify_replay.py [knot-prefix ...] [--profile]
+"""
+from __future__ import annotations
+
+import cProfile
+import glob
+import pickle
+import pstats
+import sys
+import time
+
+import pipeline.verify as V
+
+args = [a for a in sys.argv[1:] if not a.startswith("--")]
+prof = "--profile" in sys.argv
+files = sorted(glob.glob("/tmp/vfy/*.pkl"))
+if args:
+    files = [f for f in files if any(f.split("/")[-1].startswith(a + "-") for a in args)]
+bad = 0
+for f in files:
+    d = pickle.load(open(f, "rb"))
+    p = cProfile.Profile() if prof else None
+    t = time.process_time()
+    w = time.perf_counter()
+    if p:
+        p.enable()
+    try:
+        res, err = V.verify(**d["kwargs"]), None
+    except Exception as exc:  # noqa: BLE001
+        res, err = None, repr(exc)
+    if p:
+        p.disable()
+    dt, dw = time.process_time() - t, time.perf_counter() - w
+    same = (res == d["result"]) and (err == d["error"])
+    bad += not same
+    print(f"{f.split('/')[-1]}: {dt:.2f} s cpu ({dw:.2f} s wall), captured {d['cpu']:.2f} s: "
+          f"{'SAME' if same else 'DIFFERENT'}", flush=True)
+    if not same:
+        if err or d["error"]:
+            print("  error now:", err, "\n  captured:", d["error"])
+        else:
+            for a, b in zip(res.checks, d["result"].checks):
+                if a != b:
+                    print("  now", a, "\n  was", b)
+            if res.checks == d["result"].checks:
+                print("  now", res, "\n  was", d["result"])
+    if p:
+        pstats.Stats(p).sort_stats("cumulative").print_stats(35)
+sys.exit(1 if bad else 0)
