@@ -1,7 +1,10 @@
 """Replay captured verify calls (bench/verify_capture.py) and compare: the result (every
 check's name and numbers) or the rejection must equal the captured one exactly.
 
-    .venv/bin/python bench/verify_replay.py [knot-prefix ...] [--profile]
+    .venv/bin/python bench/verify_replay.py [knot-prefix ...] [--profile] [--old=<commit>]
+
+``--old=<commit>`` replays with pipeline/verify.py as it was at that commit (loaded
+from git as a module of its own), for before/after timings under the same load.
 """
 from __future__ import annotations
 
@@ -13,6 +16,18 @@ import sys
 import time
 
 import pipeline.verify as V
+
+for a in sys.argv[1:]:
+    if a.startswith("--old="):
+        import importlib.util
+        import subprocess
+        from pathlib import Path
+
+        src = subprocess.run(["git", "show", a[6:] + ":pipeline/verify.py"], capture_output=True, text=True,
+                             check=True, cwd=Path(__file__).resolve().parent).stdout
+        spec = importlib.util.spec_from_loader("pipeline.verify_old", loader=None)
+        V = importlib.util.module_from_spec(spec)
+        exec(compile(src, "verify_old.py", "exec"), V.__dict__)
 
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 prof = "--profile" in sys.argv
