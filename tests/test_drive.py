@@ -81,19 +81,22 @@ def test_pressure_angle_of_a_coupler_along_the_track_is_zero():
 # -------------------------------------------------------------------- synthesis
 
 
-def test_opposite_tracks_rule_out_one_shaft_and_the_belted_linkage_reaches_every_target():
+def test_opposite_tracks_rule_out_one_shaft_and_the_stacked_linkage_reaches_every_target():
+    from pipeline.drive.stacking import stacked_linkage
+
     sliders = _star(4, d_tight=40.0, stroke=80.0)
     assert sy.opposite_pairs(sliders) == [(1, 3), (2, 4)]
     assert sy.linkage_candidates(sliders, STACK.arm_mm) == []
-    mech = sy.belted_linkage(sliders, 80.0)
-    for order in [(0, 1, 2, 3), (3, 2, 1, 0)]:
-        from dataclasses import replace
-
-        m = replace(mech, sliders=tuple(replace(s, layer=order[k]) for k, s in enumerate(mech.sliders)))
-        rep = ck.kinematic_report(m, STACK, {})
-        assert not rep["failures"], rep["failures"]
-        assert rep["end_error_mm"] <= ck.END_MM and rep["monotone"] <= ck.HOLD_MM
-        assert rep["pressure_deg"] == pytest.approx(30.0, abs=0.01)  # asin(r / l) with l = 2r
+    mech, why = stacked_linkage(sliders, STACK)
+    assert mech is not None, why
+    assert sorted(s.layer for s in mech.sliders) == [0, 1, 2, 3] and len(mech.shafts) == 4
+    rep = ck.kinematic_report(mech, STACK, {})
+    assert not rep["failures"], rep["failures"]
+    assert rep["end_error_mm"] <= ck.END_MM and rep["monotone"] <= ck.HOLD_MM
+    assert rep["pressure_deg"] == pytest.approx(30.0, abs=0.01)  # asin(r / l) with l = 2r
+    for s in mech.sliders:  # in-line: each shaft on its track's line
+        rel = np.asarray(mech.shafts[s.shaft]) - np.asarray(s.tight)
+        assert abs(rel[0] * s.u[1] - rel[1] * s.u[0]) < 1e-9
     th = ck.thetas(mech)
     table = ck.motion_table(mech, th)
     for s in mech.sliders:
@@ -118,8 +121,10 @@ def test_one_shaft_linkage_for_three_tracks_at_120_degrees_reaches_its_targets()
 
 
 def test_a_crank_slider_cannot_keep_two_groups_but_a_cam_can():
+    from pipeline.drive.stacking import stacked_linkage
+
     sliders = _star(3, d_tight=30.0, stroke=25.0, finish=[0.5, 1.0, 1.0])
-    assert sy.linkage_candidates(sliders, STACK.arm_mm) == [] and sy.belted_linkage(sliders, 80.0) is None
+    assert sy.linkage_candidates(sliders, STACK.arm_mm) == [] and stacked_linkage(sliders, STACK)[0] is None
     passed = None
     for mech in sy.cam_candidates(sliders, ()):
         rep = ck.kinematic_report(mech, STACK, {}, bed=(210.0, 250.0))
@@ -139,10 +144,11 @@ def test_a_crank_slider_cannot_keep_two_groups_but_a_cam_can():
 def test_the_report_catches_a_collision_and_a_short_stroke():
     from dataclasses import replace
 
+    from pipeline.drive.stacking import stacked_linkage
+
     sliders = _star(4, d_tight=40.0, stroke=80.0)
-    mech = sy.belted_linkage(sliders, 80.0)
-    crowded = replace(mech, sliders=tuple(replace(s, layer=k) for k, s in enumerate(mech.sliders)))
-    column = [("a column on a shaft", mech.shafts[0], 5.0)]
+    crowded, _ = stacked_linkage(sliders, STACK)
+    column = [("a column on a shaft", crowded.shafts[0], 5.0)]
     rep = ck.kinematic_report(crowded, STACK, {}, fixed=column)
     assert any("column" in f for f in rep["failures"])
     short = replace(crowded, sliders=tuple(replace(s, crank_mm=s.crank_mm * 0.9) if k == 0 else s
@@ -174,7 +180,8 @@ def test_cloverleaf_builds_a_linkage_after_passive_sliders_fail(cloverleaf):
     first, chosen = drive["candidates"][0], drive["candidates"][-1]
     assert first["kind"] == "passive" and not first["passed"] and "friction" in first["note"]
     assert chosen["kind"] == "linkage" and chosen["passed"]
-    assert len(drive["sliders"]) == 4 and len(drive["shafts_mm"]) == 4  # belted: opposite tracks
+    assert len(drive["sliders"]) == 4 and len(drive["shafts_mm"]) == 4  # stacked: opposite tracks
+    assert sorted(s["layer"] for s in drive["sliders"]) == [0, 1, 2, 3]
     check = drive["check"]
     assert check["end_error_mm"] <= 0.2 and check["pressure_deg"] <= 50 and check["clearance_mm"] >= 0.3
     rows = drive["kinematics"]["rows"]
@@ -196,7 +203,7 @@ def test_cloverleaf_drive_parts_read_back_closed_flat_and_on_the_bed(cloverleaf)
     out, manifest = cloverleaf
     roles = {p["name"]: p["role"] for p in manifest["parts"]}
     assert sum(r == "base-plate" for r in roles.values()) >= 2  # 483 × 422 mm: tiled
-    for role in ("slider", "coupler", "crank", "motor-mount", "leg"):
+    for role in ("slider", "collar", "coupler", "crank", "motor-mount", "leg"):
         assert role in roles.values()
     bed = sorted([250.0, 210.0])
     for name, role in roles.items():
@@ -209,3 +216,14 @@ def test_cloverleaf_drive_parts_read_back_closed_flat_and_on_the_bed(cloverleaf)
             all(a <= b + 1e-6 for a, b in zip(sorted((hi - lo)[:2].tolist()), bed)), name
     svg = (out / "previews" / "drive.svg").read_text()
     assert svg.count("<animate ") == 8  # x and y of four rods
+
+
+def test_stacked_search_names_a_pair_too_close_to_stack():
+    from pipeline.drive.stacking import stacked_linkage
+
+    close = (_slider(1, (0.0, 0.0), (1.0, 0.0), 40.0), _slider(2, (0.0, 9.5), (1.0, 0.0), 40.0))
+    mech, why = stacked_linkage(close, STACK)
+    assert mech is None and "sliders 1 and 2 are too close" in why
+    apart = (_slider(1, (0.0, 0.0), (1.0, 0.0), 40.0), _slider(2, (0.0, 120.0), (1.0, 0.0), 40.0))
+    mech, why = stacked_linkage(apart, STACK)
+    assert mech is not None and not ck.kinematic_report(mech, STACK, {})["failures"]

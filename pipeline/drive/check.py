@@ -65,6 +65,19 @@ class Stack:
     def disc_top(self, layers: int) -> float:
         return self.layer_top(max(layers, 1) - 1) - self.link_t - self.gap
 
+    # A stacked linkage (one slider per shaft) gives each slider a level of its own: its
+    # coupler on top, its crank disc under it; the shafts of higher levels pass down
+    # through the lower ones and the arm pins of lower levels pass through the higher.
+    @property
+    def level_pitch(self) -> float:
+        return self.link_t + self.disc_t + 2 * self.gap
+
+    def level_top(self, k: int) -> float:
+        return -self.plate_t - self.collar_h - self.gap - k * self.level_pitch
+
+    def level_disc_top(self, k: int) -> float:
+        return self.level_top(k) - self.link_t - self.gap
+
 
 def stack_of(fixture, tolerance) -> Stack:
     rod_d = float(fixture["rod_diameter_mm"])
@@ -180,8 +193,9 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
         need = 2 * (stack.rod_r + stack.clearance) + stack.wall
         if slot_gap < need:
             fails.append(f"cam slots {slot_clash} come {slot_gap:.2f} mm apart centre to centre (need {need:.2f} mm)")
-        if bed is not None and 2 * size > 2 * max(bed):
-            fails.append(f"a cam plate {2 * size:.0f} mm across is more than two beds wide ({max(bed):.0f} mm)")
+        if bed is not None and 2 * size > min(bed):
+            fails.append(f"a cam plate {2 * size:.0f} mm across does not fit the {min(bed):.0f} mm bed (a cut "
+                         "through its slots would snag the pins)")
     return {"end_error_mm": end, "monotone": worst_step, "hold_mm": hold, "order_ok": order_ok,
             "pressure_deg": pressure, "clearance_mm": gap, "clash": clash, "cam_radius_mm": size,
             "steps": len(th), "failures": fails}
@@ -232,8 +246,18 @@ def _clearances(mech, st: Stack, th, table, stationary, fixed):
         for sid, p in sorted(stationary.items()):
             note(np.hypot(*(rods[a][2] - np.asarray(p)[None, :]).T) - st.carriage_r - st.rod_r,
                  f"the carriage of {rods[a][0]} and stationary rod {sid}")
-    below = [(name, x, st.rod_r) for name, _, x in rods]
-    if mech.kind == "linkage":
+    if is_stacked(mech):
+        paths = {s.index: level_paths(mech, s, th) for s in mech.sliders}
+        sl = list(mech.sliders)
+        for k, s in enumerate(sl):
+            for o in sl[k + 1:]:
+                note(_seg_seg(table[s.index][1], paths[s.index][1], table[o.index][1], paths[o.index][1])
+                     - arm_radius(s, st) - arm_radius(o, st), f"the arms of sliders {s.index} and {o.index}")
+                hi, lo = (s, o) if s.layer < o.layer else (o, s)
+                gap, what = stacked_pair_gap(hi, lo, mech.shafts[hi.shaft], mech.shafts[lo.shaft], paths[hi.index],
+                                             paths[lo.index], st)
+                note(np.array([gap]), what)
+    elif mech.kind == "linkage":
         layer = {s.index: s.layer for s in mech.sliders}
         pins = {s.index: crank_pins(mech, s, th) for s in mech.sliders}
         arm = {s.index: table[s.index][1] + s.arm_mm * np.asarray(s.u)[None, :] for s in mech.sliders}
@@ -256,23 +280,115 @@ def _clearances(mech, st: Stack, th, table, stationary, fixed):
                 if layer[o.index] <= layer[s.index]:  # o's crank pin beside s's arm pin
                     note(np.hypot(*(pins[o.index] - b).T) - 2 * st.pin_r,
                          f"the crank pin of slider {o.index} and the arm pin of slider {s.index}")
-            below.append((f"the coupler of slider {s.index}", (a, b), st.link_w / 2))
-            below.append((f"the crank pin of slider {s.index}", pins[s.index], st.pin_r))
-            below.append((f"the arm of slider {s.index}", (table[s.index][1], b), st.link_w / 2))
     discs = crank_discs(mech, st) if mech.kind == "linkage" else []
-    for a in range(len(discs)):  # crank discs share one band
+    for a in range(len(discs) if not is_stacked(mech) else 0):  # crank discs sharing one band
         for b in range(a + 1, len(discs)):
             note(np.array([np.hypot(*(np.asarray(discs[a][0]) - np.asarray(discs[b][0])))]) - discs[a][1] - discs[b][1],
                  f"crank discs {a + 1} and {b + 1}")
-    for name, p, r in fixed:
-        for k, (centre, radius) in enumerate(discs):
-            note(np.array([np.hypot(*(np.asarray(p) - np.asarray(centre)))]) - radius - r,
-                 f"crank disc {k + 1} and {name}")
-        q = np.broadcast_to(np.asarray(p, dtype=np.float64), (len(th), 2))
-        for what, geom, rr in below:
-            d = _seg_point(geom[0], geom[1], q) if isinstance(geom, tuple) else np.hypot(*(geom - q).T)
-            note(d - rr - r, f"{what} and {name}")
+    if fixed:
+        names = [name for name, _, _ in fixed]
+        gaps, whats = fixed_clearance(mech, st, th, table, [p for _, p, _ in fixed])
+        for k, (name, _, r) in enumerate(fixed):
+            note(np.array([gaps[k] - r]), f"{whats[k]} and {name}")
+        del names
     return best, who
+
+
+def moving_outlines(mech, st, th, table) -> list:
+    """Everything under the plate that a column or leg could meet: (name, geometry, radius)
+    with geometry (steps, 2) points or a (start, end) pair of them (a capsule's axis)."""
+    out = []
+    for s in mech.sliders:
+        _, x = table[s.index]
+        out.append((f"rod {s.rods[0]}", x, st.carriage_r))  # the collar or arm's eye around it
+        for rod, off in zip(s.rods[1:], s.offsets):
+            out.append((f"rod {rod}", x + np.asarray(off)[None, :], st.carriage_r))
+    if mech.kind != "linkage":
+        return out
+    for s in mech.sliders:
+        c = crank_pins(mech, s, th)
+        p = table[s.index][1] + s.arm_mm * np.asarray(s.u)[None, :]
+        out.append((f"the coupler of slider {s.index}", (c, p), st.link_w / 2))
+        out.append((f"the arm of slider {s.index}", (table[s.index][1], p), st.link_w / 2))
+    for k, (centre, radius) in enumerate(crank_discs(mech, st)):
+        out.append((f"crank disc {k + 1}", np.asarray(centre, dtype=np.float64)[None, :], radius))
+    return out
+
+
+def fixed_clearance(mech, st, th, table, points):
+    """Per point: the least distance (mm) to the outline of anything moving under the plate
+    (:func:`moving_outlines`), and what it is; all points at once."""
+    q = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    best = np.full(len(q), np.inf)
+    what = [""] * len(q)
+    for name, geom, r in moving_outlines(mech, st, th, table):
+        if isinstance(geom, tuple):
+            a, b = geom  # (steps, 2) each
+            ab = b - a
+            ap = q[:, None, :] - a[None, :, :]
+            t = np.clip(np.einsum("psk,sk->ps", ap, ab) / np.maximum(np.einsum("sk,sk->s", ab, ab), 1e-18)[None, :],
+                        0.0, 1.0)
+            d = np.hypot(*(ap - t[:, :, None] * ab[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        else:
+            d = np.hypot(*(q[:, None, :] - geom[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        d = d - r
+        better = d < best
+        best = np.where(better, d, best)
+        for k in np.nonzero(better)[0]:
+            what[k] = name
+    return best, what
+
+
+SHAFT_R_MM = 2.5  # the 5 mm shafts
+
+
+def is_stacked(mech) -> bool:
+    """A linkage with a shaft, a crank disc and a level per slider."""
+    return mech.kind == "linkage" and len(mech.shafts) > 1 and len(mech.shafts) == len(mech.sliders)
+
+
+def pin_radius(s, st) -> float:
+    """The radius of what hangs from slider ``s`` to its coupler: the arm's pin, or, with no
+    arm, the rod's own lower end."""
+    return st.pin_r if s.arm_mm else st.rod_r
+
+
+def arm_radius(s, st) -> float:
+    """Half the width of slider ``s``'s arm under the plate, or its collar's radius."""
+    return st.link_w / 2 if s.arm_mm else st.carriage_r
+
+
+def disc_radius(s, st) -> float:
+    return s.crank_mm + st.pin_r + 2 * st.wall + 2.0
+
+
+def level_paths(mech, s, th):
+    """(crank pin, arm pin) positions (steps, 2) of slider ``s`` at input angles ``th``."""
+    sv = slider_s_at(mech, s, th)
+    pin = np.asarray(s.tight)[None, :] + (sv + s.arm_mm)[:, None] * np.asarray(s.u)[None, :]
+    return crank_pins(mech, s, th), pin
+
+
+def stacked_pair_gap(hi, lo, shaft_hi, shaft_lo, paths_hi, paths_lo, st):
+    """The least gap (mm) between slider ``hi``'s level and the lower slider ``lo``'s, and
+    what meets: hi's shaft passes down through lo's level (its disc, its coupler), lo's
+    arm pin passes through hi's level (its disc, its coupler)."""
+    c_hi, p_hi = paths_hi
+    c_lo, p_lo = paths_lo
+    o_hi = np.broadcast_to(np.asarray(shaft_hi, dtype=np.float64), p_lo.shape)
+    o_lo = np.asarray(shaft_lo, dtype=np.float64)
+    rows = [
+        (np.hypot(*(np.asarray(shaft_hi) - o_lo)) - disc_radius(lo, st) - SHAFT_R_MM,
+         f"the shaft of slider {hi.index} and the crank disc of slider {lo.index}"),
+        (np.min(_seg_point(c_lo, p_lo, o_hi)) - st.link_w / 2 - SHAFT_R_MM,
+         f"the shaft of slider {hi.index} and the coupler of slider {lo.index}"),
+        (np.min(np.hypot(*(p_lo - np.asarray(shaft_hi)[None, :]).T)) - disc_radius(hi, st) - pin_radius(lo, st),
+         f"the arm pin of slider {lo.index} and the crank disc of slider {hi.index}"),
+        (np.min(_seg_point(c_hi, p_hi, p_lo)) - st.link_w / 2 - pin_radius(lo, st),
+         f"the arm pin of slider {lo.index} and the coupler of slider {hi.index}"),
+    ]
+    gap, what = min(rows, key=lambda r: r[0])
+    return float(gap), what
 
 
 def crank_discs(mech, st):

@@ -41,6 +41,8 @@ NEMA17_BOLTS_MM = 31.0
 NEMA17_BOSS_MM = 22.5
 NEMA17_BODY_MM = 42.3
 MOTOR_LENGTH_MM = 48.0
+BEARING_OD_MM = 16.0  # 625ZZ
+BAR_MM = 24.0  # the bars joining the shafts of one mount
 D_SHAFT_MM = 5.0
 HORN_SCREW_CIRCLE_MM = 16.0
 
@@ -90,11 +92,13 @@ def _placed_part(name, role, region, thickness: float, assembly_z: float) -> Par
 # ------------------------------------------------------------------------ the plate
 
 
-def plate_region(points, keep_out):
-    """The plate outline: the hull of ``points`` grown by the margin."""
+def plate_region(points, margin_mm: float = None):
+    """The plate outline: the hull of ``points`` grown by ``margin_mm`` (default
+    ``PLATE_MARGIN_MM``)."""
     from shapely.geometry import MultiPoint
 
-    return MultiPoint([tuple(p) for p in points]).convex_hull.buffer(PLATE_MARGIN_MM, quad_segs=8)
+    margin = PLATE_MARGIN_MM if margin_mm is None else margin_mm
+    return MultiPoint([tuple(p) for p in points]).convex_hull.buffer(margin, quad_segs=8)
 
 
 def slot_regions(mech, stack):
@@ -124,32 +128,33 @@ def tile_cuts(outline, keep_out, bed, wall: float):
     x0, y0, x1, y1 = outline.bounds
     blocked = keep_out.buffer(wall + depth)
 
-    def cuts_along(lo, hi, usable, line_at, span):
+    def cuts_along(lo, hi, full, line_at):
+        """Cuts c with every tile (its tabs, ``depth`` past its high cut, included) at most
+        ``full`` long, each as far along as a clear line allows."""
         out, start = [], lo
-        while hi - start > usable:
-            c = start + usable - depth - 2.0
+        while hi - start > full:
+            c = start + full - depth - 1.0
             while c > start + depth + 10.0:
                 if not line_at(c).intersects(blocked):
                     break
                 c -= 0.5
             else:
-                raise ValueError(f"no place to cut the base plate between {start:.0f} and {start + usable:.0f} mm")
+                raise ValueError(f"no place to cut the base plate between {start:.0f} and {start + full:.0f} mm")
             out.append(float(c))
             start = c
         return out
 
     width_y = y1 - y0
-    usable_x = (long_ if width_y <= short else short) - depth - 4.0
-    xs = cuts_along(x0, x1, usable_x, lambda c: LineString([(c, y0 - 1), (c, y1 + 1)]).intersection(outline), None)
+    full_x = (long_ if width_y <= short else short) - 1.0
+    xs = cuts_along(x0, x1, full_x, lambda c: LineString([(c, y0 - 1), (c, y1 + 1)]).intersection(outline))
     edges = [x0 - 1.0] + xs + [x1 + 1.0]
     strips, joints = [], []
     for k in range(len(edges) - 1):
         strip = box(edges[k], y0 - 1.0, edges[k + 1], y1 + 1.0)
         part = strip.intersection(outline)
         sx0, sy0, sx1, sy1 = part.bounds
-        usable_y = (long_ if sx1 - sx0 + depth <= short else short) - depth - 4.0
-        ys = cuts_along(sy0, sy1, usable_y,
-                        lambda c: LineString([(sx0 - 1, c), (sx1 + 1, c)]).intersection(part), None)
+        full_y = (long_ if sx1 - sx0 + depth <= short else short) - 1.0
+        ys = cuts_along(sy0, sy1, full_y, lambda c: LineString([(sx0 - 1, c), (sx1 + 1, c)]).intersection(part))
         yedges = [y0 - 1.0] + ys + [y1 + 1.0]
         strips.append((strip, [box(edges[k], yedges[j], edges[k + 1], yedges[j + 1]) for j in range(len(yedges) - 1)]))
         for c in ys:
@@ -159,6 +164,26 @@ def tile_cuts(outline, keep_out, bed, wall: float):
         seg = LineString([(c, y0), (c, y1)]).intersection(outline)
         joints.append(("x", c, seg.bounds, None))
     return strips, joints
+
+
+def tile_cuts_either_way(outline, keep_out, bed, wall):
+    """:func:`tile_cuts` with strips across x first, else across y (the plate mirrored about
+    x = y, tiled, mirrored back)."""
+    from shapely import affinity
+
+    try:
+        return tile_cuts(outline, keep_out, bed, wall)
+    except ValueError as first:
+        def swap(g):
+            return affinity.affine_transform(g, [0, 1, 1, 0, 0, 0])
+
+        try:
+            strips, joints = tile_cuts(swap(outline), swap(keep_out), bed, wall)
+        except ValueError:
+            raise first from None
+        strips = [(swap(strip), [swap(t) for t in row]) for strip, row in strips]
+        joints = [("y" if kind == "x" else "x", c, (b[1], b[0], b[3], b[2]), k) for kind, c, b, k in joints]
+        return strips, joints
 
 
 def _tabs(joint, outline, keep_out, wall):
@@ -196,7 +221,7 @@ def base_plate_parts(outline, holes, keep_out, bed, stack, name="base-plate", ro
     thickness = stack.plate_t if thickness is None else thickness
     z = -stack.plate_t if z is None else z
     plate = outline.difference(unary_union(holes))
-    strips, joints = tile_cuts(outline, keep_out, bed, stack.wall)
+    strips, joints = tile_cuts_either_way(outline, keep_out, bed, stack.wall)
     tab_sets = [(_j, _tabs(_j, outline, keep_out, stack.wall)) for _j in joints]
     tiles = [t for _, row in strips for t in row]
     parts = []
@@ -252,7 +277,7 @@ def slider_parts(mech, stack):
         loose = np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u)
         region = carriage_region(s, stack, loose, 2 * stack.rod_r)
         out.append(_placed_part(f"slider-{s.index}", "slider", region, stack.carriage_h, 0.0))
-        if mech.kind == "linkage":
+        if mech.kind == "linkage" and s.arm_mm:
             pin = loose + s.arm_mm * np.asarray(s.u)
             arm = LineString([tuple(loose), tuple(pin)]).buffer(stack.link_w / 2, quad_segs=16).union(region)
             arm = arm.difference(_circle(loose, stack.rod_r)).difference(_circle(pin, stack.pin_r))
@@ -263,18 +288,20 @@ def slider_parts(mech, stack):
     return out
 
 
-def coupler_region(a, b, stack):
+def coupler_region(a, b, stack, pin_b: float):
+    """A coupler from the crank pin at ``a`` to the slider's pin (radius ``pin_b``) at ``b``."""
     from shapely.geometry import LineString
 
     body = LineString([tuple(a), tuple(b)]).buffer(stack.link_w / 2, quad_segs=16)
     body = body.difference(_circle(a, stack.pin_r + stack.clearance / 2))
-    return body.difference(_circle(b, stack.pin_r + stack.clearance / 2))
+    return body.difference(_circle(b, pin_b + stack.clearance / 2))
 
 
 def linkage_parts(mech, stack, shaft_kind: str):
     """Couplers (at the loose position, θ = 0) and the crank disc."""
-    from pipeline.drive.check import crank_pins
+    from pipeline.drive.check import crank_pins, is_stacked
 
+    stacked = is_stacked(mech)
     out = []
     th0 = np.array([0.0])
     pins = {}
@@ -282,13 +309,17 @@ def linkage_parts(mech, stack, shaft_kind: str):
         pin = crank_pins(mech, s, th0)[0]
         pins[s.index] = pin
         loose = np.asarray(s.tight) + (s.stroke_mm + s.arm_mm) * np.asarray(s.u)
-        out.append(_placed_part(f"coupler-{s.index}", "coupler", coupler_region(pin, loose, stack), stack.link_t,
-                                stack.layer_top(s.layer) - stack.link_t))
+        top = stack.level_top(s.layer) if stacked else stack.layer_top(s.layer)
+        out.append(_placed_part(f"coupler-{s.index}", "coupler",
+                                coupler_region(pin, loose, stack, stack.pin_r if s.arm_mm else stack.rod_r),
+                                stack.link_t, top - stack.link_t))
     from pipeline.drive.check import crank_discs
 
     z = stack.disc_top(len(mech.sliders)) - stack.disc_t
     discs = crank_discs(mech, stack)
     for k, (shaft, radius) in enumerate(discs):
+        if stacked:
+            z = stack.level_disc_top(next(s.layer for s in mech.sliders if s.shaft == k)) - stack.disc_t
         disc = _circle(shaft, radius, 128)
         for s in mech.sliders:
             if s.shaft == k:
@@ -341,38 +372,80 @@ def cam_parts(mech, stack, shaft_kind: str, th, table, bed):
     return out, joints_all
 
 
-def mount_parts(shaft, columns, z_top: float, stack):
-    """The motor mount: a plate under the crank with the NEMA 17 pattern, and a column
-    to the plate's underside at each of ``columns``; printed as one part, columns up."""
+def mount_parts(shafts, columns, z_top: float, stack, name: str, motor: bool):
+    """A mount under the cranks: a plate around ``shafts`` (the NEMA 17 pattern at the first
+    when ``motor``, else a 625 bearing seat at each) and a column up to the base plate's
+    underside at each of ``columns``; printed as one part, columns up."""
+    from shapely import affinity
     from shapely.geometry import MultiPoint, box
     from shapely.ops import unary_union
 
-    c = np.asarray(shaft)
-    square = box(c[0] - NEMA17_BODY_MM / 2, c[1] - NEMA17_BODY_MM / 2, c[0] + NEMA17_BODY_MM / 2,
-                 c[1] + NEMA17_BODY_MM / 2)
-    arms = [MultiPoint([tuple(c), tuple(p)]).buffer(COLUMN_D_MM / 2, quad_segs=8).convex_hull for p in columns]
-    plate = unary_union([square] + arms)
-    holes = [_circle(c, NEMA17_BOSS_MM / 2 + 0.2, 64)]
-    holes += [_circle(c + NEMA17_BOLTS_MM / 2 * np.array([sx, sy]), M3_CLEAR_MM / 2, 24)
-              for sx in (-1, 1) for sy in (-1, 1)]
-    plate = plate.difference(unary_union(holes))
-    t = stack.disc_t
     from pipeline.geom import solid as so
 
-    local_shift = np.array(plate.bounds[:2])
-    from shapely import affinity
-
-    base = so.prism([affinity.translate(plate, -local_shift[0], -local_shift[1])], 0.0, t)
+    holes = []
+    for k, shaft in enumerate(shafts):
+        c = np.asarray(shaft)
+        if motor and k == 0:
+            holes.append(_circle(c, NEMA17_BOSS_MM / 2 + 0.2, 64))
+            holes += [_circle(c + NEMA17_BOLTS_MM / 2 * np.array([sx, sy]), M3_CLEAR_MM / 2, 24)
+                      for sx in (-1, 1) for sy in (-1, 1)]
+        else:
+            holes.append(_circle(c, BEARING_OD_MM / 2 + 0.1, 64))
+    plate = mount_region(shafts, columns).difference(unary_union(holes))
+    t = stack.disc_t
+    shift = np.array(plate.bounds[:2])
+    base = so.prism([affinity.translate(plate, -shift[0], -shift[1])], 0.0, t)
     height = -stack.plate_t - z_top
     cols = [so.prism([affinity.translate(_circle(p, COLUMN_D_MM / 2, 48).difference(_circle(p, 1.25, 24)),
-                                         -local_shift[0], -local_shift[1])], t - 0.5, t + height)
+                                         -shift[0], -shift[1])], t - 0.5, t + height)
             for p in columns]
-    solid = so.union([base] + cols)
-    v, tri = so.arrays(solid)
-    move = so.transform_matrix(translate=(local_shift[0], local_shift[1], z_top - t + 0.0))
-    return [Part(name="motor-mount", role="motor-mount", colour=COLOURS["motor-mount"], vertices=v, triangles=tri,
-                 assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
-                 removal_order=0, moves=(), piece="motor-mount")]
+    v, tri = so.arrays(so.union([base] + cols))
+    move = so.transform_matrix(translate=(shift[0], shift[1], z_top - t + 0.0))
+    return Part(name=name, role="motor-mount", colour=COLOURS["motor-mount"], vertices=v, triangles=tri,
+                assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
+                removal_order=0, moves=(), piece=name)
+
+
+def mount_region(shafts, columns):
+    """A mount plate's outline: a motor's square around each shaft and an arm from the
+    nearest shaft to each column."""
+    from shapely.geometry import MultiPoint, box
+    from shapely.ops import unary_union
+
+    regions = [box(c[0] - NEMA17_BODY_MM / 2, c[1] - NEMA17_BODY_MM / 2, c[0] + NEMA17_BODY_MM / 2,
+                   c[1] + NEMA17_BODY_MM / 2) for c in (np.asarray(q) for q in shafts)]
+    # bars along a spanning tree (Prim's, nearest first) join the shafts' squares into one plate
+    joined = [0]
+    while len(joined) < len(shafts):
+        a, b = min(((i, j) for i in joined for j in range(len(shafts)) if j not in joined),
+                   key=lambda ij: np.hypot(*(np.asarray(shafts[ij[0]]) - np.asarray(shafts[ij[1]]))))
+        regions.append(MultiPoint([tuple(shafts[a]), tuple(shafts[b])]).buffer(BAR_MM / 2, quad_segs=8).convex_hull)
+        joined.append(b)
+    for p in columns:
+        near = min(shafts, key=lambda q: np.hypot(*(np.asarray(q) - np.asarray(p))))
+        regions.append(MultiPoint([tuple(near), tuple(p)]).buffer(COLUMN_D_MM / 2, quad_segs=8).convex_hull)
+    return unary_union(regions)
+
+
+def mount_groups(shafts, clearance: float) -> list:
+    """Shaft indices grouped so that the mounts' plates (a motor's square each) that would
+    touch become one part: connected components of the squares' overlaps."""
+    n, parent = len(shafts), list(range(len(shafts)))
+
+    def find(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = np.abs(np.asarray(shafts[i]) - np.asarray(shafts[j]))
+            if d.max() < NEMA17_BODY_MM + clearance:
+                parent[find(j)] = find(i)
+    groups = {}
+    for i in range(n):
+        groups.setdefault(find(i), []).append(i)
+    return sorted(groups.values())
 
 
 def leg_parts(legs, height: float, stack):

@@ -52,7 +52,20 @@ def drive_svg(drive, title: str) -> bytes:
             f'<animate attributeName="cx" values="{xs_anim}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
             f'<animate attributeName="cy" values="{ys_anim}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
             f'</circle>')
-        frame.text((loose[0], loose[1] + 2.4 * r), f"rod {s.rods[0]}", font * 0.7, fill=colour)
+        for rod, off in zip(s.rods[1:], s.offsets):  # the other rods a shared slider carries
+            o = np.asarray(off)
+            ox, oy = frame.xy(loose + o)
+            xs_o = ";".join(num(q[0]) for q in (frame.xy(tight + o + row[k + 1] * np.asarray(s.u))
+                                                for row in drive.kinematics))
+            ys_o = ";".join(num(q[1]) for q in (frame.xy(tight + o + row[k + 1] * np.asarray(s.u))
+                                                for row in drive.kinematics))
+            frame.items.append(
+                f'<circle cx="{num(ox)}" cy="{num(oy)}" r="{num(r)}" fill="{colour}">'
+                f'<animate attributeName="cx" values="{xs_o}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
+                f'<animate attributeName="cy" values="{ys_o}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
+                f'</circle>')
+        label = "rods " + ", ".join(map(str, s.rods)) if len(s.rods) > 1 else f"rod {s.rods[0]}"
+        frame.text((loose[0], loose[1] + 2.4 * r), label, font * 0.7, fill=colour)
     for k, shaft in enumerate(mech.shafts):
         frame.circle(shaft, 2.5, fill="#1f3b73")
         reach = max((s.crank_mm for s in mech.sliders if s.shaft == k), default=0.0)

@@ -10,8 +10,10 @@ order of simplicity, and keeps the first that passes every check:
    pull along each track (capstan tension at its contacts, from ``end_tension_n``)
    beats the slider's friction (``slider_friction_mu``) by ``PASSIVE_MARGIN``, and the
    layout has one tightening group (passive sliders keep no order).
-2. **linkage** — one shaft, a crank–slider per slider, all ending at their folded dead
-   centres at the end of the input (:mod:`pipeline.drive.synthesis`); one group only.
+2. **linkage** — a crank–slider per slider, all ending at their folded dead centres at
+   the end of the input; on one shaft (:mod:`pipeline.drive.synthesis`), or each on its
+   own shaft and level, the shafts belted 1:1 (:mod:`pipeline.drive.stacking`); one
+   group only.
 3. **cam** — a slotted plate per shaft, with dwells for the earlier groups; shafts
    turned together by a timing belt when one plate cannot hold every slot.
 
@@ -43,8 +45,11 @@ STEP_FRACTION = 0.25  # of the disc radius: the largest rod move per re-solved s
 FINE_DEG = 0.25
 ROD_DENSITY_G_MM3 = 7.85e-3  # steel
 MAX_LAYER_ORDERS = 120
-BELTED_ARM_MM = 80.0  # a belted linkage's arms: its shafts stand clear of each other's cranks
-SCREEN_DEG = 10.0  # candidates are screened at this input step before the 1° certificate
+SCREEN_DEG = 10.0
+PLATE_MARGINS_MM = (15.0, 12.0, 10.0)  # the plate's margin around rods, shafts, columns and legs
+COLUMN_GRID_MM = 5.0  # column positions are searched on this grid
+COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the plate grows to hold them)
+COLUMN_CANDIDATES = 40  # the nearest free grid points a mount's three columns are picked from  # candidates are screened at this input step before the 1° certificate
 NEMA17_TORQUE_NM = 0.40  # a 48 mm NEMA 17's holding torque
 RUN_SECONDS = 20.0  # the tightening's duration the motor speed is given for
 
@@ -76,21 +81,23 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
     bed = sorted(float(b) for b in printer["bed_mm"][:2])
     wanted = fixture["drive"]
     kinds = ("passive", "linkage", "cam") if wanted == "auto" else (wanted,)
-    reasons, chosen = [], None
+    reasons, memo = [], {}
     for kind in kinds:
-        mech, note, extra = _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture)
-        reasons.append((kind, mech is not None, note))
-        if mech is not None:
-            chosen = (mech, extra)
-            break
-    if chosen is None:
-        return Drive.none("no mechanism passes: " + "; ".join(f"{k}: {n}" for k, _, n in reasons), reasons=reasons)
-    mech, (report, fixed, schedule, forces) = chosen
-    return _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary, layout, arrangement,
-                     fixture, material, bed)
+        mech, note, extra = _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture,
+                                 memo)
+        if mech is None:
+            reasons.append((kind, False, note))
+            continue
+        report, fixed, schedule, forces = extra
+        try:
+            return _assemble(mech, report, fixed, schedule, forces, reasons + [(kind, True, note)], stack,
+                             stationary, layout, arrangement, fixture, material, bed)
+        except ValueError as exc:  # its parts cannot be made (no tiling of the plate)
+            reasons.append((kind, False, f"{note}, but {exc}"))
+    return Drive.none("no mechanism passes: " + "; ".join(f"{k}: {n}" for k, _, n in reasons), reasons=reasons)
 
 
-def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture):
+def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture, memo):
     """(mechanism, note, (report, fixed, schedule, forces)) for the first candidate of
     ``kind`` that passes, or (None, why not, None)."""
     from pipeline.errors import KnotError
@@ -103,7 +110,7 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
         if report["failures"]:
             return None, report["failures"][0], None
         try:
-            schedule, forces = follow(mech, layout, rods, diagram, material)
+            schedule, forces = follow(mech, layout, rods, diagram, material, memo)
         except KnotError as exc:
             return None, exc.what, None
         ok, why = passive_certificate(mech, forces, fixture, stack)
@@ -112,19 +119,25 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
         return mech, why, (report, (), schedule, forces)
     if kind == "linkage":
         candidates = sy.linkage_candidates(sliders, stack.arm_mm)
-        belted = sy.belted_linkage(sliders, BELTED_ARM_MM)
-        candidates = candidates + ([belted] if belted is not None else [])
+        from pipeline.drive.stacking import stacked_linkage
+
+        stacked, why_not = stacked_linkage(sliders, stack)
+        candidates = candidates + ([stacked] if stacked is not None else [])
         if not candidates:
             groups = len({s.finish_t for s in sliders})
-            why = (f"{groups} tightening groups: a crank–slider cannot dwell" if groups > 1
+            if groups > 1:
+                return None, f"{groups} tightening groups: a crank–slider cannot dwell", None
+            one = ("tracks run at each other" if sy.opposite_pairs(sliders)
                    else "no shaft position keeps every pressure angle within 50°")
-            return None, why, None
+            return None, f"one shaft: {one}; a shaft per slider: {why_not}", None
     else:
         candidates = sy.cam_candidates(sliders, layout.unit_centres)
     last = "no candidate"
     for mech in candidates:
-        if kind == "linkage":
+        if kind == "linkage" and not ck.is_stacked(mech):
             mech, report = _layer_order(mech, stack, stationary)
+        elif kind == "linkage":
+            report = ck.kinematic_report(mech, stack, stationary)
         else:
             report = ck.kinematic_report(mech, stack, stationary, bed=bed)
         if report["failures"]:
@@ -139,7 +152,7 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
             last = report["failures"][0]
             continue
         try:
-            schedule, forces = follow(mech, layout, rods, diagram, material)
+            schedule, forces = follow(mech, layout, rods, diagram, material, memo)
         except KnotError as exc:
             last = exc.what
             continue
@@ -172,37 +185,82 @@ def _layer_order(mech, stack, stationary):
 
 
 def _fixed_parts(mech, stack, stationary, layout):
-    """Columns of the motor mount (three, spread around the shaft) and the legs (the
-    plate's corners): positions clear of every moving part; None when the columns find
-    no room."""
+    """Columns of the mounts (three per mount, spread around its shafts) and the legs (the
+    plate's corners): positions clear of every moving part under the plate by the
+    clearance and 2 mm, of the shafts, and of the slots (a column's screw goes through
+    the plate); None when a mount finds no three."""
+    from shapely.geometry import LineString, MultiPoint, Point
+    from shapely.ops import unary_union
+
     positions = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
     positions += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
     positions += [np.asarray(o) for o in mech.shafts]
+    th = ck.thetas(mech, SCREEN_DEG)
+    table = ck.motion_table(mech, th)
+    hull = MultiPoint([tuple(p) for p in positions]).convex_hull.buffer(COLUMN_REACH_MM)
+    x0, y0, x1, y1 = hull.bounds
+    grid = np.array([(x, y) for x in np.arange(x0, x1, COLUMN_GRID_MM) for y in np.arange(y0, y1, COLUMN_GRID_MM)])
+    inside = np.array([hull.contains(Point(p)) for p in grid], dtype=bool)
+    grid = grid[inside]
+    gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)
+    col_r = pp.COLUMN_D_MM / 2
+    ok = gap >= col_r + stack.clearance + 2.0
+    for o in mech.shafts:
+        ok &= np.hypot(*(grid - np.asarray(o)[None, :]).T) >= col_r + ck.SHAFT_R_MM + stack.clearance + 2.0
+    slots = unary_union([LineString([tuple(s.tight), tuple(np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u))])
+                         for s in mech.sliders])
+    reach = stack.rod_r + stack.clearance / 2 + pp.M3_CLEAR_MM / 2 + stack.wall
+    ok &= np.array([slots.distance(Point(p)) >= reach for p in grid], dtype=bool)
+    free = grid[ok]
     fixed = []
-    for k, shaft in enumerate(mech.shafts):
-        ring = []
-        for radius in (40.0, 55.0, 70.0, 90.0, 110.0):
-            for a in np.radians(np.arange(0.0, 360.0, 7.5)):
-                p = np.asarray(shaft) + radius * np.array([math.cos(a), math.sin(a)])
-                probe = [(f"column", tuple(p), pp.COLUMN_D_MM / 2)]
-                rep = ck.kinematic_report(mech, stack, stationary, fixed=probe, step_deg=SCREEN_DEG)
-                if rep["clearance_mm"] >= stack.clearance + 2.0:
-                    ring.append((radius, float(a), tuple(map(float, p))))
-            if len(ring) >= 3:
-                break
-        pick = _spread(ring, 3)
+    for n, group in enumerate(pp.mount_groups(mech.shafts, stack.clearance)):
+        centre = np.mean([mech.shafts[k] for k in group], axis=0)
+        spread = max(np.hypot(*(np.asarray(mech.shafts[k]) - centre)) for k in group)
+        d = np.hypot(*(free - centre[None, :]).T)
+        near = free[(d >= spread + pp.NEMA17_BODY_MM / 2 + col_r) & (d <= spread + 120.0)]
+        pick = _three_around(near, centre)
         if pick is None:
             return None
-        fixed += [(f"mount column {k + 1}.{n + 1}", p, pp.COLUMN_D_MM / 2) for n, p in enumerate(pick)]
-    from shapely.geometry import MultiPoint
-
+        fixed += [(f"mount column {group[0] + 1}.{m + 1}", p, col_r) for m, p in enumerate(pick)]
+    # legs: the free grid points nearest the corners of the rectangle around everything
+    leg_r = pp.LEG_D_MM / 2
+    room = ok & (gap >= leg_r + stack.clearance + 2.0)
+    for _, p, _ in fixed:
+        room &= np.hypot(*(grid - np.asarray(p)[None, :]).T) >= leg_r + col_r + 2.0
+    spots = grid[room]
     hull = MultiPoint([tuple(p) for p in positions + [np.asarray(f[1]) for f in fixed]]).convex_hull
     corners = np.asarray(hull.minimum_rotated_rectangle.exterior.coords)[:4]
-    centre = np.asarray(hull.centroid.coords[0])
+    if not len(spots):
+        return None
     for n, c in enumerate(corners):
-        p = c + (centre - c) / max(np.hypot(*(centre - c)), 1e-9) * 5.0
-        fixed.append((f"leg {n + 1}", tuple(map(float, p)), pp.LEG_D_MM / 2))
+        p = spots[int(np.argmin(np.hypot(*(spots - c[None, :]).T)))]
+        fixed.append((f"leg {n + 1}", tuple(map(float, p)), leg_r))
     return tuple(fixed)
+
+
+def _three_around(points, centre):
+    """Three of ``points`` around ``centre``, one in each third of the circle (sectors 60°
+    wide about directions 120° apart, the set turned in 10° steps), nearest first: the
+    set whose farthest pick is nearest; None when no turn finds all three."""
+    if not len(points):
+        return None
+    rel = points - centre[None, :]
+    dist = np.hypot(*rel.T)
+    ang = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
+    best = None
+    for turn in np.arange(0.0, 120.0, 10.0):
+        pick, worst = [], 0.0
+        for k in range(3):
+            off = (ang - (turn + 120.0 * k) + 180.0) % 360.0 - 180.0
+            ok = np.abs(off) <= 30.0
+            if not np.any(ok):
+                break
+            j = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
+            pick.append(tuple(map(float, points[j])))
+            worst = max(worst, float(dist[j]))
+        if len(pick) == 3 and (best is None or worst < best[0] - 1e-9):
+            best = (worst, pick)
+    return None if best is None else best[1]
 
 
 def _spread(ring, n):
@@ -222,7 +280,7 @@ def _spread(ring, n):
 # ---------------------------------------------------------------- the taut string
 
 
-def follow(mech, layout, rods, diagram, material):
+def follow(mech, layout, rods, diagram, material, memo=None):
     """Follow the taut string through the mechanism's own schedule.
 
     The input range is walked on a ``FINE_DEG`` grid and a step is taken whenever some
@@ -230,7 +288,40 @@ def follow(mech, layout, rods, diagram, material):
     dense where the sliders move fast and sparse where they dwell. Returns the schedule
     ((θ deg, rope mm), ...) and per step the string's force on every moving rod (per
     unit end tension: ((θ, {rod: (fx, fy)}), ...)).
+
+    When every slider of ``mech`` covers the same share of its track at every input
+    angle (one group, one profile, as the in-line crank–sliders of a stacked linkage),
+    the mechanism passes through exactly the configurations of the layout's linear
+    motion, only at other times: the string followed along that motion (kept in
+    ``memo`` by the passive attempt) is the same string, its steps re-timed by inverting
+    the profile.
     """
+    retimed = _retimed(mech, memo)
+    if retimed is not None:
+        return retimed
+    out = _follow(mech, layout, rods, diagram, material)
+    if memo is not None and mech.kind == "passive":
+        memo["linear"] = out
+    return out
+
+
+def _retimed(mech, memo):
+    """The memo's linear run re-timed to ``mech`` (:func:`follow`), or None."""
+    if memo is None or "linear" not in memo or mech.kind == "passive":
+        return None
+    th = np.linspace(0.0, mech.input_deg, int(round(mech.input_deg / FINE_DEG)) + 1)
+    shares = [1.0 - sy.slider_s_at(mech, s, th) / s.stroke_mm for s in mech.sliders]
+    first = shares[0]
+    if any(np.max(np.abs(x - first)) > 1e-9 for x in shares[1:]) or np.any(np.diff(first) < 0.0):
+        return None
+    first = np.clip(first, 0.0, 1.0)
+    schedule, forces = memo["linear"]
+    to_theta = lambda t: float(np.interp(t / 180.0, first, th))  # the passive run's θ is 180·t
+    return (tuple((to_theta(t), length) for t, length in schedule),
+            tuple((to_theta(t), f) for t, f in forces))
+
+
+def _follow(mech, layout, rods, diagram, material):
     from pipeline.geom.tautcheck import cell_test
     from pipeline.tightening import follow_motion
 
@@ -367,8 +458,14 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     points = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
     points += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
     points += [np.asarray(p) for _, p, _ in fixed] + [np.asarray(o) for o in mech.shafts]
-    outline = pp.plate_region(points, keep_out)
-    plate_parts, joints = pp.base_plate_parts(outline, holes, keep_out, bed, stack)
+    for margin in PLATE_MARGINS_MM:  # the widest margin whose plate can be tiled
+        outline = pp.plate_region(points, margin)
+        try:
+            plate_parts, joints = pp.base_plate_parts(outline, holes, keep_out, bed, stack)
+            break
+        except ValueError:
+            if margin == PLATE_MARGINS_MM[-1]:
+                raise
     parts += plate_parts
     if mech.kind != "cam":
         joints = tuple(("base-plate",) + j for j in joints)
@@ -382,18 +479,16 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         cams, cam_joints = pp.cam_parts(mech, stack, fixture["drive_shaft"], th, table, bed)
         parts += cams
         joints = tuple(("base-plate",) + j for j in joints) + tuple(cam_joints)
-    mount_top = stack.disc_top(layers) - stack.disc_t - stack.gap if mech.kind == "linkage" else \
-        stack.layer_top(0) - stack.link_t - stack.gap
+    if ck.is_stacked(mech):
+        mount_top = stack.level_disc_top(len(mech.sliders) - 1) - stack.disc_t - stack.gap
+    elif mech.kind == "linkage":
+        mount_top = stack.disc_top(layers) - stack.disc_t - stack.gap
+    else:
+        mount_top = stack.layer_top(0) - stack.link_t - stack.gap
     if mech.kind != "passive":
-        for k, shaft in enumerate(mech.shafts):
-            cols = [p for name, p, _ in fixed if name.startswith(f"mount column {k + 1}.")]
-            mount = pp.mount_parts(shaft, cols, mount_top, stack)[0]
-            if len(mech.shafts) > 1:  # the motor on the first shaft; the others turn in bearings
-                from dataclasses import replace
-
-                name = "motor-mount" if k == 0 else f"shaft-mount-{k + 1}"
-                mount = replace(mount, name=name, piece=name)
-            parts.append(mount)
+        for n, (group, cols) in enumerate(_mounts(mech, fixed, stack)):
+            name = "motor-mount" if n == 0 else f"shaft-mount-{n + 1}"
+            parts.append(pp.mount_parts([mech.shafts[k] for k in group], cols, mount_top, stack, name, motor=n == 0))
     legs = [p for name, p, _ in fixed if name.startswith("leg")]
     if not legs:  # passive: legs at the plate's corners
         corners = np.asarray(outline.minimum_rotated_rectangle.exterior.coords)[:4]
@@ -407,8 +502,14 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     rod_len = {}
     height = float(fixture["rod_height_mm"])
     for s in mech.sliders:
-        bottom = stack.layer_top(s.layer) - stack.link_t if mech.kind == "linkage" else \
-            stack.layer_top(0) - stack.link_t
+        # a linkage's rod ends in its arm under the plate; a cam's rides in the cam slot
+        if mech.kind == "linkage" and s.arm_mm:
+            bottom = -stack.plate_t - stack.collar_h
+        elif mech.kind == "linkage":  # no arm: the rod's end is the coupler's pin
+            top = stack.level_top(s.layer) if ck.is_stacked(mech) else stack.layer_top(s.layer)
+            bottom = top - stack.link_t
+        else:
+            bottom = stack.layer_top(0) - stack.link_t
         for r in s.rods:
             rod_len[r] = height + (0.0 - bottom)
     for r in stationary:
@@ -416,7 +517,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     need = float(arrangement.rods_straight_above_mm or 0.0)
     if arrangement.variant == "six-piece" and need > height:
         notes.append(f"the six-piece fixture needs {need:.1f} mm of straight rod; rod_height_mm is {height:g} mm")
-    hardware = _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed)
+    hardware = _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed, mount_top - stack.disc_t)
     pull = schedule[0][1] - schedule[-1][1]
     tq, at = torque(mech, forces, stack, fixture) if mech.kind != "passive" else (0.0, 0.0)
     kin_rows = []
@@ -439,11 +540,32 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
                      outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
 
 
+def _mounts(mech, fixed, stack):
+    """[(shaft indices, column points)] per mount part: the mount groups, merged while two
+    groups' plates (squares and column arms, one band under the cranks) would touch."""
+    groups = [(list(g), [p for name, p, _ in fixed if name.startswith(f"mount column {g[0] + 1}.")])
+              for g in pp.mount_groups(mech.shafts, stack.clearance)]
+    merged = True
+    while merged:
+        merged = False
+        regions = [pp.mount_region([mech.shafts[k] for k in g], cols) for g, cols in groups]
+        for a in range(len(groups)):
+            for b in range(a + 1, len(groups)):
+                if regions[a].distance(regions[b]) < stack.clearance:
+                    groups[a] = (sorted(groups[a][0] + groups[b][0]), groups[a][1] + groups[b][1])
+                    del groups[b]
+                    merged = True
+                    break
+            if merged:
+                break
+    return sorted(groups)
+
+
 def _plain(report):
     return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in report.items()}
 
 
-def _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed):
+def _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed, mount_bottom=0.0):
     """Bought parts: (item, quantity, spec)."""
     out = []
     d = 2 * stack.rod_r
@@ -456,7 +578,8 @@ def _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed):
     if mech.kind == "linkage":
         pins = {}
         for s in mech.sliders:
-            length = stack.disc_t + (stack.layer_top(s.layer) - stack.disc_top(len(mech.sliders)))
+            length = stack.disc_t + (stack.link_t + stack.gap if ck.is_stacked(mech) else
+                                     stack.layer_top(s.layer) - stack.disc_top(len(mech.sliders)))
             key = math.ceil(length / 2.0) * 2.0
             pins[key] = pins.get(key, 0) + 1
         for key, n in sorted(pins.items()):
@@ -472,13 +595,19 @@ def _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed):
         if ratio > 1 and fixture["drive_shaft"] == "d-shaft-5":
             spec += f"; with a {ratio}:1 planetary gearbox"
         out.append(("motor", 1, spec))
-        out.append(("M3 × 8 screw", 4 * len(mech.shafts), "motor to mount"))
+        out.append(("M3 × 8 screw", 4, "motor to its mount"))
         out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("mount")), "mount columns to plate"))
         if len(mech.shafts) > 1:
             idle = len(mech.shafts) - 1
             out.append(("GT2 pulley, 20 teeth, 5 mm bore", len(mech.shafts), "one per shaft (1:1, all turn together)"))
-            out.append(("625ZZ ball bearing (5 × 16 × 5 mm)", 2 * idle, "two per idle shaft, in its shaft mount"))
-            out.append(("steel shaft", idle, "⌀5 mm × 60 mm, with a flat for the crank and the pulley"))
+            out.append(("625ZZ ball bearing (5 × 16 × 5 mm)", idle, "one per idle shaft, in its mount"))
+            lengths = {}
+            for s in mech.sliders[1:] if len(mech.sliders) == len(mech.shafts) else ():
+                top = stack.level_disc_top(s.layer) if ck.is_stacked(mech) else stack.disc_top(len(mech.sliders))
+                key = math.ceil((top - mount_bottom + 20.0) / 5.0) * 5.0  # through the mount, the pulley below
+                lengths[key] = lengths.get(key, 0) + 1
+            for key, n in sorted(lengths.items()):
+                out.append(("steel shaft", n, f"⌀5 mm × {key:g} mm, with a flat for the crank and the pulley"))
             out.append(("GT2 timing belt, closed loop", 1, f"length {_belt_mm(mech.shafts):.0f} mm or the next size up"))
     out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("leg")) or 4, "legs to plate"))
     tension = float(fixture["end_tension_n"])

@@ -11,6 +11,8 @@ monotonically, within the pressure-angle limit, touching nothing — is decided 
   folded dead centre (``l − r = |T − O|``) and its loose pin ``Θ`` degrees of crank
   earlier (one equation in ``r``, solved by bisection). ``O`` is searched on a grid
   around the tracks' common point (least squares), ``Θ`` from 180° down.
+* **stacked linkage** (:mod:`pipeline.drive.stacking`): a crank–slider per slider, each
+  on its own shaft and level, the shafts belted together.
 * **cam** (any groups): a slotted plate per shaft; slider ``i`` of a group finishing at
   ``t_g`` arrives at ``Θ·t_g`` and dwells. One shaft if every slot fits one plate on
   the bed, else one shaft per knot unit, turned together by a timing belt.
@@ -213,29 +215,6 @@ def linkage_candidates(sliders, arm_mm: float):
                                       Mechanism("linkage", (tuple(map(float, shaft)),), input_deg, sense, tuple(made))))
     found.sort(key=lambda f: (f[0], f[1]))
     return [m for _, _, m in found[:MAX_LINKAGES]]
-
-
-def belted_linkage(sliders, arm_mm: float, ratio: float = 2.0):
-    """A crank–slider per slider, each on its own shaft, the shafts turned together 1:1
-    by a timing belt: in-line, the shaft ``l − r`` inward of the arm's pin at tight, a
-    half turn of input (r = S/2, l = ratio·r: pressure angle asin(1/ratio), 30° at 2).
-    For tracks that do not meet at one point, or meet from opposite sides (where one
-    shaft's folded couplers would run through the other sliders' crank pins)."""
-    if len({s.finish_t for s in sliders}) > 1:
-        return None
-    made, shafts = [], []
-    for k, s in enumerate(sliders):
-        r = s.stroke_mm / 2.0
-        length = ratio * r
-        shaft = pin_tight(s, arm_mm) - (length - r) * np.asarray(s.u)
-        got = crank_for(s, shaft, 180.0, 1, arm_mm)
-        if got is None:
-            return None
-        r, length, dead = got
-        shafts.append(tuple(map(float, shaft)))
-        made.append(replace(s, shaft=k, crank_mm=r, coupler_mm=length, dead_deg=math.degrees(dead), finish_deg=180.0,
-                            arm_mm=arm_mm))
-    return Mechanism("linkage", tuple(shafts), 180.0, 1, tuple(made))
 
 
 def cam_candidates(sliders, units):
