@@ -227,3 +227,56 @@ def test_stacked_search_names_a_pair_too_close_to_stack():
     apart = (_slider(1, (0.0, 0.0), (1.0, 0.0), 40.0), _slider(2, (0.0, 120.0), (1.0, 0.0), 40.0))
     mech, why = stacked_linkage(apart, STACK)
     assert mech is not None and not ck.kinematic_report(mech, STACK, {})["failures"]
+
+
+# ------------------------------------------------------------------ tilted rods
+
+
+def test_segment_distance_closed_forms():
+    from pipeline.drive.tilted import segment_distance
+
+    assert segment_distance((0, 0, 0), (10, 0, 0), (0, 3, 0), (10, 3, 0)) == pytest.approx(3.0)  # parallel
+    assert segment_distance((0, 0, 0), (10, 0, 0), (5, -5, 4), (5, 5, 4)) == pytest.approx(4.0)  # skew, crossing
+    assert segment_distance((0, 0, 0), (1, 0, 0), (4, 0, 0), (9, 0, 0)) == pytest.approx(3.0)  # collinear, apart
+    assert segment_distance((0, 0, 0), (0, 0, 0), (3, 4, 0), (3, 4, 0)) == pytest.approx(5.0)  # two points
+    # the leans of two rods whose tracks cross in plan at the same height: they meet
+    assert segment_distance((0, 0, 0), (10, 10, 10), (10, 0, 0), (0, 10, 10)) == pytest.approx(0.0, abs=1e-12)
+
+
+def _tilted(sliders):
+    from types import SimpleNamespace
+
+    from pipeline.drive import tilted
+
+    arrangement = SimpleNamespace(variant="spool", free_below_mm=0.0, block_mm=(0.0, 0.0, 0.0),
+                                  rods_straight_above_mm=0.0)
+    mech, why = tilted.design(sliders, STACK, arrangement, {"string_diameter_mm": 3.5})
+    assert mech is not None, why
+    return mech
+
+
+def test_tilted_rods_lean_no_steeper_than_45_degrees_and_cross_the_deck_in_their_slots():
+    from pipeline.drive import tilted
+
+    mech = _tilted(_star(3, d_tight=30.0, stroke=40.0))
+    assert mech.lean_mm == pytest.approx(40.0)  # the longest track over tan 45°
+    rep = tilted.report(mech, STACK)
+    assert not rep["failures"] and rep["pressure_deg"] == pytest.approx(45.0) and rep["slot_offset_mm"] < 1e-9
+    for s in mech.sliders:  # the lowering's kinematics: still, then linear from loose to tight
+        sv = sy.slider_s_at(mech, s, np.array([0.0, mech.straight_mm, mech.straight_mm + mech.lean_mm / 2,
+                                              mech.input_deg]))
+        assert sv.tolist() == pytest.approx([s.stroke_mm, s.stroke_mm, s.stroke_mm / 2, 0.0])
+    fixed = tilted.fixed_parts(mech, STACK, {})
+    assert fixed is not None and [n for n, _, _ in fixed][0] == "lead screw" and len(fixed) == 5
+    assert not tilted.report(mech, STACK, fixed)["failures"]
+
+
+def test_tilted_certificate_rejects_leans_that_meet_though_the_tracks_look_apart_in_y():
+    from pipeline.drive import tilted
+
+    # two tracks crossing in plan: at the same lowering both crossings pass the same point
+    crossing = (_slider(1, (40.0, 40.0), (-1.0, -1.0), 56.0), _slider(2, (0.0, 40.0), (1.0, -1.0), 56.0))
+    rep = tilted.report(_tilted(crossing), STACK)
+    assert any("Theorem 2" in f for f in rep["failures"])
+    apart = (_slider(1, (0.0, 40.0), (0.0, 1.0), 30.0), _slider(2, (0.0, -40.0), (0.0, -1.0), 30.0))
+    assert not tilted.report(_tilted(apart), STACK)["failures"]

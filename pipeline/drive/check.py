@@ -446,13 +446,20 @@ def verify_drive(drive, export, printer, tolerance) -> list:
                             fix="try another fixture.drive, or report this knot")
 
     bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
-    report = kinematic_report(drive.mech, drive.stack, dict(drive.stationary), fixed=drive.fixed, bed=bed[:2])
+    if drive.mechanism == "tilted":
+        from pipeline.drive.tilted import MAX_LEAN_DEG, report as tilted_report
+
+        report = tilted_report(drive.mech, drive.stack, drive.fixed)
+        limit = MAX_LEAN_DEG
+    else:
+        report = kinematic_report(drive.mech, drive.stack, dict(drive.stationary), fixed=drive.fixed, bed=bed[:2])
+        limit = PRESSURE_LIMIT_DEG
     if report["failures"]:
         raise KnotError(f"the {drive.mechanism} drive fails verify: {report['failures'][0]}", where="fixture.drive",
                         fix="try another fixture.drive, or report this knot")
     need("drive: largest end error", report["end_error_mm"], END_MM, "mm", report["end_error_mm"] <= END_MM)
-    need("drive: worst pressure angle", report["pressure_deg"], PRESSURE_LIMIT_DEG, "°",
-         report["pressure_deg"] <= PRESSURE_LIMIT_DEG)
+    need("drive: worst pressure angle (tilted: steepest lean)", report["pressure_deg"], limit, "°",
+         report["pressure_deg"] <= limit + 1e-9)
     need("drive: least clearance between moving parts", report["clearance_mm"], drive.stack.clearance, "mm",
          report["clearance_mm"] >= drive.stack.clearance)
     lengths = [length for _, length in drive.schedule]

@@ -84,9 +84,16 @@ def drive_svg(drive, title: str) -> bytes:
         pts = [(x0 + row[0] / end * span, top - chart_h + row[k + 1] / max(s.stroke_mm, 1e-9) * chart_h)
                for row in drive.kinematics]
         frame.polyline(pts, colour, stroke)
-    frame.text((x0 + span / 2, top - chart_h - font * 1.2), f"input angle 0–{end:.0f}° (each slider's distance "
-               "from tight, as a share of its track)", font * 0.8)
-    caption = (f"{title} — drive: {drive.mechanism}, {len(mech.sliders)} sliders, {len(mech.shafts)} shaft(s); "
-               f"input {mech.input_deg:g}°, worst pressure angle {drive.report.get('pressure_deg', 0):.1f}°, "
-               f"pull {drive.pull_length_mm:.0f} mm; motor {drive.torque_nm:.2f} N·m")
+    what = f"lowering 0–{end:.0f} mm" if mech.kind == "tilted" else f"input angle 0–{end:.0f}°"
+    frame.text((x0 + span / 2, top - chart_h - font * 1.2), f"{what} (each rod's distance from tight, as a share of "
+               "its track)", font * 0.8)
+    if mech.kind == "tilted":
+        caption = (f"{title} — tilted rods: {len(mech.sliders)} rods lean over {mech.lean_mm:.0f} mm (steepest "
+                   f"{drive.report.get('pressure_deg', 0):.1f}°) after {mech.straight_mm:.0f} mm straight; the carrier "
+                   f"lowers {mech.input_deg:.0f} mm on a lead screw (centre) and four guides; pull "
+                   f"{drive.pull_length_mm:.0f} mm")
+    else:
+        caption = (f"{title} — drive: {drive.mechanism}, {len(mech.sliders)} sliders, {len(mech.shafts)} shaft(s); "
+                   f"input {mech.input_deg:g}°, worst pressure angle {drive.report.get('pressure_deg', 0):.1f}°, "
+                   f"pull {drive.pull_length_mm:.0f} mm; motor {drive.torque_nm:.2f} N·m")
     return frame.render(f"{title}: drive", caption, font)

@@ -81,10 +81,12 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
     bed = sorted(float(b) for b in printer["bed_mm"][:2])
     wanted = fixture["drive"]
     kinds = ("passive", "linkage", "cam") if wanted == "auto" else (wanted,)
+    if fixture["tightening"] == "tilted":
+        kinds = ("tilted",)
     reasons, memo = [], {}
     for kind in kinds:
         mech, note, extra = _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture,
-                                 memo)
+                                 memo, arrangement)
         if mech is None:
             reasons.append((kind, False, note))
             continue
@@ -97,11 +99,30 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
     return Drive.none("no mechanism passes: " + "; ".join(f"{k}: {n}" for k, _, n in reasons), reasons=reasons)
 
 
-def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture, memo):
+def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture, memo, arrangement=None):
     """(mechanism, note, (report, fixed, schedule, forces)) for the first candidate of
     ``kind`` that passes, or (None, why not, None)."""
     from pipeline.errors import KnotError
 
+    if kind == "tilted":
+        from pipeline.drive import tilted
+
+        mech, why = tilted.design(sliders, stack, arrangement, material)
+        if mech is None:
+            return None, why, None
+        fixed = tilted.fixed_parts(mech, stack, stationary)
+        if fixed is None:
+            return None, "no room for the lead screw and the guides clear of the rods", None
+        report = tilted.report(mech, stack, fixed)
+        if report["failures"]:
+            return None, report["failures"][0], None
+        try:
+            schedule, forces = follow(mech, layout, rods, diagram, material)
+        except KnotError as exc:
+            return None, exc.what, None
+        note = (f"least axis gap {report['clearance_mm'] + 2 * stack.rod_r:.2f} mm (Theorem 2), steepest lean "
+                f"{report['pressure_deg']:.1f}°")
+        return mech, note, (report, fixed, schedule, forces)
     if kind == "passive":
         if len({s.finish_t for s in sliders}) > 1:
             return None, f"{len({s.finish_t for s in sliders})} tightening groups need an order passive sliders cannot keep", None
@@ -444,6 +465,9 @@ def torque(mech, forces, stack, fixture):
 
 def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary, layout, arrangement, fixture,
               material, bed):
+    if mech.kind == "tilted":
+        return _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stationary, arrangement,
+                                fixture, bed)
     from shapely.geometry import Point
     from shapely.ops import unary_union
 
@@ -526,9 +550,6 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         for s in mech.sliders:
             row.append(round(float(sy.slider_s_at(mech, s, np.array([theta]))[0]), 4))
         kin_rows.append(tuple(row))
-    if fixture["tightening"] == "tilted":
-        notes.append("fixture.tightening: tilted is built as straight rods on sliders: the tilted-rod fixture "
-                     "(§4.2, Theorem 2) is not built yet")
     if arrangement.variant == "six-piece":
         notes.append("the six-piece fixture's seat over the rods is not built yet: stand the block on spacers "
                      f"{arrangement.free_below_mm:.1f} mm above the plate, clear of the bottom pieces' drop")
@@ -536,6 +557,32 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
                  fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=float(tq),
                  torque_at_deg=float(at), parts=tuple(parts), joints=tuple(joints), hardware=tuple(hardware),
                  kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())),
+                 stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
+                     outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
+
+
+def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stationary, arrangement, fixture, bed):
+    """The tilted fixture's Drive (:mod:`pipeline.drive.tilted`)."""
+    from pipeline.drive import tilted
+
+    parts, joints, outline, hardware, rod_len, notes = tilted.parts_and_hardware(mech, stack, stationary, fixed, bed,
+                                                                                 PLATE_MARGINS_MM)
+    tension = float(fixture["end_tension_n"])
+    pull = schedule[0][1] - schedule[-1][1]
+    hardware = tuple(hardware) + (("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g "
+                                   f"({tension:g} N) on each string end; pull length {pull:.1f} mm in all"),)
+    notes = list(notes)
+    if arrangement.variant == "six-piece":
+        notes.append("the six-piece fixture's seat over the rods is not built yet: stand the block on spacers "
+                     f"{arrangement.free_below_mm:.1f} mm above the deck, clear of the bottom pieces' drop")
+    rows = []
+    for d in np.linspace(0.0, mech.input_deg, 19):
+        rows.append(tuple([round(float(d), 3)] + [round(float(sy.slider_s_at(mech, s, np.array([d]))[0]), 4)
+                                                   for s in mech.sliders]))
+    return Drive(mechanism="tilted", reasons=tuple(reasons), mech=mech, stack=stack, report=_plain(report),
+                 fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=0.0,
+                 torque_at_deg=0.0, parts=tuple(parts), joints=tuple(joints), hardware=hardware,
+                 kinematics=tuple(rows), rod_length_mm=tuple(sorted(rod_len.items())),
                  stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
                      outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
 

@@ -66,14 +66,19 @@ class Slider:
 
 @dataclass(frozen=True)
 class Mechanism:
-    """A drive candidate: ``kind`` (passive, linkage, cam), the shafts (plan, mm), the
-    input range (degrees), the turning sense (+1 ccw seen from above) and the sliders."""
+    """A drive candidate: ``kind`` (passive, linkage, cam, tilted), the shafts (plan, mm),
+    the input range (degrees; for ``tilted`` the carrier's lowering in mm), the turning
+    sense (+1 ccw seen from above) and the sliders. ``straight_mm`` and ``lean_mm``
+    (tilted): how far the carrier lowers before the leans reach the deck, and the leans'
+    height, over which every rod's deck crossing runs from loose to tight."""
 
     kind: str
     shafts: tuple
     input_deg: float
     sense: int
     sliders: tuple
+    straight_mm: float = 0.0
+    lean_mm: float = 0.0
 
 
 def sliders_of(layout) -> tuple:
@@ -256,6 +261,8 @@ def slider_s_at(mech, slider, theta_deg):
         return kin.slider_s(pin_tight(slider, slider.arm_mm), np.asarray(slider.u), pins, slider.coupler_mm)
     if mech.kind == "cam":
         return kin.cam_s(slider.stroke_mm, slider.finish_deg, th)
+    if mech.kind == "tilted":  # θ: the carrier's lowering, mm
+        return slider.stroke_mm * (1.0 - np.clip((th - mech.straight_mm) / mech.lean_mm, 0.0, 1.0))
     # passive: the layout's linear motion, t = θ / 180
     t = th / 180.0
     return slider.stroke_mm * (1.0 - np.clip(t / slider.finish_t, 0.0, 1.0))
