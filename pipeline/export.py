@@ -20,7 +20,7 @@ from pipeline.previews import curve_svg, diagram_svg, layout_svg, occlusion_svg,
 JSON_DECIMALS = 4  # string-path.json: 1e-4 mm, 10⁶ × the noise on those values
 
 
-def export(knot, diagram, rods, curve, layout, arrangement, drive) -> Encoded:
+def export(knot, diagram, rods, curve, layout, arrangement, drive, material) -> Encoded:
     """The encoded output files of one candidate.
 
     Parameters
@@ -33,6 +33,9 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive) -> Encoded:
         the spool variant gives ``previews/spool.svg`` instead.
     drive : Drive
         Its parts become ``parts/<name>.stl`` too, with ``previews/drive.svg``.
+    material : dict
+        ``string_diameter_mm``: the spool plan's string path lies on the plate
+        (:mod:`pipeline.spool_path`).
 
     Returns
     -------
@@ -48,7 +51,10 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive) -> Encoded:
     if arrangement.variant == "spool":
         from pipeline.previews_spool import spool_svg
 
+        from pipeline.spool_path import spool_string_path
+
         out["previews/spool.svg"] = spool_svg(arrangement.spool, layout, knot.title)
+        out["string-path.json"] = path_bytes(spool_string_path(layout, diagram, material))
     else:
         from pipeline.geom.solid import binary_stl
         from pipeline.previews_arrangement import arrangement_svg
@@ -85,9 +91,14 @@ def string_path_bytes(arrangement) -> bytes:
     """``string-path.json`` (DESIGN §4): the centreline from inlet to outlet, mm, on the
     grid and then to 1e-4 mm, with points closer than ``MIN_STEP_MM`` merged (where two
     pieces of the route meet; a micrometre step's direction is noise, a false kink)."""
+    return path_bytes(arrangement.string_path)
+
+
+def path_bytes(strands) -> bytes:
+    """``string-path.json`` of ((strand id, (n, 3) points mm), ...) (:func:`string_path_bytes`)."""
     doc = {"units": "mm", "strands": [{"id": sid, "points": [[round(float(v), JSON_DECIMALS) for v in p]
                                                              for p in _thinned(snap(pts))]}
-                                      for sid, pts in arrangement.string_path]}
+                                      for sid, pts in strands]}
     return (json.dumps(doc, separators=(",", ":")) + "\n").encode()
 
 
