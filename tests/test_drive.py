@@ -280,3 +280,27 @@ def test_tilted_certificate_rejects_leans_that_meet_though_the_tracks_look_apart
     assert any("Theorem 2" in f for f in rep["failures"])
     apart = (_slider(1, (0.0, 40.0), (0.0, 1.0), 30.0), _slider(2, (0.0, -40.0), (0.0, -1.0), 30.0))
     assert not tilted.report(_tilted(apart), STACK)["failures"]
+
+
+# ---------------------------------------------------------------- the block's seat
+
+
+def test_the_seat_keeps_the_bottom_halves_clear_of_the_carriages_and_spacers_off_the_slots():
+    from types import SimpleNamespace
+
+    from shapely.geometry import LineString, box
+
+    from pipeline.drive import seat
+
+    arr = SimpleNamespace(variant="six-piece", frame={"axis_deg": 30.0, "offset": [-50.0, -20.0]},
+                          block_mm=(120.0, 60.0, 25.0), free_below_mm=7.0, rods_straight_above_mm=6.0)
+    corners, _ = seat.block_corners(arr)
+    assert corners[0] == pytest.approx([-50.0 * math.cos(math.radians(30)) + 20.0 * math.sin(math.radians(30)),
+                                        -50.0 * math.sin(math.radians(30)) - 20.0 * math.cos(math.radians(30))])
+    h = seat.seat_height(arr, 8.0, 0.3)  # carriages 8 mm tall stand under the block
+    assert h == pytest.approx(15.3) and seat.drop_clearance(arr, h, 8.0) == pytest.approx(1.3)  # drop = 6 mm
+    slot = LineString([corners[0], corners[2]]).buffer(3.15)  # a slot along the block's diagonal
+    squares = seat.spacers(arr, slot, 1.2, box(-500, -500, 500, 500))
+    assert len(squares) == 4 and all(q.distance(slot) >= 1.2 - 1e-9 for q in squares)
+    with pytest.raises(ValueError):
+        seat.spacers(arr, slot, 1.2, box(1000, 1000, 1001, 1001))  # no plate under the block

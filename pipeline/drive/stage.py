@@ -482,6 +482,18 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     points = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
     points += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
     points += [np.asarray(p) for _, p, _ in fixed] + [np.asarray(o) for o in mech.shafts]
+    seat = None
+    if arrangement.variant == "six-piece":  # the block's spacers stand on the plate, clear of the carriages
+        from pipeline.drive import seat as st_
+
+        carriages = [pp.carriage_region(s, stack, np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u), 0.0)
+                     for s in mech.sliders]
+        within = pp.plate_region(points, PLATE_MARGINS_MM[-1])
+        squares = st_.spacers(arrangement, unary_union([keep_out] + carriages), stack.wall, within)
+        seat_h = st_.seat_height(arrangement, stack.carriage_h, stack.clearance)
+        seat = (squares, seat_h, st_.drop_clearance(arrangement, seat_h, stack.carriage_h))
+        report = dict(report, seat_mm=seat_h, seat_drop_clearance_mm=seat[2])
+
     for margin in PLATE_MARGINS_MM:  # the widest margin whose plate can be tiled
         outline = pp.plate_region(points, margin)
         try:
@@ -550,9 +562,11 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         for s in mech.sliders:
             row.append(round(float(sy.slider_s_at(mech, s, np.array([theta]))[0]), 4))
         kin_rows.append(tuple(row))
-    if arrangement.variant == "six-piece":
-        notes.append("the six-piece fixture's seat over the rods is not built yet: stand the block on spacers "
-                     f"{arrangement.free_below_mm:.1f} mm above the plate, clear of the bottom pieces' drop")
+    if seat is not None:
+        parts += _spacer_parts(seat, stack)
+        notes += _seat_notes(seat, arrangement, float(fixture["rod_height_mm"]))
+        for r in rod_len:  # the rods stand straight up to the seat, the block and the top halves' lift
+            rod_len[r] = max(rod_len[r], rod_len[r] - height + _straight_needed(seat, arrangement))
     return Drive(mechanism=mech.kind, reasons=tuple(reasons), mech=mech, stack=stack, report=_plain(report),
                  fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=float(tq),
                  torque_at_deg=float(at), parts=tuple(parts), joints=tuple(joints), hardware=tuple(hardware),
@@ -565,16 +579,14 @@ def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stat
     """The tilted fixture's Drive (:mod:`pipeline.drive.tilted`)."""
     from pipeline.drive import tilted
 
-    parts, joints, outline, hardware, rod_len, notes = tilted.parts_and_hardware(mech, stack, stationary, fixed, bed,
-                                                                                 PLATE_MARGINS_MM)
+    parts, joints, outline, hardware, rod_len, notes, seat = tilted.parts_and_hardware(
+        mech, stack, stationary, fixed, bed, PLATE_MARGINS_MM, arrangement)
+    report = dict(report, **seat)
     tension = float(fixture["end_tension_n"])
     pull = schedule[0][1] - schedule[-1][1]
     hardware = tuple(hardware) + (("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g "
                                    f"({tension:g} N) on each string end; pull length {pull:.1f} mm in all"),)
     notes = list(notes)
-    if arrangement.variant == "six-piece":
-        notes.append("the six-piece fixture's seat over the rods is not built yet: stand the block on spacers "
-                     f"{arrangement.free_below_mm:.1f} mm above the deck, clear of the bottom pieces' drop")
     rows = []
     for d in np.linspace(0.0, mech.input_deg, 19):
         rows.append(tuple([round(float(d), 3)] + [round(float(sy.slider_s_at(mech, s, np.array([d]))[0]), 4)
@@ -585,6 +597,28 @@ def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stat
                  kinematics=tuple(rows), rod_length_mm=tuple(sorted(rod_len.items())),
                  stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
                      outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
+
+
+def _straight_needed(seat, arrangement) -> float:
+    """How far above the plate the rods must stand straight under a seated block."""
+    return seat[1] + float(arrangement.block_mm[2]) + float(arrangement.rods_straight_above_mm)
+
+
+def _spacer_parts(seat, stack):
+    squares, height, _ = seat
+    return [pp._placed_part(f"spacer-{k + 1}", "spacer", q, height, 0.0) for k, q in enumerate(squares)]
+
+
+def _seat_notes(seat, arrangement, rod_height):
+    squares, height, clear = seat
+    need = _straight_needed(seat, arrangement)
+    out = [f"the six-piece block sits on {len(squares)} spacers {height:.1f} mm tall; take them out first, then the "
+           f"bottom halves drop {float(arrangement.free_below_mm) - 1.0:.1f} mm and end {clear:.1f} mm above the "
+           "carriages"]
+    if need > rod_height:
+        out.append(f"the rods must stand straight {need:.1f} mm above the plate (rod_height_mm is {rod_height:g}): "
+                   "the rods listed are that much longer")
+    return out
 
 
 def _mounts(mech, fixed, stack):

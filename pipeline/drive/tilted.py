@@ -78,8 +78,13 @@ def design(sliders, stack, arrangement, material):
     """The tilted mechanism for ``sliders`` (one group), or (None, why)."""
     if len({s.finish_t for s in sliders}) > 1:
         return None, f"{len({s.finish_t for s in sliders})} tightening groups: tilted rods move all in step"
-    straight = float(arrangement.free_below_mm + arrangement.block_mm[2] + arrangement.rods_straight_above_mm) \
-        if arrangement.variant == "six-piece" else float(material["string_diameter_mm"]) * 2
+    if arrangement.variant == "six-piece":  # the block on its seat, then its top halves' lift
+        from pipeline.drive.seat import seat_height
+
+        straight = seat_height(arrangement, 0.0, stack.clearance) + float(arrangement.block_mm[2]) \
+            + float(arrangement.rods_straight_above_mm)
+    else:
+        straight = float(material["string_diameter_mm"]) * 2
     longest = max(s.stroke_mm for s in sliders)
     lean = longest / math.tan(math.radians(MAX_LEAN_DEG))
     mech = sy.Mechanism("tilted", (), straight + lean, 0, tuple(sliders), straight_mm=straight, lean_mm=lean)
@@ -196,7 +201,7 @@ def _hexagon(c, flats):
     return Polygon([(c[0] + r * math.cos(a), c[1] + r * math.sin(a)) for a in np.radians(np.arange(0, 360, 60))])
 
 
-def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins):
+def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins, arrangement=None):
     """(parts, joints, outline, hardware, rod lengths, notes) of the tilted fixture: the deck
     (the base plate: slots, press-fit holes for the guides, a clearance hole for the screw),
     the carrier (rod sockets, guide bushings, the screw's nut trap), the knob and the feet."""
@@ -225,6 +230,18 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins):
                 raise
     parts += deck
     joints = tuple(("deck",) + j for j in joints)
+    seat_notes, seat_report = (), {}
+    if arrangement is not None and arrangement.variant == "six-piece":
+        from pipeline.drive import seat as st_
+
+        squares = st_.spacers(arrangement, keep, stack.wall, outline.buffer(-1.0))
+        seat_h = st_.seat_height(arrangement, 0.0, stack.clearance)
+        parts += [pp._placed_part(f"spacer-{k + 1}", "spacer", q, seat_h, 0.0) for k, q in enumerate(squares)]
+        clear = st_.drop_clearance(arrangement, seat_h, 0.0)
+        seat_report = {"seat_mm": seat_h, "seat_drop_clearance_mm": clear}
+        seat_notes = (f"the six-piece block sits on 4 spacers {seat_h:.1f} mm tall on the deck; take them out first, "
+                      f"then the bottom halves drop {float(arrangement.free_below_mm) - 1.0:.1f} mm and end "
+                      f"{clear:.1f} mm above the deck",)
     # the carrier: sockets at the loose positions (the rods' straight feet), bushings, nut trap
     sockets = [a[0, :2] for a in axes.values()]
     c_pts = sockets + [np.asarray(p) for p in guides] + [np.asarray(screw)]
@@ -265,4 +282,4 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins):
     notes = (f"lower the carrier {mech.input_deg:.1f} mm ({turns:.0f} turns of the knob) while the ends are pulled: "
              f"the first {mech.straight_mm:.1f} mm take the straight sections through the deck, the last "
              f"{mech.lean_mm:.1f} mm the leans, which move every rod's crossing from loose to tight",)
-    return parts, joints, outline, hw, rod_len, notes
+    return parts, joints, outline, hw, rod_len, notes + seat_notes, seat_report
