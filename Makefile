@@ -33,8 +33,12 @@ all: $(addprefix build/,$(KNOTS)) ## build every knot in knots/ (use -j2 for par
 
 # Two workers (pytest-xdist), a test file per worker: module fixtures are built once.
 TEST_JOBS ?= 2
+.PHONY: lint
+lint: $(STAMP) ## ruff (rules in pyproject.toml: pyflakes, syntax errors, mutable defaults)
+	$(VENV)/bin/ruff check pipeline tests bench
+
 .PHONY: test
-test: $(STAMP) ## run the test suite (TEST_JOBS workers, default 2)
+test: lint ## run the linter, then the test suite (TEST_JOBS workers, default 2)
 	$(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
 
 # The edit loop: the loader, the diagram, the geometry and the cache rules (on the tiny test

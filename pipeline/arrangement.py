@@ -145,7 +145,6 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     from shapely.ops import unary_union
 
     from pipeline.geom import channel as ch
-    from pipeline.geom import solid as so
     from pipeline.geom.bends import bend_limited
     from pipeline.geom.grid import snap
     from pipeline.geom.topology import check_signed_code

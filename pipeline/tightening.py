@@ -189,7 +189,6 @@ def tightening_groups(diagram, rods, stationary, rod_unit, moving):
 
 def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture, rod_unit):
     """Sample the tightening motion and check it (module docstring)."""
-    from pipeline.curve import taut_strings
 
     ids = sorted(tight)
     moving = [i for i in ids if i not in stationary]

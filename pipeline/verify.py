@@ -197,7 +197,6 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
     spacing = channel_spacing(arr, wall, tolerance.clearance_mm)
     for name, value, limit in spacing:  # planned exactly, then snapped: a cell's grace
         record(name, value, limit, "mm", value >= limit - 2 * GRID_MM)
-    st = arr.stats
     record("bend radius over the slider's least", arr.bend_radius_mm - arr.slider["min_bend_radius_mm"], 0.0, "mm",
            arr.bend_radius_mm >= arr.slider["min_bend_radius_mm"] - 1e-9)
     for name, value, limit in written_bends(export, arr):  # on the centreline as written

@@ -147,7 +147,6 @@ def test_the_plan_check_splits_at_vertical_sections():
 
 def _fault_of(steps, a, b, regions, cores):
     """The stair's total fault, from its segments (the same test as the search)."""
-    pts = [a] + [q for x, y in steps for q in ((x, None), (x, y))] + [b]
     path, y = [a], a[1]
     for x, ny in steps:
         path += [(x, y), (x, ny)]

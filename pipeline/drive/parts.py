@@ -378,7 +378,6 @@ def mount_parts(shafts, columns, z_top: float, stack, name: str, motor: bool):
     when ``motor``, else a 625 bearing seat at each) and a column up to the base plate's
     underside at each of ``columns``; printed as one part, columns up."""
     from shapely import affinity
-    from shapely.geometry import MultiPoint, box
     from shapely.ops import unary_union
 
     from pipeline.geom import solid as so

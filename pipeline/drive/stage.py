@@ -468,10 +468,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     if mech.kind == "tilted":
         return _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stationary, arrangement,
                                 fixture, bed)
-    from shapely.geometry import Point
     from shapely.ops import unary_union
-
-    from pipeline.geom import solid as so
 
     parts, notes = [], []
     slots = pp.slot_regions(mech, stack)
@@ -533,7 +530,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     table_z = (mount_top - stack.disc_t - pp.MOTOR_LENGTH_MM - 5.0) if mech.kind != "passive" else \
         (-stack.plate_t - stack.collar_h - 20.0)
     parts += pp.leg_parts(legs, -stack.plate_t - table_z, stack)
-    del so, Point
+
     # the rods' lengths: above the plate, through carriage and plate, down to their layer
     rod_len = {}
     height = float(fixture["rod_height_mm"])
