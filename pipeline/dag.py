@@ -90,7 +90,7 @@ STAGES = (
           ("layout", "arrangement", "rods", "diagram", "material", "fixture", "tolerance", "printer"),
           "the tightening hardware: base plate, sliders, one-motor linkage or cam, or passive sliders (§4.3.2–§4.3.4)"),
     Stage("export", "pipeline.export:export",
-          ("knot", "diagram", "rods", "curve", "layout", "arrangement", "drive", "material"),
+          ("knot", "diagram", "rods", "curve", "layout", "arrangement", "drive", "material", "printer"),
           "the bytes of every output file but the manifest: STL parts, string path, previews"),
     Stage("verify", "pipeline.verify:verify",
           ("arrangement", "export", "drive", "diagram", "material", "tolerance", "printer"),

@@ -20,7 +20,7 @@ from pipeline.previews import curve_svg, diagram_svg, layout_svg, occlusion_svg,
 JSON_DECIMALS = 4  # string-path.json: 1e-4 mm, 10⁶ × the noise on those values
 
 
-def export(knot, diagram, rods, curve, layout, arrangement, drive, material) -> Encoded:
+def export(knot, diagram, rods, curve, layout, arrangement, drive, material, printer) -> Encoded:
     """The encoded output files of one candidate.
 
     Parameters
@@ -36,6 +36,9 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive, material) -> 
     material : dict
         ``string_diameter_mm``: the spool plan's string path lies on the plate
         (:mod:`pipeline.spool_path`).
+    printer : dict
+        ``bed_mm``: every printed part is packed onto plates of it, one 3MF per plate
+        (:mod:`pipeline.plates`).
 
     Returns
     -------
@@ -71,6 +74,14 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive, material) -> 
         out["previews/drive.svg"] = drive_svg(drive, knot.title)
         for part in drive.parts:
             out[f"parts/{part.name}.stl"] = binary_stl(part.vertices, part.triangles)
+    printed = {p.name: p.colour for p in tuple(arrangement.parts) + tuple(drive.parts)}
+    if printed:
+        from pipeline import __version__
+        from pipeline.plates import plate_files
+
+        plates, _ = plate_files(knot.name, knot.title, f"knotfix {__version__}", printed,
+                                {n: out[f"parts/{n}.stl"] for n in printed}, printer["bed_mm"])
+        out.update(plates)
     return Encoded(files=tuple(sorted(out.items())), parts=names)
 
 

@@ -66,12 +66,22 @@ def stl_volume_bbox(data: bytes):
     return volume, [[round(float(x), 4) for x in pts.min(axis=0)], [round(float(x), 4) for x in pts.max(axis=0)]]
 
 
+def plate_of(outputs) -> dict:
+    """Part name → the 3MF plate file it is on."""
+    from pipeline.plates import read_plate
+
+    return {name: rel for rel, data in sorted(outputs.items()) if rel.endswith(".3mf")
+            for name, _, _ in read_plate(data)}
+
+
 def _parts_manifest(arrangement, outputs, drive=None) -> list:
     out = []
     extra = tuple(drive.parts) if drive is not None else ()
+    plates = plate_of(outputs)
     for part in sorted(tuple(arrangement.parts) + extra, key=lambda p: p.name):
         volume, bbox = stl_volume_bbox(outputs[f"parts/{part.name}.stl"])
-        out.append({"name": part.name, "file": f"parts/{part.name}.stl", "role": part.role, "colour": part.colour,
+        out.append({"name": part.name, "file": f"parts/{part.name}.stl", "plate": plates.get(part.name),
+                    "role": part.role, "colour": part.colour,
                     "piece": part.piece, "volume_mm3": round(volume, 3), "bbox_mm": bbox,
                     "assembly_transform": [list(row) for row in part.assembly_transform],
                     "removal": {"order": part.removal_order, "moves": [list(m) for m in part.moves]}})

@@ -58,7 +58,7 @@ WALL_REACH = 2.5  # walls are measured exactly up to this many minimum walls thi
 WALL_GRACE_MM = 0.005
 
 
-def verify(arrangement, export, diagram, material, tolerance, printer, drive=None) -> Verification:
+def verify(arrangement, export, diagram, material, tolerance, printer, drive=None, plates=True) -> Verification:
     """Run every check (module docstring) on an arrangement and its encoded parts.
 
     Parameters
@@ -74,6 +74,8 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
     printer : dict
     drive : Drive, optional
         Its mechanism and parts (:func:`pipeline.drive.check.verify_drive`).
+    plates : bool
+        Also check the 3MF plates (:func:`pipeline.plates.check_plates`).
 
     Raises
     ------
@@ -81,14 +83,18 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
         With the first check that fails.
     """
     arr = arrangement
-    if drive is not None and drive.mechanism != "none":
+    if drive is not None or plates:
         from dataclasses import replace
 
-        from pipeline.drive.check import verify_drive
+        from pipeline.plates import check_plates
 
-        rows = verify_drive(drive, export, printer, tolerance)
-        done = verify(arrangement, export, diagram, material, tolerance, printer)
-        return replace(done, checks=tuple(done.checks) + tuple(rows))
+        rows = ()
+        if drive is not None and drive.mechanism != "none":
+            from pipeline.drive.check import verify_drive
+
+            rows = tuple(verify_drive(drive, export, printer, tolerance))
+        done = verify(arrangement, export, diagram, material, tolerance, printer, plates=False)
+        return replace(done, checks=tuple(done.checks) + rows + tuple(check_plates(export, printer)))
     if arr.variant == "spool":
         return _verify_spool(arr, export, diagram, material)
     from pipeline.geom import meshcheck as mc
