@@ -1,11 +1,13 @@
 """Build plates: the printed parts packed flat on the bed, one 3MF per plate (DESIGN §4).
 
 **Packing.** Every part lies in its print pose (the STL's mesh, z ≥ 0). Parts go on
-plates in order of decreasing footprint depth (then name, so the order is total), left
-to right in shelves along the bed's x, each shelf as deep as its deepest part, with
+plates in order of decreasing footprint depth (then width and name, so the order is
+total), left to right in shelves along the bed's x, each shelf as deep as its deepest part, with
 ``MARGIN_MM`` between parts and from the bed's edges; a part that does not fit the bed's
-x as it lies is turned 90° about z. A part that fits no empty plate is an error (verify
-has checked that every part fits the bed).
+x as it lies is turned 90° about z, and so is one that fits more copies on an empty plate
+turned; a part that fits no open plate is tried the other way round before a new
+plate is opened. A part that fits no empty plate is an error (verify has checked that every part
+fits the bed).
 
 **3MF.** Core 3MF, one build per file: ``<knot>.3mf``, or ``<knot>-plate-N.3mf`` when one
 plate is not enough. Each part is a named object with its colour (core ``basematerials``),
@@ -69,25 +71,26 @@ def pack(footprints: dict, bed) -> list:
     """Placements of every part (name → (x_lo, y_lo, x_hi, y_hi)) on plates of ``bed``
     (x, y) mm (module docstring)."""
     bx, by = float(bed[0]), float(bed[1])
-    order = sorted(footprints, key=lambda n: (-(footprints[n][3] - footprints[n][1]), n))
+    sizes = {}
+    for name, (x0, y0, x1, y1) in footprints.items():
+        w, d = x1 - x0, y1 - y0
+        turn = _orientation(w, d, bx, by)
+        sizes[name] = (d, w, turn) if turn else (w, d, turn)
+    order = sorted(sizes, key=lambda n: (-sizes[n][1], -sizes[n][0], n))
     plates, out = [], []  # per plate: list of shelves [y, depth, x_next]
     for name in order:
-        x0, y0, x1, y1 = footprints[name]
-        w, d = x1 - x0, y1 - y0
-        m = 2 * MARGIN_MM
-        if w <= bx - m and d <= by - m:
-            turn = 0.0
-        elif d <= bx - m and w <= by - m:
-            turn = 90.0
-        else:  # only without the margins: as it lies if it fits so
-            turn = 0.0 if (w <= bx and d <= by) else 90.0
-        if turn:
-            w, d = d, w
+        w, d, turn = sizes[name]
+        ways = [(w, d, turn)]
+        if d <= bx - 2 * MARGIN_MM and w <= by - 2 * MARGIN_MM:
+            ways.append((d, w, 90.0 - turn))  # the other way round, before opening a plate
         placed = None
         for k, shelves in enumerate(plates):
-            placed = _fit(shelves, w, d, bx, by)
+            for ww, dd, tt in ways:
+                got = _fit(shelves, ww, dd, bx, by)
+                if got:
+                    placed, (w, d, turn) = (k,) + got, (ww, dd, tt)
+                    break
             if placed:
-                placed = (k,) + placed
                 break
         if placed is None:
             plates.append([])
@@ -98,6 +101,22 @@ def pack(footprints: dict, bed) -> list:
         k, x, y = placed
         out.append(Placement(name, k, turn, (float(x), float(y)), (float(w), float(d))))
     return sorted(out, key=lambda p: (p.plate, p.at[1], p.at[0], p.part))
+
+
+def _orientation(w, d, bx, by) -> float:
+    """0 or 90: the way round that fits the bed (with margins if it can) and, of those,
+    the one that would fit more copies on an empty plate (as it lies on a tie)."""
+    m = MARGIN_MM
+
+    def copies(a, b):
+        if a > bx - 2 * m + 1e-9 or b > by - 2 * m + 1e-9:
+            return 0
+        return int((bx - m) // (a + m)) * int((by - m) // (b + m))
+
+    flat, turned = copies(w, d), copies(d, w)
+    if flat == 0 and turned == 0:  # only without the margins: as it lies if it fits so
+        return 0.0 if (w <= bx and d <= by) else 90.0
+    return 90.0 if turned > flat else 0.0
 
 
 def _fit(shelves, w, d, bx, by):
