@@ -32,7 +32,7 @@ def main() -> bool:
         arr = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
         a = time.perf_counter() - start
         start = time.perf_counter()
-        report = verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer)
+        report = verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer, plates=False)
         v = time.perf_counter() - start
         good = a < t_arr and v < t_ver
         ok &= good

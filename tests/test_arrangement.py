@@ -61,7 +61,8 @@ def _pieces(arr):
 
 
 def _verify(spec, d, arr):
-    return verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer)
+    # the arrangement's own checks: encoded_parts holds its STLs, not the build's plates
+    return verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer, plates=False)
 
 
 # ------------------------------------------------------------------ closed forms

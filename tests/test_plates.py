@@ -128,7 +128,8 @@ def test_slicer_gate_every_stl_and_plate_is_manifold_and_a_plate_slices(figure_e
                                                for line in text.splitlines() if line.startswith("open_edges"))
     plate = sorted(figure_eight.glob("*.3mf"))[0]
     gcode = tmp_path / "plate.gcode"
-    run = subprocess.run([SLICER, "--export-gcode", str(plate), "--output", str(gcode)], capture_output=True,
-                         text=True, timeout=1200)
+    bed = "0x0,{0:g}x0,{0:g}x{1:g},0x{1:g}".format(*BED)  # the knot's printer.bed_mm (the defaults')
+    run = subprocess.run([SLICER, "--export-gcode", "--bed-shape", bed, "--dont-arrange", str(plate),
+                          "--output", str(gcode)], capture_output=True, text=True, timeout=1200)
     assert run.returncode == 0 and gcode.exists(), run.stderr[-800:]
     assert "; estimated printing time" in gcode.read_text(errors="replace")
