@@ -56,19 +56,6 @@ def _circle(c, r, segments=64):
     return Polygon(so.circle(c, r, segments))
 
 
-def _part(name, role, region, z0, z1, assembly_z: float, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Part:
-    """A prism part: ``region`` (assembly plan) from z0 to z1 in assembly; printed with
-    its bottom on the bed at the region's own plan place (the slicer arranges plates)."""
-    from pipeline.geom import solid as so
-
-    solid = so.prism([region], 0.0, z1 - z0)
-    v, t = so.arrays(solid)
-    move = so.transform_matrix(translate=(0.0, 0.0, assembly_z))
-    return Part(name=name, role=role, colour=COLOURS[role], vertices=v, triangles=t,
-                assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
-                removal_order=0, moves=(), piece=name)
-
-
 def _centred(region):
     """``region`` moved so its bounding box starts at the origin, and the move."""
     from shapely import affinity

@@ -16,6 +16,16 @@ from pipeline.svg import STRAND_COLOURS, Frame, num
 ANIMATION_SECONDS = 8.0
 
 
+def _moving_rod(frame, start, path, r, colour):
+    """A rod drawn at ``start`` (page units) that moves through ``path`` (SMIL)."""
+    xs, ys = ";".join(num(p[0]) for p in path), ";".join(num(p[1]) for p in path)
+    frame.items.append(
+        f'<circle cx="{num(start[0])}" cy="{num(start[1])}" r="{num(r)}" fill="{colour}">'
+        f'<animate attributeName="cx" values="{xs}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
+        f'<animate attributeName="cy" values="{ys}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
+        f'</circle>')
+
+
 def drive_svg(drive, title: str) -> bytes:
     mech = drive.mech
     outline = np.asarray(drive.plate_outline)
@@ -43,27 +53,10 @@ def drive_svg(drive, title: str) -> bytes:
         loose = tight + s.stroke_mm * np.asarray(s.u)
         frame.polyline([tight, loose], "#d0d0d0", 2 * r + drive.stack.clearance)
         frame.circle(tight, r, stroke=colour, width=stroke, dash=f"{num(stroke * 3)}")
-        cx, cy = frame.xy(loose)
-        path = [frame.xy(tight + row[k + 1] * np.asarray(s.u)) for row in drive.kinematics]
-        xs_anim = ";".join(num(p[0]) for p in path)
-        ys_anim = ";".join(num(p[1]) for p in path)
-        frame.items.append(
-            f'<circle cx="{num(cx)}" cy="{num(cy)}" r="{num(r)}" fill="{colour}">'
-            f'<animate attributeName="cx" values="{xs_anim}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
-            f'<animate attributeName="cy" values="{ys_anim}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
-            f'</circle>')
-        for rod, off in zip(s.rods[1:], s.offsets):  # the other rods a shared slider carries
+        for off in ((0.0, 0.0),) + tuple(s.offsets):  # a shared slider carries more than one rod
             o = np.asarray(off)
-            ox, oy = frame.xy(loose + o)
-            xs_o = ";".join(num(q[0]) for q in (frame.xy(tight + o + row[k + 1] * np.asarray(s.u))
-                                                for row in drive.kinematics))
-            ys_o = ";".join(num(q[1]) for q in (frame.xy(tight + o + row[k + 1] * np.asarray(s.u))
-                                                for row in drive.kinematics))
-            frame.items.append(
-                f'<circle cx="{num(ox)}" cy="{num(oy)}" r="{num(r)}" fill="{colour}">'
-                f'<animate attributeName="cx" values="{xs_o}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
-                f'<animate attributeName="cy" values="{ys_o}" dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/>'
-                f'</circle>')
+            path = [frame.xy(tight + o + row[k + 1] * np.asarray(s.u)) for row in drive.kinematics]
+            _moving_rod(frame, frame.xy(loose + o), path, r, colour)
         label = "rods " + ", ".join(map(str, s.rods)) if len(s.rods) > 1 else f"rod {s.rods[0]}"
         frame.text((loose[0], loose[1] + 2.4 * r), label, font * 0.7, fill=colour)
     for k, shaft in enumerate(mech.shafts):

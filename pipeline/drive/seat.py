@@ -18,7 +18,6 @@ import math
 import numpy as np
 
 SPACER_MM = 16.0  # a spacer's square footprint
-SEARCH_MM = 60.0  # how far in from a block corner a spacer may move to find room
 
 
 def block_corners(arrangement) -> np.ndarray:

@@ -45,11 +45,10 @@ STEP_FRACTION = 0.25  # of the disc radius: the largest rod move per re-solved s
 FINE_DEG = 0.25
 ROD_DENSITY_G_MM3 = 7.85e-3  # steel
 MAX_LAYER_ORDERS = 120
-SCREEN_DEG = 10.0
+SCREEN_DEG = 10.0  # candidates are screened at this input step before the 1° certificate
 PLATE_MARGINS_MM = (15.0, 12.0, 10.0)  # the plate's margin around rods, shafts, columns and legs
 COLUMN_GRID_MM = 5.0  # column positions are searched on this grid
 COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the plate grows to hold them)
-COLUMN_CANDIDATES = 40  # the nearest free grid points a mount's three columns are picked from  # candidates are screened at this input step before the 1° certificate
 NEMA17_TORQUE_NM = 0.40  # a 48 mm NEMA 17's holding torque
 RUN_SECONDS = 20.0  # the tightening's duration the motor speed is given for
 
@@ -282,23 +281,6 @@ def _three_around(points, centre):
         if len(pick) == 3 and (best is None or worst < best[0] - 1e-9):
             best = (worst, pick)
     return None if best is None else best[1]
-
-
-def _spread(ring, n):
-    """``n`` ring points spread as evenly as the free angles allow (largest least gap)."""
-    if len(ring) < n:
-        return None
-    angles = [a for _, a, _ in ring]
-    best, pick = -1.0, None
-    for combo in itertools.combinations(range(len(ring)), n):
-        a = sorted(angles[k] for k in combo)
-        gaps = [(a[(i + 1) % n] - a[i]) % (2 * math.pi) or 2 * math.pi for i in range(n)]
-        if min(gaps) > best + 1e-9:
-            best, pick = min(gaps), [ring[k][2] for k in combo]
-    return pick if best >= math.radians(60.0) else None
-
-
-# ---------------------------------------------------------------- the taut string
 
 
 def follow(mech, layout, rods, diagram, material, memo=None):

@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from pipeline.drive import synthesis as sy
+from pipeline.drive.check import _seg_point
 
 MAX_LEAN_DEG = 45.0
 TOP_MM = 12.0  # the straight top above the lean: what stands over the deck at the end
@@ -123,7 +124,8 @@ def report(mech, stack, fixed=()) -> dict:
         fails.append(f"a rod leaves its slot by {worst_side:.3f} mm at the deck")
     for name, p, r in fixed:  # guides and the screw against every rod's footprint in plan
         for rod, axis in axes.items():
-            d = min(_seg_point_2d(axis[i, :2], axis[i + 1, :2], np.asarray(p)) for i in range(3))
+            d = min(float(_seg_point(axis[i, None, :2], axis[i + 1, None, :2], np.asarray(p, dtype=float)[None])[0])
+                    for i in range(3))
             gap = d - r - stack.rod_r
             if gap < best:
                 best, who = gap, f"rod {rod} and {name}"
@@ -143,12 +145,6 @@ def _at_height(axis, z):
             t = (z - a[2]) / (b[2] - a[2])
             return a[:2] + t * (b[:2] - a[:2])
     return axis[0, :2] if z < axis[0, 2] else axis[-1, :2]
-
-
-def _seg_point_2d(a, b, p) -> float:
-    ab, ap = b - a, p - a
-    t = 0.0 if ab @ ab <= 1e-18 else min(max((ap @ ab) / (ab @ ab), 0.0), 1.0)
-    return float(np.hypot(*(ap - t * ab)))
 
 
 def fixed_parts(mech, stack, stationary):
