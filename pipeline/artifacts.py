@@ -759,10 +759,13 @@ class Encoded:
         ``string-path.json``, ``previews/<stage>.svg``.
     parts : tuple of str
         The part names, in the arrangement's order (``parts/<name>.stl``).
+    plates : tuple of (part name, 3MF file)
+        The plate each printed part was packed on (verify reads the plates back itself).
     """
 
     files: tuple = field(repr=False)
     parts: tuple = ()
+    plates: tuple = ()
 
     def file(self, rel: str) -> bytes:
         """The bytes of one file (KeyError when absent)."""

@@ -77,12 +77,15 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive, material, pri
     printed = {p.name: p.colour for p in tuple(arrangement.parts) + tuple(drive.parts)}
     if printed:
         from pipeline import __version__
-        from pipeline.plates import plate_files
+        from pipeline.plates import plate_file, plate_files
 
-        plates, _ = plate_files(knot.name, knot.title, f"knotfix {__version__}", printed,
-                                {n: out[f"parts/{n}.stl"] for n in printed}, printer["bed_mm"])
+        plates, placements = plate_files(knot.name, knot.title, f"knotfix {__version__}", printed,
+                                         {n: out[f"parts/{n}.stl"] for n in printed}, printer["bed_mm"])
         out.update(plates)
-    return Encoded(files=tuple(sorted(out.items())), parts=names)
+        on = tuple(sorted((p.part, plate_file(knot.name, p.plate, len(plates))) for p in placements))
+    else:
+        on = ()
+    return Encoded(files=tuple(sorted(out.items())), parts=names, plates=on)
 
 
 def encoded_parts(arrangement) -> Encoded:

@@ -42,7 +42,8 @@ def files(knot, material, diagram, rods, curve, layout, arrangement, drive, expo
     dict of str → bytes
     """
     out = dict(export.files)
-    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out, arrangement, verify, drive)
+    out["manifest.json"] = manifest_bytes(knot, material, diagram, rods, curve, layout, out, arrangement, verify, drive,
+                                          dict(export.plates))
     return out
 
 
@@ -66,18 +67,10 @@ def stl_volume_bbox(data: bytes):
     return volume, [[round(float(x), 4) for x in pts.min(axis=0)], [round(float(x), 4) for x in pts.max(axis=0)]]
 
 
-def plate_of(outputs) -> dict:
-    """Part name → the 3MF plate file it is on."""
-    from pipeline.plates import read_plate
-
-    return {name: rel for rel, data in sorted(outputs.items()) if rel.endswith(".3mf")
-            for name, _, _ in read_plate(data)}
-
-
-def _parts_manifest(arrangement, outputs, drive=None) -> list:
+def _parts_manifest(arrangement, outputs, drive=None, plates=None) -> list:
     out = []
     extra = tuple(drive.parts) if drive is not None else ()
-    plates = plate_of(outputs)
+    plates = plates or {}
     for part in sorted(tuple(arrangement.parts) + extra, key=lambda p: p.name):
         volume, bbox = stl_volume_bbox(outputs[f"parts/{part.name}.stl"])
         out.append({"name": part.name, "file": f"parts/{part.name}.stl", "plate": plates.get(part.name),
@@ -135,7 +128,7 @@ def _drive_manifest(drive) -> dict:
 
 
 def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, arrangement, verify,
-                   drive=None) -> bytes:
+                   drive=None, plates=None) -> bytes:
     manifest = {
         "name": knot.name,
         "title": knot.title,
@@ -171,7 +164,7 @@ def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, 
         "arrangement": _arrangement_manifest(arrangement, verify),
         "files": {rel: {"sha256": hashlib.sha256(data).hexdigest(), "size": len(data)}
                   for rel, data in sorted(outputs.items())},
-        "parts": _parts_manifest(arrangement, outputs, drive),
+        "parts": _parts_manifest(arrangement, outputs, drive, plates),
     }
     if drive is not None and (drive.mechanism != "none" or drive.reasons):
         manifest["drive"] = _drive_manifest(drive)

@@ -134,6 +134,11 @@ def _fit(shelves, w, d, bx, by):
     return m, y
 
 
+def plate_file(knot_name: str, k: int, count: int) -> str:
+    """The file of plate ``k`` (0-based) of ``count``: ``<knot>.3mf`` or ``<knot>-plate-N.3mf``."""
+    return f"{knot_name}.3mf" if count == 1 else f"{knot_name}-plate-{k + 1}.3mf"
+
+
 def _num(values) -> list:
     return ["%.9g" % v for v in values]
 
@@ -193,7 +198,7 @@ def plate_files(knot_name: str, title: str, generator: str, parts, stl_bytes: di
         for p in (q for q in placements if q.plate == k):
             v, t = meshes[p.part]
             objects.append((p.part, parts[p.part], v, t, p.matrix(prints[p.part])))
-        name = f"{knot_name}.3mf" if count == 1 else f"{knot_name}-plate-{k + 1}.3mf"
+        name = plate_file(knot_name, k, count)
         files[name] = package(model_xml(f"{title}, plate {k + 1} of {count}", generator, objects))
     return files, placements
 
