@@ -219,7 +219,7 @@ def printable(name, data, wall, printer, record, fail, assembly_transform=None):
     wall is reported in the assembly frame when ``assembly_transform`` is given, else
     in print pose). ``record(name, value, limit, unit, ok)`` keeps each row and
     ``fail(what)`` raises. Returns the mesh read back: (vertices, triangles)."""
-    from pipeline.geom import meshcheck as mc
+    from pipeline.geom import meshcheck as mc, selfcross
 
     bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
     vertices, triangles, dropped = mc.read_binary_stl(data, with_dropped=True)
@@ -231,7 +231,7 @@ def printable(name, data, wall, printer, record, fail, assembly_transform=None):
     record(f"{name}: zero-volume fins", mesh.fins, 0, "fins", mesh.fins == 0)
     record(f"{name}: pieces in the mesh", mesh.components, 1, "volumes", mesh.components == 1)
     record(f"{name}: volume", mesh.volume_mm3, 0.0, "mm³", mesh.volume_mm3 > 0)
-    crossing = len(mc.self_intersections(vertices, triangles, limit=100))
+    crossing = len(selfcross.self_intersections(vertices, triangles, limit=100))
     record(f"{name}: self-intersecting triangle pairs", crossing, 0, "pairs", crossing == 0)
     v = np.asarray(vertices, dtype=np.float64)
     lo, hi = v.min(axis=0), v.max(axis=0)

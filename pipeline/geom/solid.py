@@ -187,11 +187,13 @@ def canonical_mesh(solid, rounds: int = 4):
     is rebuilt; repeated while folds remain (at most ``FOLD_ROUNDS``). Intersections that
     are not slivers are left as they are, for verify to report.
     """
-    from pipeline.geom.meshcheck import self_intersections
+    from pipeline.geom.selfcross import self_intersections
 
     v, t = _canonical_mesh(solid, rounds, SLIVER_TOLERANCE_MM)
     for _ in range(FOLD_ROUNDS):
-        pairs = self_intersections(v, t, limit=10_000) if len(t) else ()
+        # only a pair with an edge of at most FOLD_EDGE_MM can be collapsed: none, mostly
+        short = _short_edged(v, t)
+        pairs = self_intersections(v, t, limit=10_000, among=short) if short.any() else ()
         if not len(pairs):
             break
         collapsed = _collapse_folds(v, t, pairs)
@@ -202,6 +204,16 @@ def canonical_mesh(solid, rounds: int = 4):
             break
         v, t = v2, t2
     return v, t
+
+
+def _short_edged(v, t) -> np.ndarray:
+    """(m,) bool: triangles with an edge of at most ``FOLD_EDGE_MM`` (float32 corners, as
+    :func:`pipeline.geom.selfcross.self_intersections` sees them)."""
+    if not len(t):
+        return np.zeros(0, dtype=bool)
+    p = np.asarray(v, dtype=np.float32).astype(np.float64)[np.asarray(t, dtype=np.int64)]
+    e = np.stack([np.linalg.norm(p[:, (k + 1) % 3] - p[:, k], axis=1) for k in range(3)], axis=1)
+    return e.min(axis=1) <= FOLD_EDGE_MM
 
 
 def _closed_as_read_back(v, t) -> bool:

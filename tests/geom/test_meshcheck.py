@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from pipeline.geom import meshcheck as mc
+from pipeline.geom import selfcross as sc
 from pipeline.geom import solid as so
 from pipeline.geom.grid import GRID_MM, snap_float
 
@@ -162,7 +163,7 @@ def test_a_double_sided_fin_on_a_cube_edge_is_a_zero_volume_component():
     assert r.volumes_mm3 == (1000.0, 0.0) and r.volume_mm3 == 1000.0
     assert r.fin_at == pytest.approx((5.0, -5.0 / 3, 35.0 / 3))
     # the two fin triangles coincide: a self-intersection too
-    assert mc.self_intersections(vv, tt).tolist() == [[12, 13]]
+    assert sc.self_intersections(vv, tt).tolist() == [[12, 13]]
 
 
 def test_a_flipped_triangle_misorients_its_three_edges():
@@ -200,7 +201,7 @@ def test_disjoint_cubes_are_two_components_each_with_its_volume():
 
 def test_overlapping_cubes_give_exactly_the_pairs_a_brute_force_finds():
     v, t = read(cube(), cube(5.0, 5.0, 5.0))
-    got = {tuple(p) for p in mc.self_intersections(v, t).tolist()}
+    got = {tuple(p) for p in sc.self_intersections(v, t).tolist()}
     want = set()
     vv = v.astype(np.float64)
     for i in range(len(t)):
@@ -212,6 +213,18 @@ def test_overlapping_cubes_give_exactly_the_pairs_a_brute_force_finds():
                 want.add((i, j))
     assert got == want and len(got) > 0
     assert all(i < 12 <= j for i, j in got)
+
+
+def test_pairs_among_marked_triangles_are_the_full_answer_filtered():
+    v, t = read(cube(), cube(5.0, 5.0, 5.0), cube(7.0, -3.0, 2.0, 4.0))
+    every = [tuple(p) for p in sc.self_intersections(v, t, limit=10_000).tolist()]
+    assert len(every) > 20
+    rng = np.random.default_rng(3)
+    for share in (0.05, 0.3, 1.0):
+        marked = rng.random(len(t)) < share
+        got = [tuple(p) for p in sc.self_intersections(v, t, limit=10_000, among=marked).tolist()]
+        assert got == [(i, j) for i, j in every if marked[i] or marked[j]]  # same pairs, same order
+    assert len(sc.self_intersections(v, t, among=np.zeros(len(t), dtype=bool))) == 0
 
 
 @pytest.mark.parametrize("solid", ["sphere", "cylinder", "boolean"])
@@ -226,7 +239,7 @@ def test_clean_manifolds_do_not_self_intersect(solid):
         m = so.box(0, 0, 0, 30, 20, 8) - m3.Manifold.cylinder(20.0, 3.0, 3.0, 40).translate((10, 10, -5))
     v, t = read(m)
     assert mc.mesh_report(v, t).is_ok
-    assert len(mc.self_intersections(v, t)) == 0
+    assert len(sc.self_intersections(v, t)) == 0
 
 
 HINGE = np.array([[0, 0, 0], [10, 0, 0], [5, 5, 0]], dtype=np.float32)
@@ -242,7 +255,7 @@ HINGE = np.array([[0, 0, 0], [10, 0, 0], [5, 5, 0]], dtype=np.float32)
 def test_triangles_sharing_an_edge_meet_only_when_folded_flat(apex, meets):
     v = np.vstack([HINGE, [apex]]).astype(np.float32)
     t = np.array([[0, 1, 2], [1, 0, 3]])
-    assert (len(mc.self_intersections(v, t)) == 1) == meets
+    assert (len(sc.self_intersections(v, t)) == 1) == meets
 
 
 @pytest.mark.parametrize("c, d", [
@@ -255,20 +268,20 @@ def test_triangles_sharing_a_vertex_meet_only_beyond_it(c, d):
     v = np.array([HINGE[0], HINGE[1], HINGE[2], c, d], dtype=np.float32)
     t = np.array([[0, 1, 2], [0, 3, 4]])
     want = lp_meet(v[t[0]].astype(float), v[t[1]].astype(float), [False, True, True])
-    assert (len(mc.self_intersections(v, t)) == 1) == want
+    assert (len(sc.self_intersections(v, t)) == 1) == want
 
 
 def test_a_triangle_piercing_another_is_one_pair_and_one_touching_it_too():
     base = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0]], dtype=np.float32)
     spike = np.array([[2, 2, -3], [3, 2, 4], [2, 3, 4]], dtype=np.float32)
     t = np.array([[0, 1, 2], [3, 4, 5]])
-    assert mc.self_intersections(np.vstack([base, spike]), t).tolist() == [[0, 1]]
+    assert sc.self_intersections(np.vstack([base, spike]), t).tolist() == [[0, 1]]
     touch = spike.copy()
     touch[:, 2] -= touch[:, 2].min()  # one corner resting on the base triangle
-    assert mc.self_intersections(np.vstack([base, touch]), t).tolist() == [[0, 1]]
+    assert sc.self_intersections(np.vstack([base, touch]), t).tolist() == [[0, 1]]
     lifted = touch.copy()
     lifted[:, 2] += np.float32(1e-3)
-    assert len(mc.self_intersections(np.vstack([base, lifted]), t)) == 0
+    assert len(sc.self_intersections(np.vstack([base, lifted]), t)) == 0
 
 
 def test_random_pairs_agree_with_a_linear_programme():
@@ -291,7 +304,7 @@ def test_random_pairs_agree_with_a_linear_programme():
             continue
         free = [k not in t2 for k in t1]
         want = lp_meet(pts[t1].astype(float), pts[t2].astype(float), free)
-        got = len(mc.self_intersections(pts, np.array([t1, t2]))) == 1
+        got = len(sc.self_intersections(pts, np.array([t1, t2]))) == 1
         assert got == want, (kind, pts.tolist())
         checked += 1
     assert checked > 250
