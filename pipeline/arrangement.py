@@ -465,8 +465,10 @@ def _fin_flags(geoms, regions, wall, directions) -> list:
     flags = [np.zeros(len(geoms), dtype=bool) for _ in directions]
     for region in regions:
         boundary = region.boundary
-        dist = shapely.distance(geoms, boundary)
-        cand = np.flatnonzero((dist < wall) & (dist > 1e-9))
+        shapely.prepare(boundary)  # an indexed within-distance test first: most points are far
+        near = np.flatnonzero(shapely.dwithin(boundary, geoms, wall))
+        dist = shapely.distance(geoms[near], boundary)
+        cand = near[(dist < wall) & (dist > 1e-9)]
         if not len(cand):
             continue
         cand = cand[~shapely.contains(region, geoms[cand])]
