@@ -48,7 +48,7 @@ lint: $(STAMP) ## ruff (rules in pyproject.toml: pyflakes, syntax errors, mutabl
 
 .PHONY: test
 test: lint ## run the linter, then the test suite (TEST_JOBS workers, default 2)
-	$(PY) -m pytest -n $(TEST_JOBS) --dist loadfile
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup
 
 # The edit loop: the loader, the diagram, the geometry and the cache rules (on the tiny test
 # knot of tests/knots/), without the tests marked slow; no knot's printed pieces are built.

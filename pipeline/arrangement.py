@@ -42,6 +42,7 @@ import math
 
 import numpy as np
 
+from pipeline.geom.fins import cut_fault, fin_flags
 from pipeline.geom.grid import GRID_MM
 
 from pipeline import fits
@@ -428,61 +429,6 @@ def _bend_cores(route, dim):
     return unary_union(shapes)
 
 
-def _cut_fault(segment, regions, cores, wall) -> float:
-    """Length (mm) of a cut segment that leaves a thin fin (:func:`_fin_length`) or
-    crosses the steep part of a bend (:func:`_bend_cores`)."""
-    from shapely.geometry import LineString
-
-    fin = _fin_length(segment, regions, wall)
-    if cores is None or cores.is_empty:
-        return fin
-    line = LineString(segment)
-    return fin + (float(line.intersection(cores).length) if line.length > 1e-9 else 0.0)
-
-
-def _fin_length(segment, regions, wall) -> float:
-    """Length (mm) of a cut segment that runs within a wall of a groove edge nearly
-    parallel to it — where the cut would leave a fin thinner than the wall."""
-    import shapely
-
-    a, b = (np.asarray(p, dtype=np.float64) for p in segment)
-    length = float(np.linalg.norm(b - a))
-    if length < 1e-9:
-        return 0.0
-    d = (b - a) / length
-    n = max(2, int(length / 0.25) + 1)
-    pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
-    (bad,) = _fin_flags(shapely.points(pts), regions, wall, [d])
-    return float(bad.sum()) * length / (n - 1)
-
-
-def _fin_flags(geoms, regions, wall, directions) -> list:
-    """Per cut direction (unit 2-vectors), which points (shapely) a cut through them in
-    that direction would leave a fin at: within a wall of a region's edge running within
-    25° of the cut, the point outside the region (a groove crossed is no fin)."""
-    import shapely
-
-    flags = [np.zeros(len(geoms), dtype=bool) for _ in directions]
-    for region in regions:
-        boundary = region.boundary
-        shapely.prepare(boundary)  # an indexed within-distance test first: most points are far
-        near = np.flatnonzero(shapely.dwithin(boundary, geoms, wall))
-        dist = shapely.distance(geoms[near], boundary)
-        cand = near[(dist < wall) & (dist > 1e-9)]
-        if not len(cand):
-            continue
-        cand = cand[~shapely.contains(region, geoms[cand])]
-        if not len(cand):
-            continue
-        coords = shapely.get_coordinates(shapely.shortest_line(geoms[cand], boundary)).reshape(-1, 2, 2)
-        v = coords[:, 0] - coords[:, 1]
-        norm = np.linalg.norm(v, axis=1)
-        norm = np.where(norm > 0, norm, 1.0)
-        for bad, d in zip(flags, directions):
-            bad[cand[np.abs(v @ np.asarray(d, dtype=np.float64)) / norm < 0.42]] = True  # edge within 25°
-    return flags
-
-
 def _steps_clear_of_grooves(cut, elems, route, dim, rods, rod_hole, X, Y):
     """The six-piece top and bottom halves' cut: flat through each rod, and between two
     rods the staircase (one step, or two with a level between) that runs along no groove
@@ -521,7 +467,7 @@ def _stair_between(a, b, default, regions, cores, wall, levels) -> list:
     """Steps [(x, level after), ...] from a = (x0, ya) to b = (x1, yb), x0 ≤ steps ≤ x1:
     none (ya = yb), one, or two with a level ym between, whichever has the least fault
     (the length along which the cut leaves a fin or crosses a steep bend: see
-    :func:`_cut_fault`), then the fewest steps, then the nearest ``default``.
+    :func:`pipeline.geom.fins.cut_fault`), then the fewest steps, then the nearest ``default``.
 
     Faults are counted on a raster of ``STAIR_GRID_MM``: every point of the box between
     the elements is tested once for a vertical and once for a horizontal cut through it,
@@ -587,13 +533,13 @@ def _stair_between(a, b, default, regions, cores, wall, levels) -> list:
 
 def _fault_raster(xs, ys, regions, cores, wall):
     """(bad_v, bad_h): (len(ys), len(xs)) bools, whether a vertical / horizontal cut
-    through each point there leaves a fin (:func:`_fin_flags`) or crosses a steep bend's
+    through each point there leaves a fin (:func:`pipeline.geom.fins.fin_flags`) or crosses a steep bend's
     core."""
     import shapely
 
     gx, gy = np.meshgrid(xs, ys)
     pts = shapely.points(gx.ravel(), gy.ravel())
-    bad_v, bad_h = _fin_flags(pts, regions, wall, [(0.0, 1.0), (1.0, 0.0)])
+    bad_v, bad_h = fin_flags(pts, regions, wall, [(0.0, 1.0), (1.0, 0.0)])
     if cores is not None and not cores.is_empty:
         inside = shapely.contains(cores, pts)
         bad_v |= inside
@@ -609,7 +555,7 @@ def _free_ends(cut, first, last, regions, wall, rho, X, Y, cores):
     out = list(cut)
     # the first flat: from x = −1 to the first element's strip
     x_e, y_e = first[0], first[1]
-    base = _cut_fault([(0.0, y_e), (x_e - rho, y_e)], regions, cores, wall)
+    base = cut_fault([(0.0, y_e), (x_e - rho, y_e)], regions, cores, wall)
     if base > 0 and x_e - rho > STRIP_MM + 4:
         step = _end_step(base, lo_y, hi_y, np.arange(STRIP_MM + 3.0, x_e - rho, 1.0), regions, cores, wall,
                          lambda xs, ys: ([(0.0, ys), (xs, ys)], [(xs, ys), (xs, y_e)], [(xs, y_e), (x_e - rho, y_e)]))
@@ -618,7 +564,7 @@ def _free_ends(cut, first, last, regions, wall, rho, X, Y, cores):
             x0, x1, y = out[0]
             out = [(x0, xs, ys), (xs, x1, y)] + out[1:]
     x_e, y_e = last[0], last[1]
-    base = _cut_fault([(x_e + rho, y_e), (X, y_e)], regions, cores, wall)
+    base = cut_fault([(x_e + rho, y_e), (X, y_e)], regions, cores, wall)
     if base > 0 and X - (x_e + rho) > STRIP_MM + 4:
         step = _end_step(base, lo_y, hi_y, np.arange(X - STRIP_MM - 3.0, x_e + rho, -1.0), regions, cores, wall,
                          lambda xs, ys: ([(xs, ys), (X, ys)], [(xs, y_e), (xs, ys)], [(x_e + rho, y_e), (xs, y_e)]))
@@ -635,7 +581,7 @@ def _end_step(base, lo_y, hi_y, xs_range, regions, cores, wall, segments):
     best = (base, None)
     for ys in np.arange(lo_y, hi_y, 2.0):
         for xs in xs_range:
-            fin = sum(_cut_fault(seg, regions, cores, wall) for seg in segments(xs, ys))
+            fin = sum(cut_fault(seg, regions, cores, wall) for seg in segments(xs, ys))
             if fin < best[0] - 1e-9:
                 best = (fin, (float(xs), float(ys)))
             if best[0] == 0:
@@ -1100,8 +1046,8 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
             xc = nominal + shift
             if xc - prev > usable or (k == n - 1 and X - xc > usable) or xc - prev < depth + 10:
                 continue
-            if _cut_fault([(xc, 0.0), (xc, Y)], voids, cores, wall) > 0 or \
-                    _cut_fault([(xc + depth, 0.0), (xc + depth, Y)], voids, cores, wall) > 0:
+            if cut_fault([(xc, 0.0), (xc, Y)], voids, cores, wall) > 0 or \
+                    cut_fault([(xc + depth, 0.0), (xc + depth, Y)], voids, cores, wall) > 0:
                 continue
             ok = []
             for yc in np.arange(tip / 2 + 2 * wall, Y - tip / 2 - 2 * wall, 0.5):

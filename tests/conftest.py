@@ -1,4 +1,17 @@
-"""Shared fixtures: a private workspace (knots/ copy + build/) per test."""
+"""Shared fixtures: a private workspace (knots/ copy + build/) per test.
+
+Builds that only read a knot's outputs (``build_in``, the golden records, the previews)
+share one stage cache per test session (:func:`shared_cache`): it starts empty, so every
+stage still runs once per session, and the cache is content-addressed, so a stage's
+result is the same whichever test computed it. Tests of the cache rules themselves use
+the ``workspace`` fixture, whose cache is private, and the same-bytes tests build in
+fresh processes with cold private caches.
+
+Tests run in groups (``--dist loadgroup``): a test file is one group, so module fixtures
+are made once, except the golden test, one group per knot, so the library's builds
+spread over the workers. The same-bytes group goes first (the longest), then the golden
+builds, which warm the shared cache for the rest.
+"""
 
 from __future__ import annotations
 
@@ -26,14 +39,66 @@ def copy_knots(target: Path, names=None) -> Path:
     return target
 
 
+def shared_cache(root: Path):
+    """The session's shared stage cache (a :class:`pipeline.dag.Cache`): beside every
+    xdist worker's temp folder, so all workers see one; ``root`` is any test temp path."""
+    from pipeline import dag
+
+    import re
+
+    path = Path(root).resolve()
+    # up to pytest's session folder .../pytest-of-USER/pytest-N (above xdist's popen-gwK)
+    session = next((p for p in [path, *path.parents] if re.fullmatch(r"pytest-\d+", p.name)), path)
+    return dag.Cache(session / "shared-stage-cache")
+
+
+def shared_workspace(root: Path, names):
+    """A Workspace under ``root`` with its own knots/ copy and build/, and the session's
+    shared stage cache."""
+    from pipeline.runner import Workspace
+
+    ws = Workspace(root, copy_knots(root / "knots", names), root / "build")
+    ws.cache = shared_cache(root)
+    return ws
+
+
 def build_in(root: Path, name: str, *others):
     """Build knot ``name`` (with ``others`` copied beside it, e.g. for ``extends:``) in a
-    private workspace under ``root``; return its output folder."""
-    from pipeline.runner import Workspace, build_knot
+    private workspace under ``root``, through the shared stage cache; return its output
+    folder."""
+    from pipeline.runner import build_knot
 
-    ws = Workspace(root, copy_knots(root / "knots", [*others, name]), root / "build")
+    ws = shared_workspace(root, [*others, name])
     build_knot(name, ws, progress=None)
     return ws.out_dir(name)
+
+
+def stage_values(root: Path, name: str, target: str, keep=()):
+    """(spec, {artifact: value}) of knot ``name`` through ``target``, run by the stage
+    table through the session's shared cache (a workspace under ``root``); ``keep``: the
+    artifacts to return (``target`` is always among them)."""
+    from pipeline.loader import load_knot
+    from pipeline.runner import run_stages
+
+    ws = shared_workspace(root, None if name in LIBRARY else [*LIBRARY, name])  # extends: needs its parent
+    spec = load_knot(name, ws.knots_dir)
+    return spec, run_stages(spec, ws, target, keep=tuple(keep) + (target,)).values
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the xdist_group marks
+def pytest_collection_modifyitems(config, items):
+    """Groups for ``--dist loadgroup`` (module docstring), the golden builds first."""
+    for item in items:
+        module = item.nodeid.split("::")[0]
+        if item.originalname == "test_outputs_match_golden":
+            group = f"golden-{item.callspec.params['name']}"
+        else:
+            group = module
+        item.add_marker(pytest.mark.xdist_group(group))
+    # the longest group first (the same-bytes builds, two processes of their own), then the
+    # golden builds; the order is otherwise kept (a stable sort)
+    items.sort(key=lambda item: (not item.nodeid.startswith("tests/test_same_bytes.py"),
+                                 item.originalname != "test_outputs_match_golden"))
 
 
 @pytest.fixture

@@ -10,38 +10,31 @@ import math
 import numpy as np
 import pytest
 
-from conftest import KNOTS
+from conftest import stage_values
 from pipeline.arrangement import arrangement
-from pipeline.diagram import diagram
 from pipeline.errors import CandidateRejected
 from pipeline.geom import channel as ch
 from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
 from pipeline.geom.topology import check_signed_code
-from pipeline.layout import layout
 from pipeline.loader import load_knot
-from pipeline.rods import rods
 from pipeline.export import encoded_parts
 from pipeline.verify import verify
 
 
-def _stages(name):
-    spec = load_knot(name, KNOTS)
-    d = diagram(spec.drawing(), spec.tolerance)
-    r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    lay = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    arr = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    return spec, d, lay, arr
+def _stages(root, name):
+    spec, v = stage_values(root, name, "arrangement", ("diagram", "layout"))
+    return spec, v["diagram"], v["layout"], v["arrangement"]
 
 
 @pytest.fixture(scope="module")
-def overhand():
-    return _stages("overhand")
+def overhand(tmp_path_factory):
+    return _stages(tmp_path_factory.mktemp("overhand"), "overhand")
 
 
 @pytest.fixture(scope="module")
-def shoelace():
-    return _stages("shoelace")
+def shoelace(tmp_path_factory):
+    return _stages(tmp_path_factory.mktemp("shoelace"), "shoelace")
 
 
 @pytest.fixture(scope="module", params=["overhand", "shoelace"])

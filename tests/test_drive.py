@@ -162,13 +162,9 @@ def test_the_report_catches_a_collision_and_a_short_stroke():
 
 @pytest.fixture(scope="module")
 def cloverleaf(tmp_path_factory):
-    from conftest import copy_knots
-    from pipeline.runner import Workspace, build_knot
+    from conftest import build_in
 
-    root = tmp_path_factory.mktemp("drive")
-    ws = Workspace(root, copy_knots(root / "knots", ["cloverleaf"]), root / "build")
-    build_knot("cloverleaf", ws, progress=None)
-    out = ws.out_dir("cloverleaf")
+    out = build_in(tmp_path_factory.mktemp("drive"), "cloverleaf")
     return out, json.loads((out / "manifest.json").read_text())
 
 

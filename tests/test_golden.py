@@ -13,14 +13,15 @@ import json
 
 import pytest
 
-from conftest import LIBRARY, REPO, copy_knots
+from conftest import LIBRARY, REPO, copy_knots, shared_workspace
 from pipeline.golden import FORMAT, compare_records, golden_record, write_golden
 
 GOLDEN = REPO / "tests" / "golden"
 
 
 @pytest.mark.parametrize("name", LIBRARY)
-def test_outputs_match_golden(name, workspace):
+def test_outputs_match_golden(name, tmp_path):
+    workspace = shared_workspace(tmp_path, None)  # the session's stage cache: see conftest
     path = GOLDEN / f"{name}.json"
     assert path.exists(), f"no golden record for {name}: run `make golden` and commit it"
     expected = json.loads(path.read_text())

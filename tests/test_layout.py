@@ -10,26 +10,22 @@ import numpy as np
 import pytest
 import shapely
 
-from conftest import KNOTS, LIBRARY
+from conftest import LIBRARY, stage_values
 from pipeline.artifacts import LengthConstraint
 from pipeline.constraints import meet_constraints
 from pipeline.curve import taut_strings
-from pipeline.diagram import diagram
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_distance
 from pipeline.geom.tautcheck import certified_curves
 from pipeline.layout import layout
-from pipeline.loader import load_knot
-from pipeline.rods import rods
 
 LAID_OUT = LIBRARY
 
 
-def _stages(name):
-    spec = load_knot(name, KNOTS)
-    d = diagram(spec.drawing(), spec.tolerance)
-    r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    return spec, d, r
+def _stages(root, name, target="rods"):
+    """(spec, diagram, rods[, layout]) through the stage table and the shared cache."""
+    spec, v = stage_values(root, name, target, ("diagram", "rods"))
+    return (spec, v["diagram"], v["rods"]) + ((v["layout"],) if target == "layout" else ())
 
 
 def _certify(spec, d, r):
@@ -43,9 +39,8 @@ def _certify(spec, d, r):
 
 
 @pytest.fixture(scope="module", params=LAID_OUT)
-def laid_out(request):
-    spec, d, r = _stages(request.param)
-    return spec, d, r, layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+def laid_out(request, tmp_path_factory):
+    return _stages(tmp_path_factory.mktemp("layout"), request.param, "layout")
 
 
 def test_discs_disjoint_in_both_configurations(laid_out):
@@ -154,8 +149,8 @@ def test_constraints_hold_in_the_final_layout(laid_out):
 
 
 @pytest.mark.parametrize("name", [k for k in ("sounding-line", "cloverleaf") if k in LIBRARY])
-def test_distance_constraints_are_met_within_one_percent(name):
-    spec, d, r = _stages(name)
+def test_distance_constraints_are_met_within_one_percent(name, tmp_path):
+    spec, d, r = _stages(tmp_path, name)
     tight = {rod.id: np.asarray(rod.centre) for rod in r.rods}
     stationary = {rod.id for rod in r.rods if rod.stationary}
     _, _, report = meet_constraints(spec.drawing(), d, r, tight, stationary, [np.asarray(s) for s in r.strands],
@@ -166,8 +161,8 @@ def test_distance_constraints_are_met_within_one_percent(name):
         assert abs(achieved - target) <= 0.01 * target and abs(error) <= 1.0
 
 
-def test_an_unreachable_constraint_is_a_user_error():
-    spec, d, r = _stages("sounding-line")
+def test_an_unreachable_constraint_is_a_user_error(tmp_path):
+    spec, d, r = _stages(tmp_path, "sounding-line")
     # The two units cannot be 1 mm apart along the string: their crossings are further apart than that.
     cons = tuple(dataclasses.replace(c, length_mm=1.0) if isinstance(c, LengthConstraint) else c
                  for c in spec.constraints)
@@ -178,10 +173,10 @@ def test_an_unreachable_constraint_is_a_user_error():
     assert err.value.where.startswith("constraints[")
 
 
-def test_reduce_rope_length_moves_rods_and_keeps_the_knot():
+def test_reduce_rope_length_moves_rods_and_keeps_the_knot(tmp_path):
     """``fixture.tight: reduce`` (ReduceRopeLength): moving rods slide towards the centre
     and the knot is kept."""
-    spec, d, r = _stages("overhand")
+    spec, d, r = _stages(tmp_path, "overhand")
     traced = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
     fixture = {**spec.fixture, "tight": "reduce"}
     reduced = layout(d, r, spec.drawing(), spec.material, fixture, spec.tolerance, spec.printer)

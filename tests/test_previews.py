@@ -2,9 +2,8 @@
 that name exactly what is drawn, captions from the drawing's data, labels that do not
 overlap, dimensions on the fixture plans, and plain portable SVG.
 
-The drawings come from the export stage's bytes (what the build writes). The artifacts
-come through the repository's build cache when it is warm (``build/.cache``), else they
-are computed.
+The drawings come from the export stage's bytes (what the build writes), through the
+test session's shared stage cache (see conftest).
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from conftest import KNOTS, REPO
+from conftest import shared_workspace
 from pipeline.svg_labels import LabelPlacer, boxes_overlap, text_box
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -24,17 +23,15 @@ PORTABLE = {"svg", "title", "rect", "path", "circle", "text", "g", "line", "poly
 
 
 @pytest.fixture(scope="module")
-def previews():
+def previews(tmp_path_factory):
     """knot → {preview name: parsed root}, from each knot's export stage."""
-    from pipeline import dag
     from pipeline.loader import load_knot
-    from pipeline.runner import Workspace, run_stages
+    from pipeline.runner import run_stages
 
-    ws = Workspace(REPO)
-    ws.cache = dag.Cache(REPO / "build" / ".cache")
+    ws = shared_workspace(tmp_path_factory.mktemp("previews"), None)  # the library: extends: finds its parent
     out = {}
     for name in KNOT_NAMES:
-        encoded = run_stages(load_knot(name, KNOTS), ws, "export", keep=("export",)).values["export"]
+        encoded = run_stages(load_knot(name, ws.knots_dir), ws, "export", keep=("export",)).values["export"]
         out[name] = {rel.split("/")[1][:-4]: ET.fromstring(data) for rel, data in encoded.files
                      if rel.startswith("previews/")}
     return out

@@ -14,6 +14,7 @@ from shapely.geometry import LineString, Point, box
 from pipeline import arrangement as A
 from pipeline.air import _spur
 from pipeline.export import MIN_STEP_MM, _thinned
+from pipeline.geom import fins
 from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
 from pipeline.geom.grid import GRID_MM
@@ -108,8 +109,8 @@ def test_cuts_do_not_cross_a_bend_where_it_rises_steeply():
     cores = A._bend_cores(route, {"c": c, "R": R, "wall": WALL})
     across_hole = [(20.0, 0.0), (20.0, 20.0)]
     across_flat_part = [(20.0 - R - 1.0 - c / 2 - WALL, 0.0), (20.0 - R - 1.0 - c / 2 - WALL, 20.0)]
-    assert A._cut_fault(across_hole, [], cores, WALL) == pytest.approx(c + 2 * WALL, abs=0.05)
-    assert A._cut_fault(across_flat_part, [], cores, WALL) == 0.0
+    assert fins.cut_fault(across_hole, [], cores, WALL) == pytest.approx(c + 2 * WALL, abs=0.05)
+    assert fins.cut_fault(across_flat_part, [], cores, WALL) == 0.0
     assert cores.contains(Point(20.0 + R / 2, 10.0))
     assert not cores.contains(Point(20.0 + R / 2 + c / 2 + WALL + 0.1, 10.0))
 
@@ -152,7 +153,7 @@ def _fault_of(steps, a, b, regions, cores):
         path += [(x, y), (x, ny)]
         y = ny
     path.append(b)
-    return sum(A._cut_fault([p, q], regions, cores, WALL) for p, q in zip(path, path[1:]) if p != q)
+    return sum(fins.cut_fault([p, q], regions, cores, WALL) for p, q in zip(path, path[1:]) if p != q)
 
 
 def test_the_stair_steps_beside_a_groove_not_along_it():
@@ -170,7 +171,7 @@ def test_the_stair_takes_two_steps_when_every_single_step_crosses_a_steep_bend()
     a, b = (10.0, 20.0), (40.0, 70.0)
     cores = box(15.25, 40.25, 45.0, 49.75).union(box(5.0, 55.25, 34.75, 59.75))  # off the 0.5 raster
     for x in np.arange(10.0, 40.01, 0.5):  # any single step crosses one of the two
-        assert A._cut_fault([(x, 20.0), (x, 70.0)], [], cores, WALL) > 0
+        assert fins.cut_fault([(x, 20.0), (x, 70.0)], [], cores, WALL) > 0
     steps = A._stair_between(a, b, 25.0, [], cores, WALL, (9.0, 91.0))
     assert len(steps) == 2
     (x1, ym), (x2, y_end) = steps
