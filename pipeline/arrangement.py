@@ -222,12 +222,12 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     bolt_d = BOLT_DIAMETER_MM + fits.compensation(printer)
     m_solids = _solids(final, dim, rods, rod_hole, bolt_d, clr, cut, cut_outer, X, Y, six, fixture, material)
     free_below = dim["drop"] + 1.0
-    rod_z = (-free_below, -free_below + float(fixture.get("rod_height_mm", 60.0)))
+    rod_z = (-free_below, -free_below + float(fixture["rod_height_mm"]))
     parts, notes_r, tiles = _parts(m_solids, dim, X, Y, six, printer, final, rods, rod_hole, rod_z[1])
     stats = _stats(final, dim, m_solids)
     heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     if six and rod_z[1] < dim["H"] + dim["lift"]:
-        raise ValueError(f"the rods ({fixture.get('rod_height_mm', 60.0):g} mm) end below the top halves' lift "
+        raise ValueError(f"the rods ({fixture['rod_height_mm']:g} mm) end below the top halves' lift "
                          f"({dim['H'] + dim['lift'] + free_below:.1f} mm above the base needed)")
     return Arrangement(
         variant=layout.arrangement, channel_mm=c,
@@ -807,8 +807,8 @@ def _inlets(route, dim, material, fixture, X, Y, cut=None, layers=("top", "botto
 
     c, s, R, wall = dim["c"], dim["s"], dim["R"], dim["wall"]
     d_air = min(2.0, 0.6 * min(s, dim["slider_d"]))
-    spacing = float(fixture.get("air_inlet_spacing_mm", 200.0))
-    mode = fixture.get("air_inlets", "auto")
+    spacing = float(fixture["air_inlet_spacing_mm"])
+    mode = fixture["air_inlets"]
     cut_line = None
     if cut is not None:
         cut_line = LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))])

@@ -229,8 +229,8 @@ def cmd_list(args) -> int:
             print(f"{path.stem:<22} {'-':>9}  {'-':>7}  invalid: {exc.what}")
             continue
         k = sum(len(s.gauss) for s in spec.strands) // 2
-        print(f"{spec.name:<22} {k:>9}  {len(spec.strands):>7}  {spec.fixture.get('arrangement', '-'):<12} "
-              f"{spec.fixture.get('tightening', '-'):<10} {spec.title}")
+        print(f"{spec.name:<22} {k:>9}  {len(spec.strands):>7}  {spec.fixture['arrangement']:<12} "
+              f"{spec.fixture['tightening']:<10} {spec.title}")
     return 0
 
 

@@ -99,7 +99,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     tight_strands = [np.asarray(s) for s in rods.strands]
     tight = {r.id: np.asarray(r.centre) for r in rods.rods}
     stationary = {r.id for r in rods.rods if r.stationary}
-    if fixture.get("tight", "traced") == "reduce":
+    if fixture["tight"] == "reduce":
         tight = _reduce_rope_length(diagram, rods, frame, tight, stationary, tight_strands, certify, string_d,
                                     clearance)
     tight, tight_strands, constraint_report = meet_constraints(
@@ -113,7 +113,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     units = unit_scalings(diagram, rods, frame, tight_strands)
     rod_unit = rod_units(diagram, rods, units)
     units = centred_on_rods(units, rod_unit, tight)
-    passive = fixture.get("tightening", "sliders") == "none"  # pulling the ends tightens it: no rods, no drive
+    passive = fixture["tightening"] == "none"  # pulling the ends tightens it: no rods, no drive
     carriage = 0.0 if passive else float(fixture["slider_carriage_mm"]) + clearance
     setup = LooseSetup(diagram, rods, frame, units, rod_unit, tight, stationary, tight_strands, carriage, certify,
                    wall, clearance, string_d, printer, fixture)
@@ -214,7 +214,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
                       tilt_deg=0.0)
             for i in sorted(tight))
         return Layout(
-            tight_mode=fixture.get("tight", "traced"), loose_scale=float(lam),
+            tight_mode=fixture["tight"], loose_scale=float(lam),
             unit_centres=tuple(tuple(map(float, u.centre)) for u in units),
             tight_strands=tuple(frozen(s) for s in tight_strands), loose_strands=tuple(frozen(s) for s in loose_strands),
             rods=layout_rods, loose_paths=motion.loose_paths, tight_paths=tuple(motion.tight_paths),

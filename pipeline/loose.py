@@ -70,7 +70,7 @@ class LooseSetup:
             rod_gap, spacing = rods.disc_radius_mm, channel + wall
         else:
             rod_gap, spacing = rods.disc_radius_mm, self.string_d + clearance
-        spool = float(self.fixture.get("spool_diameter_mm", 20.0)) if variant == "spool" else 0.0
+        spool = float(self.fixture["spool_diameter_mm"]) if variant == "spool" else 0.0
         args = (self.tight, self.stationary, self.tight_strands, spacing, self.carriage, rod_gap, self.certify, spool)
         try:
             lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, self.units, self.rod_unit, *args)

@@ -73,7 +73,7 @@ def slicer_command(slicer: str, plate: Path, gcode: Path, printer: dict, printin
     """The ``prusa-slicer`` argument list that slices ``plate`` into ``gcode`` with
     :func:`print_settings`, the knot's bed and nozzle, supports off, our arrangement kept."""
     args = [slicer, "--export-gcode", "--dont-arrange", "--bed-shape", bed_shape(printer["bed_mm"]),
-            "--nozzle-diameter", f"{float(printer.get('nozzle_mm', 0.4)):g}"]
+            "--nozzle-diameter", f"{float(printer['nozzle_mm']):g}"]
     for key, value in print_settings(printing).items():
         args += [f"--{key}", value]
     return args + [str(plate), "--output", str(gcode)]

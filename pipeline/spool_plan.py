@@ -51,7 +51,6 @@ import numpy as np
 
 from pipeline.errors import KnotError
 
-DEFAULT_SPOOL_DIAMETER_MM = 20.0  # knots/defaults.yaml fixture.spool_diameter_mm
 # Circles as 256-gons (rod discs, the round joins of the string-radius offset): they lie
 # inside the true circles by r·(1 − cos(π/256)) ≤ 2.3e-4 mm at r = 3 mm, so a clearance is
 # overstated by at most that.
@@ -221,7 +220,7 @@ def spool_plan(diagram, layout, material, fixture, tolerance) -> SpoolPlan:
         (``where="fixture.spool_diameter_mm"``), or the spool diameter is not a
         positive size.
     """
-    spool_d = float(fixture.get("spool_diameter_mm", DEFAULT_SPOOL_DIAMETER_MM))
+    spool_d = float(fixture["spool_diameter_mm"])
     if not (math.isfinite(spool_d) and spool_d > 0):
         raise KnotError(f"spool diameter {spool_d!r} mm is not a positive size", where="fixture.spool_diameter_mm",
                         fix="give the spool's outer diameter in mm, e.g. 20")

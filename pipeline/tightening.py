@@ -314,8 +314,8 @@ def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
 
 def _tension(paths, ids, stationary, material, fixture):
     """Capstan tension ratio T/T_end at every contact (module docstring)."""
-    mu = float(material.get("friction_mu", 0.1))
-    threshold = float(fixture.get("min_tension_ratio", 0.25))
+    mu = float(material["friction_mu"])
+    threshold = float(fixture["min_tension_ratio"])
     out, low = [], set()
     for k, path in enumerate(paths):
         wraps = [c.wrap for c in path.contacts]

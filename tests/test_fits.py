@@ -17,7 +17,7 @@ def test_the_rule_adds_the_compensation_to_the_fit():
     assert fits.hole_radius(6.0, 0.6, printer) == pytest.approx(3.4)   # rod sliding through: 6 + 2 × 0.3 + 0.2
     assert fits.hole_radius(4.0, 0.0, printer) == pytest.approx(2.1)   # a press-fit pin
     assert fits.hole_radius(6.0, 0.6, None) == pytest.approx(3.3)      # no printer: no compensation
-    assert fits.compensation({}) == 0.0
+    assert fits.compensation(None) == 0.0 and fits.compensation({"hole_compensation_mm": 0.1}) == 0.1
 
 
 def _inner_radius(data, centre):

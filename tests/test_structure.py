@@ -82,3 +82,24 @@ def test_functions_and_modules_stay_short_or_are_allowlisted_and_do_not_grow():
             assert name in allowed, f"{kind} {name} has {lines} lines (limit: split it, or allowlist it with a reason)"
             assert lines <= allowed[name][0], f"{kind} {name} grew to {lines} lines (allowlisted at {allowed[name][0]})"
             assert allowed[name][1].strip(), f"{kind} {name}: the allowlist entry needs its reason"
+
+
+def test_parameter_defaults_live_only_in_defaults_yaml():
+    """A parameter's default is knots/defaults.yaml's (the loader fills every knot with it):
+    no ``.get("<parameter>", <fallback>)`` in the stages, where a second default could
+    drift from the first. The loader, which reads the user's raw mapping, is exempt."""
+    import yaml
+
+    groups = yaml.safe_load((REPO / "knots" / "defaults.yaml").read_text())
+    keys = {k for group in groups.values() if isinstance(group, dict) for k in group}
+    found = []
+    for path in _modules():
+        if path.name in ("loader.py", "schema.py"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "get"
+                    and len(node.args) == 2 and isinstance(node.args[0], ast.Constant)
+                    and node.args[0].value in keys and isinstance(node.args[1], ast.Constant)):
+                found.append(f"{_rel(path)}:{node.lineno} {node.args[0].value!r}")
+    assert len(keys) > 20
+    assert not found, f"second defaults in code (use the parameter as loaded): {found}"
