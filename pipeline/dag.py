@@ -37,9 +37,9 @@ from pathlib import Path
 PICKLE_PROTOCOL = 5
 CACHE_FORMAT = 1
 PACKAGE_DIR = Path(__file__).resolve().parent
-# Libraries whose versions can change a stage's result or bytes.
-KEY_LIBRARIES = ("numpy", "scipy", "shapely", "networkx", "PyYAML", "Jinja2", "manifold3d", "trimesh", "reportlab",
-                 "svglib", "lxml")
+# Libraries whose versions can change a stage's result or bytes: those pipeline/ imports
+# (networkx and trimesh are pinned for the tests' cross-checks, but no stage uses them).
+KEY_LIBRARIES = ("numpy", "scipy", "shapely", "PyYAML", "Jinja2", "manifold3d", "reportlab", "svglib", "lxml")
 ROOTS = ("knot", "material", "fixture", "printer", "tolerance", "printing", "rejected")
 
 

@@ -37,9 +37,6 @@ from pipeline.geom.polyline import cumulative_length, frozen
 from pipeline.geom.topology import plane_crossings
 from pipeline.params import Tolerance
 
-# Inscribed circles are found to this fraction of the cell's size (shapely tolerance).
-INSCRIBED_REL_TOL = 1e-4
-
 
 def diagram(knot: KnotSpec, tolerance: Tolerance) -> Diagram:
     """The knot diagram of a validated knot file (see the module docstring).
@@ -272,7 +269,7 @@ def _cells(polylines, crossings, tol: Tolerance) -> list:
         size = float(np.sqrt(face.area))
         on = np.flatnonzero(shapely.distance(ring, points) <= max(tol.geom_eps_mm, 1e-9 * size) * 10)
         order = np.argsort([ring.line_locate_point(points[k]) for k in on], kind="stable")
-        centre, radius = planar.inscribed_circle(face, INSCRIBED_REL_TOL * size)
+        centre, radius = planar.inscribed_circle(face, planar.INSCRIBED_REL_TOL * size)
         cells.append((face, tuple(crossings[int(on[k])].label for k in order), centre, radius))
     cells.sort(key=lambda c: (-round(float(c[2][1]), 6), round(float(c[2][0]), 6)))
     out = []

@@ -55,7 +55,6 @@ from pipeline.errors import KnotError
 # inside the true circles by r·(1 − cos(π/256)) ≤ 2.3e-4 mm at r = 3 mm, so a clearance is
 # overstated by at most that.
 QUAD_SEGMENTS = 64
-INSCRIBED_REL_TOL = 1e-4  # inscribed-circle search to this fraction of the cell's size (as pipeline.diagram)
 PROBE_MM = 1e-3  # side probes of an edge: far below any string spacing, far above float noise
 ROD_SAMPLE_MM = 0.5  # loose curve sampled this finely to place a rod pass on it
 WRAP_CONE_DEG = 30.0  # a rod pass goes where the taut wrap's middle ray meets the loose curve, if this near
@@ -479,7 +478,7 @@ def _cell_room(faces, numbers, centres, rod_r, string_r, spool_r):
     face shrunk by the string radius minus every rod's disc; :data:`OUTSIDE` has inf."""
     import shapely
 
-    from pipeline.geom.planar import inscribed_circle
+    from pipeline.geom.planar import INSCRIBED_REL_TOL, inscribed_circle
 
     ids = sorted(centres)
     discs = shapely.union_all([shapely.Point(centres[i]).buffer(rod_r, quad_segs=QUAD_SEGMENTS) for i in ids])

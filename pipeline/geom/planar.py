@@ -215,6 +215,9 @@ def bounded_faces(polylines) -> list:
     return faces
 
 
+INSCRIBED_REL_TOL = 1e-4  # inscribed circles are found to this fraction of the cell's size
+
+
 def inscribed_circle(polygon, tolerance: float):
     """Centre (2,) and radius of the largest inscribed circle (shapely's pole of inaccessibility)."""
     import shapely

@@ -12,14 +12,6 @@ import numpy as np
 from pipeline.geom.grid import steps
 
 
-def as_points(points) -> np.ndarray:
-    """``points`` as a C-contiguous (n, 2) float64 array (a copy)."""
-    pts = np.array(points, dtype=np.float64, copy=True)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"points must be (n, 2), got shape {pts.shape}")
-    return pts
-
-
 def frozen(array) -> np.ndarray:
     """A read-only float64 copy (artifacts are immutable)."""
     out = np.array(array, dtype=np.float64, copy=True)
