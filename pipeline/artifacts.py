@@ -707,6 +707,8 @@ class Drive:
     stationary : tuple of (rod id, (x, y))
     plate_outline : tuple of (x, y)
     notes : tuple of str
+    seat_notes : tuple of str
+        Those of ``notes`` on the six-piece block's seat, for the assembly steps.
     """
 
     mechanism: str
@@ -727,6 +729,7 @@ class Drive:
     stationary: tuple
     plate_outline: tuple
     notes: tuple
+    seat_notes: tuple = ()
 
     @classmethod
     def none(cls, why: str, reasons=()) -> "Drive":

@@ -224,3 +224,25 @@ def test_readme_of_a_spool_knot_says_only_the_tightening_fixture_is_printed():
     text = _readme(K, sheet, {}).decode()
     assert "only its tightening\nfixture is printed" in text or "only its tightening fixture is printed" in text
     assert "cloverleaf-plate-1.3mf" in text and "Nothing printable" not in text
+
+
+def test_every_seat_note_opens_the_steps_and_none_repeats_among_the_tightening_steps():
+    """The seat's notes are the drive's own field, not picked from its notes by a word: a
+    note on the rods' straight length (no "spacers" in it) is a seat step too."""
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    from pipeline.artifacts import Drive
+    from pipeline.sheet.steps import opening_steps, tightening_steps
+
+    seat = ("the six-piece block sits on 4 spacers 12.1 mm tall on the deck; take them out first",
+            "the rods must stand straight 95.0 mm above the plate (rod_height_mm is 60): the rods listed are longer")
+    drive = replace(Drive.none("x"), mechanism="tilted", notes=("lower the carrier 122.5 mm",) + seat,
+                    seat_notes=seat)
+    arrangement = SimpleNamespace(variant="six-piece", removal_notes=("1. Lift the top halves 20 mm.",))
+    opening = opening_steps(arrangement, drive)
+    assert opening == ["The six-piece block sits on 4 spacers 12.1 mm tall on the deck; take them out first",
+                       "The rods must stand straight 95.0 mm above the plate (rod_height_mm is 60): the rods listed "
+                       "are longer", "Lift the top halves 20 mm."]
+    tightening = tightening_steps(drive, SimpleNamespace(pull_length_mm=0.0))
+    assert "Lower the carrier 122.5 mm." in tightening and not any("spacers" in t for t in tightening)

@@ -541,31 +541,31 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         for s in mech.sliders:
             row.append(round(float(sy.slider_s_at(mech, s, np.array([theta]))[0]), 4))
         kin_rows.append(tuple(row))
+    seat_notes = _seat_notes(seat, arrangement, float(fixture["rod_height_mm"])) if seat is not None else []
     if seat is not None:
         parts += _spacer_parts(seat, stack)
-        notes += _seat_notes(seat, arrangement, float(fixture["rod_height_mm"]))
         for r in rod_len:  # the rods stand straight up to the seat, the block and the top halves' lift
             rod_len[r] = max(rod_len[r], rod_len[r] - height + _straight_needed(seat, arrangement))
     return Drive(mechanism=mech.kind, reasons=tuple(reasons), mech=mech, stack=stack, report=_plain(report),
                  fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=float(tq),
                  torque_at_deg=float(at), parts=tuple(parts), joints=tuple(joints), hardware=tuple(hardware),
-                 kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())),
+                 kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())), seat_notes=tuple(seat_notes),
                  stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
-                     outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
+                     outline.exterior.coords).round(4).tolist())), notes=tuple(notes + seat_notes))
 
 
 def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stationary, arrangement, fixture, bed):
     """The tilted fixture's Drive (:mod:`pipeline.drive.tilted`)."""
     from pipeline.drive import tilted
 
-    parts, joints, outline, hardware, rod_len, notes, seat = tilted.parts_and_hardware(
+    parts, joints, outline, hardware, rod_len, notes, seat_notes, seat = tilted.parts_and_hardware(
         mech, stack, stationary, fixed, bed, PLATE_MARGINS_MM, arrangement)
     report = dict(report, **seat)
     tension = float(fixture["end_tension_n"])
     pull = schedule[0][1] - schedule[-1][1]
     hardware = tuple(hardware) + (("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g "
                                    f"({tension:g} N) on each string end; pull length {pull:.1f} mm in all"),)
-    notes = list(notes)
+    notes = list(notes) + list(seat_notes)
     rows = []
     for d in np.linspace(0.0, mech.input_deg, 19):
         rows.append(tuple([round(float(d), 3)] + [round(float(sy.slider_s_at(mech, s, np.array([d]))[0]), 4)
@@ -575,7 +575,7 @@ def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stat
                  torque_at_deg=0.0, parts=tuple(parts), joints=tuple(joints), hardware=hardware,
                  kinematics=tuple(rows), rod_length_mm=tuple(sorted(rod_len.items())),
                  stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
-                     outline.exterior.coords).round(4).tolist())), notes=tuple(notes))
+                     outline.exterior.coords).round(4).tolist())), notes=tuple(notes), seat_notes=tuple(seat_notes))
 
 
 def _straight_needed(seat, arrangement) -> float:

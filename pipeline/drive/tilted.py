@@ -280,4 +280,4 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins, arran
     notes = (f"lower the carrier {mech.input_deg:.1f} mm ({turns:.0f} turns of the knob) while the ends are pulled: "
              f"the first {mech.straight_mm:.1f} mm take the straight sections through the deck, the last "
              f"{mech.lean_mm:.1f} mm the leans, which move every rod's crossing from loose to tight",)
-    return parts, joints, outline, hw, rod_len, notes + seat_notes, seat_report
+    return parts, joints, outline, hw, rod_len, notes, seat_notes, seat_report

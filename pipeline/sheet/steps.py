@@ -78,15 +78,11 @@ def threading_steps(arrangement, string_diameter_mm: float) -> list:
             "Pull the string through until equal tails hang out at both ends; close the air and take off the slider."]
 
 
-def _seat_notes(drive) -> list:
-    return [n for n in drive.notes if "spacers" in n]
-
-
 def opening_steps(arrangement, drive) -> list:
     """Take the arrangement fixture apart in its order, by its moves: the string stays."""
     if arrangement.variant == "spool":
         return []
-    seat = [n[0].upper() + n[1:] for n in _seat_notes(drive)]
+    seat = [n[0].upper() + n[1:] for n in drive.seat_notes]
     return seat + [n.split(". ", 1)[1] if n[:1].isdigit() and ". " in n else n for n in arrangement.removal_notes]
 
 
@@ -101,7 +97,7 @@ def tightening_steps(drive, layout) -> list:
             out.append("Pull both string ends evenly until the knot closes.")
     elif drive.mechanism == "tilted":
         out.append("Hang the weights of section 7 on the two string ends.")
-        out += [n[0].upper() + n[1:] + "." for n in drive.notes if n not in _seat_notes(drive)]
+        out += [n[0].upper() + n[1:] + "." for n in drive.notes if n not in drive.seat_notes]
     else:
         mech = drive.mech
         sense = "counter-clockwise" if mech.sense >= 0 else "clockwise"
