@@ -42,12 +42,12 @@ import math
 
 import numpy as np
 
-from pipeline.geom.fins import cut_fault, fin_flags
 from pipeline.geom.grid import GRID_MM
 
 from pipeline import fits
 from pipeline.artifacts import Arrangement, Part
 from pipeline.errors import CandidateRejected
+from pipeline.geom.fins import cut_fault, fin_flags
 from pipeline.geom.polyline import frozen
 
 COLOURS = {"inlet-fitting": "#9a9a9a", "air-manifold-top": "#b0b0b0", "air-manifold-bottom": "#b0b0b0",

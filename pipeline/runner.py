@@ -380,7 +380,7 @@ def publish(ws: Workspace, name: str, files: dict, files_key: str) -> None:
         fsutil.remove_tree(old)
     record = {"key": files_key, "files": {rel: [dag.sha256(d), len(d)] for rel, d in sorted(files.items())}}
     record_path = _record_path(ws, name)
-    fsutil.repair_folders(ws.build_dir / ".cache", record_path.parent, ws.cache.note)  # the build's own records
+    fsutil.repair_folders(record_path.parents[1], record_path.parent, ws.cache.note)  # build/.cache: the build's own
     dag.atomic_write(record_path, json.dumps(record, sort_keys=True).encode())
 
 

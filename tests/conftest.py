@@ -15,6 +15,7 @@ builds, which warm the shared cache for the rest.
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -43,8 +44,6 @@ def shared_cache(root: Path):
     """The session's shared stage cache (a :class:`pipeline.dag.Cache`): beside every
     xdist worker's temp folder, so all workers see one; ``root`` is any test temp path."""
     from pipeline import dag
-
-    import re
 
     path = Path(root).resolve()
     # up to pytest's session folder .../pytest-of-USER/pytest-N (above xdist's popen-gwK)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import copy_knots, run_cli, shared_cache
+from conftest import run_cli, shared_workspace
 from pipeline.diff import (COVER, PartStats, Surface, diff_paths, diff_trees, format_report, hausdorff,
                            mesh_stats, parse_stl, point_triangle_distance, report_json, sample_surface,
                            stats_changes, within_tolerance)
@@ -329,14 +329,12 @@ def test_real_channel_change(tmp_path):
     piece move; the inlet fitting and the coupon's slider and dovetail do not."""
     import shutil
 
-    from pipeline.runner import Workspace, build_knot
+    from pipeline.runner import build_knot
 
-    knots = copy_knots(tmp_path / "knots", ["overhand"])
-    (knots / "overhand-channel-7.yaml").write_text(
+    ws = shared_workspace(tmp_path, ["overhand"])  # the overhand's stages come from the session's other builds
+    (ws.knots_dir / "overhand-channel-7.yaml").write_text(
         "name: overhand-channel-7\nextends: overhand\ntitle: Overhand knot, 7.0 mm channel\n"
         "derivation: |\n  The overhand of overhand.yaml with a narrower channel.\nfixture: {channel_mm: 7.0}\n")
-    ws = Workspace(tmp_path, knots, tmp_path / "build")
-    ws.cache = shared_cache(tmp_path)  # the overhand's stages come from the session's other builds
     for name in ("overhand", "overhand-channel-7"):
         build_knot(name, ws, progress=None)
     old, new = ws.out_dir("overhand"), ws.out_dir("overhand-channel-7")

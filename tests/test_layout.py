@@ -22,10 +22,10 @@ from pipeline.layout import layout
 LAID_OUT = LIBRARY
 
 
-def _stages(root, name, target="rods"):
-    """(spec, diagram, rods[, layout]) through the stage table and the shared cache."""
-    spec, v = stage_values(root, name, target, ("diagram", "rods"))
-    return (spec, v["diagram"], v["rods"]) + ((v["layout"],) if target == "layout" else ())
+def _stages(root, name):
+    """(spec, diagram, rods) through the stage table and the shared cache."""
+    spec, v = stage_values(root, name, "rods", ("diagram",))
+    return spec, v["diagram"], v["rods"]
 
 
 def _certify(spec, d, r):
@@ -40,7 +40,8 @@ def _certify(spec, d, r):
 
 @pytest.fixture(scope="module", params=LAID_OUT)
 def laid_out(request, tmp_path_factory):
-    return _stages(tmp_path_factory.mktemp("layout"), request.param, "layout")
+    spec, v = stage_values(tmp_path_factory.mktemp("layout"), request.param, "layout", ("diagram", "rods"))
+    return spec, v["diagram"], v["rods"], v["layout"]
 
 
 def test_discs_disjoint_in_both_configurations(laid_out):

@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from conftest import shared_workspace
+from conftest import stage_values
 from pipeline.svg_labels import LabelPlacer, boxes_overlap, text_box
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -25,13 +25,10 @@ PORTABLE = {"svg", "title", "rect", "path", "circle", "text", "g", "line", "poly
 @pytest.fixture(scope="module")
 def previews(tmp_path_factory):
     """knot → {preview name: parsed root}, from each knot's export stage."""
-    from pipeline.loader import load_knot
-    from pipeline.runner import run_stages
-
-    ws = shared_workspace(tmp_path_factory.mktemp("previews"), None)  # the library: extends: finds its parent
+    root = tmp_path_factory.mktemp("previews")
     out = {}
     for name in KNOT_NAMES:
-        encoded = run_stages(load_knot(name, ws.knots_dir), ws, "export", keep=("export",)).values["export"]
+        encoded = stage_values(root / name, name, "export")[1]["export"]
         out[name] = {rel.split("/")[1][:-4]: ET.fromstring(data) for rel, data in encoded.files
                      if rel.startswith("previews/")}
     return out

@@ -25,8 +25,8 @@ def self_intersections(vertices, triangles, limit: int = 1000, *, chunk: int = 2
     counts). Two that share one vertex intersect when they share another point too; two
     that share an edge, only when they are coplanar with their third corners on the same
     side of it (folded flat onto each other); two with the same three vertices always do.
-    Triangles whose corners are collinear have no plane and are skipped (:func:`mesh_report`
-    counts them).
+    Triangles whose corners are collinear have no plane and are skipped
+    (:func:`pipeline.geom.meshcheck.mesh_report` counts them).
 
     Parameters
     ----------
