@@ -73,7 +73,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
     tolerance : Tolerance
     printer : dict
     drive : Drive, optional
-        Its mechanism and parts (:func:`pipeline.drive.check.verify_drive`).
+        Its mechanism and parts (:func:`pipeline.drive.readback.verify_drive`).
     plates : bool
         Also check the 3MF plates (:func:`pipeline.plates.check_plates`).
 
@@ -90,7 +90,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
 
         rows = ()
         if drive is not None and drive.mechanism != "none":
-            from pipeline.drive.check import verify_drive
+            from pipeline.drive.readback import verify_drive
 
             rows = tuple(verify_drive(drive, export, printer, tolerance))
         done = verify(arrangement, export, diagram, material, tolerance, printer, plates=False)

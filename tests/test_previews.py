@@ -19,7 +19,9 @@ from pipeline.svg_labels import LabelPlacer, boxes_overlap, text_box
 
 SVG = "{http://www.w3.org/2000/svg}"
 KNOT_NAMES = ("overhand", "figure-eight", "cloverleaf", "sounding-line", "shoelace", "double-coin-tilted")
-PORTABLE = {"svg", "title", "rect", "path", "circle", "text", "g", "line", "polyline", "polygon", "animate"}
+# SMIL animation elements are skipped by svglib (the PDF shows the start) and played by browsers
+PORTABLE = {"svg", "title", "rect", "path", "circle", "text", "g", "line", "polyline", "polygon", "animate",
+            "animateTransform"}
 
 
 @pytest.fixture(scope="module")

@@ -189,8 +189,13 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
     gap, clash = _clearances(mech, stack, th, table, stationary, fixed)
     if gap < stack.clearance:
         fails.append(f"{clash} come {gap:.2f} mm close (need {stack.clearance:g} mm)")
-    size = None
-    if mech.kind == "cam":
+    size, plate = None, {}
+    if mech.kind == "cam" and mech.slide:
+        from pipeline.drive.slide_check import certificate
+
+        more, plate = certificate(mech, stack, th, table, fixed)
+        fails += more
+    elif mech.kind == "cam":
         size, slot_gap, slot_clash = _cam_plates(mech, stack, th, table)
         need = 2 * (stack.rod_r + stack.clearance) + stack.wall
         if slot_gap < need:
@@ -200,7 +205,7 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
                          "through its slots would snag the pins)")
     return {"end_error_mm": end, "monotone": worst_step, "hold_mm": hold, "order_ok": order_ok,
             "pressure_deg": pressure, "clearance_mm": gap, "clash": clash, "cam_radius_mm": size,
-            "steps": len(th), "failures": fails}
+            "steps": len(th), **plate, "failures": fails}
 
 
 def _pressure(mech, th, table) -> float:
@@ -209,6 +214,11 @@ def _pressure(mech, th, table) -> float:
     worst = 0.0
     for s in mech.sliders:
         sv, x = table[s.index]
+        if mech.kind == "cam" and mech.slide:
+            from pipeline.drive.slide_check import pressure_deg
+
+            worst = max(worst, pressure_deg(mech, s, th, sv))
+            continue
         if mech.kind == "linkage":
             force = x + s.arm_mm * np.asarray(s.u)[None, :] - crank_pins(mech, s, th)
         else:
@@ -248,6 +258,11 @@ def _clearances(mech, st: Stack, th, table, stationary, fixed):
         for sid, p in sorted(stationary.items()):
             note(np.hypot(*(rods[a][2] - np.asarray(p)[None, :]).T) - st.carriage_r - st.rod_r,
                  f"the carriage of {rods[a][0]} and stationary rod {sid}")
+    if mech.kind == "cam" and mech.slide:  # the cam pins' arms, one band under the plate
+        from pipeline.drive.slide_check import arm_gaps
+
+        for gap, what in arm_gaps(mech, st, table):
+            note(gap, what)
     if is_stacked(mech):
         paths = {s.index: level_paths(mech, s, th) for s in mech.sliders}
         sl = list(mech.sliders)
@@ -288,11 +303,9 @@ def _clearances(mech, st: Stack, th, table, stationary, fixed):
             note(np.array([np.hypot(*(np.asarray(discs[a][0]) - np.asarray(discs[b][0])))]) - discs[a][1] - discs[b][1],
                  f"crank discs {a + 1} and {b + 1}")
     if fixed:
-        names = [name for name, _, _ in fixed]
         gaps, whats = fixed_clearance(mech, st, th, table, [p for _, p, _ in fixed])
         for k, (name, _, r) in enumerate(fixed):
             note(np.array([gaps[k] - r]), f"{whats[k]} and {name}")
-        del names
     return best, who
 
 
@@ -305,6 +318,10 @@ def moving_outlines(mech, st, th, table) -> list:
         out.append((f"rod {s.rods[0]}", x, st.carriage_r))  # the collar or arm's eye around it
         for rod, off in zip(s.rods[1:], s.offsets):
             out.append((f"rod {rod}", x + np.asarray(off)[None, :], st.carriage_r))
+    if mech.kind == "cam" and mech.slide:
+        from pipeline.drive.slide_check import arm_outlines
+
+        out += arm_outlines(mech, st, table)
     if mech.kind != "linkage":
         return out
     for s in mech.sliders:
@@ -320,10 +337,16 @@ def moving_outlines(mech, st, th, table) -> list:
 def fixed_clearance(mech, st, th, table, points):
     """Per point: the least distance (mm) to the outline of anything moving under the plate
     (:func:`moving_outlines`), and what it is; all points at once."""
-    q = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    best = np.full(len(q), np.inf)
-    what = [""] * len(q)
+    allq = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    best = np.full(len(allq), np.inf)
+    what = [""] * len(allq)
     for name, geom, r in moving_outlines(mech, st, th, table):
+        pts = np.vstack(geom) if isinstance(geom, tuple) else geom
+        # the distance to the outline's bounding box bounds it from below: only points it may beat are measured
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        bound = np.hypot(*np.maximum(np.maximum(lo[None, :] - allq, allq - hi[None, :]), 0.0).T) - r
+        idx = np.nonzero(bound < best)[0]
+        q = allq[idx]
         if isinstance(geom, tuple):
             a, b = geom  # (steps, 2) each
             ab = b - a
@@ -334,9 +357,9 @@ def fixed_clearance(mech, st, th, table, points):
         else:
             d = np.hypot(*(q[:, None, :] - geom[None, :, :]).transpose(2, 0, 1)).min(axis=1)
         d = d - r
-        better = d < best
-        best = np.where(better, d, best)
-        for k in np.nonzero(better)[0]:
+        better = d < best[idx]
+        best[idx[better]] = d[better]
+        for k in idx[better]:
             what[k] = name
     return best, what
 
@@ -427,62 +450,3 @@ def _cam_plates(mech, st, th, table):
             if d < best:
                 best, who = float(d), f"of sliders {a.index} and {b.index}"
     return radius, best, who
-
-
-def verify_drive(drive, export, printer, tolerance) -> list:
-    """Verify's checks of the drive (DESIGN §5): the kinematic certificate re-run from the
-    mechanism's numbers, the rope never lengthening along the recorded schedule, and
-    every drive part's STL read back as a slicer reads it — closed, one volume, flat on
-    the bed, inside it. Returns (name, value, limit, unit) rows; raises KnotError on the
-    first failure (a drive that fails is no candidate to retry: the build stops)."""
-    from pipeline.errors import KnotError
-    from pipeline.geom import meshcheck as mc
-
-    rows = []
-
-    def need(name, value, limit, unit, ok):
-        rows.append((name, round(float(value), 6), round(float(limit), 6), unit))
-        if not ok:
-            raise KnotError(f"the {drive.mechanism} drive fails verify: {name} = {value:.4g} {unit} "
-                            f"(limit {limit:.4g} {unit})", where="fixture.drive",
-                            fix="try another fixture.drive, or report this knot")
-
-    bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
-    if drive.mechanism == "tilted":
-        from pipeline.drive.tilted import MAX_LEAN_DEG, report as tilted_report
-
-        report = tilted_report(drive.mech, drive.stack, drive.fixed)
-        limit = MAX_LEAN_DEG
-    else:
-        report = kinematic_report(drive.mech, drive.stack, dict(drive.stationary), fixed=drive.fixed, bed=bed[:2])
-        limit = PRESSURE_LIMIT_DEG
-    if report["failures"]:
-        raise KnotError(f"the {drive.mechanism} drive fails verify: {report['failures'][0]}", where="fixture.drive",
-                        fix="try another fixture.drive, or report this knot")
-    need("drive: largest end error", report["end_error_mm"], END_MM, "mm", report["end_error_mm"] <= END_MM)
-    need("drive: worst pressure angle (tilted: steepest lean)", report["pressure_deg"], limit, "°",
-         report["pressure_deg"] <= limit + 1e-9)
-    need("drive: least clearance between moving parts", report["clearance_mm"], drive.stack.clearance, "mm",
-         report["clearance_mm"] >= drive.stack.clearance)
-    if "seat_drop_clearance_mm" in drive.report:  # the six-piece block's bottom halves drop clear of the plate's parts
-        gap = drive.report["seat_drop_clearance_mm"]
-        need("six-piece seat: bottom halves above the carriages after their drop", gap, drive.stack.clearance, "mm",
-             gap >= drive.stack.clearance - 1e-9)
-    lengths = [length for _, length in drive.schedule]
-    growth = max((b - a for a, b in zip(lengths, lengths[1:])), default=0.0)
-    need("drive: largest rope lengthening along the schedule", growth, 1e-6, "mm", growth <= 1e-6)
-    for part in drive.parts:
-        data = export.file(f"parts/{part.name}.stl")
-        v, t, dropped = mc.read_binary_stl(data, with_dropped=True)
-        m = mc.mesh_report(v, t, dropped=dropped)
-        bad = m.open_edges + m.nonmanifold_edges + m.misoriented_edges + m.degenerate_triangles + m.dropped_triangles
-        need(f"{part.name}: bad edges or triangles", bad, 0, "", bad == 0)
-        need(f"{part.name}: pieces in the mesh", m.components, 1, "volumes", m.components == 1)
-        need(f"{part.name}: volume", m.volume_mm3, 0.0, "mm³", m.volume_mm3 > 0)
-        vv = np.asarray(v, dtype=np.float64)
-        lo, hi = vv.min(axis=0), vv.max(axis=0)
-        size = sorted((hi - lo)[:2].tolist()) + [float(hi[2] - lo[2])]
-        need(f"{part.name}: lowest point", lo[2], 0.0, "mm", abs(lo[2]) < 1e-4)
-        over = max(a - b for a, b in zip(size, bed))
-        need(f"{part.name}: footprint over the bed", over, 0.0, "mm", over <= 1e-6)
-    return rows

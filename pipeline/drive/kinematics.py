@@ -80,6 +80,28 @@ def cam_s(stroke: float, finish_deg: float, theta_deg):
     return stroke * (1.0 - cycloidal(np.asarray(theta_deg, dtype=np.float64) / finish_deg))
 
 
+RAMP = 0.25  # share of a ramped window spent speeding up (and as much slowing down)
+
+
+def ramped(x, beta: float = RAMP):
+    """Modified constant velocity on [0, 1], clipped outside: cosine ramps over ``beta``
+    at each end, a constant speed ``1/(1 − beta)`` between; 0 → 0, 1 → 1, zero velocity
+    at both ends, its peak speed ``1/(1 − beta)`` times the mean (cycloidal: 2×)."""
+    x = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
+    v = 1.0 / (1.0 - beta)
+
+    def ramp(y):  # distance covered in the first ramp, y ∈ [0, beta]
+        return v * (y / 2.0 - beta / (2.0 * math.pi) * np.sin(math.pi * y / beta))
+
+    return np.where(x < beta, ramp(np.minimum(x, beta)),
+                    np.where(x > 1.0 - beta, 1.0 - ramp(np.minimum(1.0 - x, beta)), v * (beta / 2.0 + x - beta)))
+
+
+def ramped_s(stroke: float, finish_deg: float, theta_deg):
+    """A sliding cam's profile: s(θ) = S·(1 − ramped(θ/Θᵢ)), 0 from Θᵢ on (the dwell)."""
+    return stroke * (1.0 - ramped(np.asarray(theta_deg, dtype=np.float64) / finish_deg))
+
+
 def cam_slot_direction(tight, u, shaft, s, ds_dtheta_rad):
     """World-frame tangent (…, 2) of a cam slot where the pin is at ``s`` moving at
     ``ds/dθ`` (mm per rad): the pin's velocity minus the plate's, ω × (X − O), ω = 1."""

@@ -81,8 +81,7 @@ def _placed_part(name, role, region, thickness: float, assembly_z: float) -> Par
 
 
 def plate_region(points, margin_mm: float = None):
-    """The plate outline: the hull of ``points`` grown by ``margin_mm`` (default
-    ``PLATE_MARGIN_MM``)."""
+    """The plate outline: the hull of ``points`` grown by ``margin_mm`` (``PLATE_MARGIN_MM``)."""
     from shapely.geometry import MultiPoint
 
     margin = PLATE_MARGIN_MM if margin_mm is None else margin_mm
@@ -263,7 +262,7 @@ def carriage_region(slider, stack, where, bore: float):
 
 def slider_parts(mech, stack):
     """Carriage and collar of every slider, placed at its loose position; a linkage's
-    collar is an arm reaching ``arm_mm`` out along the track to the coupler's pin."""
+    (a sliding cam's) collar is an arm reaching ``arm_mm`` along the track to its pin."""
     from shapely.geometry import LineString
 
     out = []
@@ -271,9 +270,10 @@ def slider_parts(mech, stack):
         loose = np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u)
         region = carriage_region(s, stack, loose, 2 * stack.rod_r + stack.hole_comp)  # rods press in
         out.append(_placed_part(f"slider-{s.index}", "slider", region, stack.carriage_h, 0.0))
-        if mech.kind == "linkage" and s.arm_mm:
+        if mech.kind in ("linkage", "cam") and s.arm_mm:  # a sliding cam's arm is a carriage wide
             pin = loose + s.arm_mm * np.asarray(s.u)
-            arm = LineString([tuple(loose), tuple(pin)]).buffer(stack.link_w / 2, quad_segs=16).union(region)
+            arm = LineString([tuple(loose), tuple(pin)]).buffer(
+                stack.link_w / 2 if mech.kind == "linkage" else stack.carriage_r, quad_segs=16).union(region)
             arm = arm.difference(_circle(loose, stack.rod_r + stack.hole_comp / 2)).difference(
                 _circle(pin, stack.pin_r + stack.hole_comp / 2))
             out.append(_placed_part(f"arm-{s.index}", "collar", arm, stack.collar_h, -stack.plate_t - stack.collar_h))

@@ -41,6 +41,8 @@ def _define(frame, colour) -> None:
         frame.define("fixed-" + prefix.replace(" ", "-"), text, ("ring", "#7a7a7a", False))
     frame.define("fixed-other", "fixed part", ("ring", "#7a7a7a", False))
     frame.define("dimension", "dimension, mm", ("arrow", "#555555"))
+    frame.define("cam-plate", "cam plate and its slots, moving", ("line", "#1f3b73", 0.3, False))
+    frame.define("cam-sweep", "cam plate's sweep", ("line", "#9fb3d9", 0.3, True))
 
 
 def _moving_rod(frame, start, path, r, colour):
@@ -85,6 +87,56 @@ def _plan(frame, drive, stroke, font) -> None:
             frame.circle(shaft, reach, stroke="#1f3b73", width=stroke * 0.6, dash=f"{num(stroke * 4)}", key="crank")
     for name, p, radius in drive.fixed:
         frame.circle(p, radius, stroke="#7a7a7a", width=stroke * 0.8, key=_fixed_key(name))
+    if mech.slide:
+        _sliding_plate(frame, drive, stroke, font)
+
+
+def _sliding_plate(frame, drive, stroke, font) -> None:
+    """A sliding cam (:mod:`pipeline.drive.slide`): the plate's sweep, and the plate with
+    its pin slots and guide slots at the start, moving through its travel (SMIL); the
+    pinion's pitch circle."""
+    from pipeline.drive import check as ck
+    from pipeline.drive import slide as sl
+
+    mech, st = drive.mech, drive.stack
+    th = ck.thetas(mech)
+    table = ck.motion_table(mech, th)
+    rects = sl.plate_rects(mech, st, th, table)
+    sweep = sl.sweep_polygon(mech, rects)
+    for g in getattr(sweep, "geoms", [sweep]):
+        frame.polyline(np.asarray(g.exterior.coords), "#9fb3d9", stroke, closed=True, dash=f"{num(font * 0.4)}",
+                       key="cam-sweep")
+    start = len(frame.items)
+    plate = sl.plate_polygon(rects, mech.slide)
+    frame.polyline(np.asarray(plate.exterior.coords), "#1f3b73", stroke, closed=True, key="cam-plate")
+    for s in mech.sliders:
+        frame.polyline(sl.slot_line(mech, s, th, table[s.index][1])[::4], "#1f3b73", stroke * 0.8)
+    for name, p, _ in drive.fixed:
+        if name.startswith("guide"):
+            frame.polyline(sl.guide_paths(mech, p), "#1f3b73", stroke * 0.8)
+    rows = np.array([row[0] for row in drive.kinematics])
+    offsets = sl.plate_offset(mech, rows)
+    origin = np.asarray(frame.xy((0.0, 0.0)))
+    moves = ";".join(f"{num(q[0] - origin[0])} {num(q[1] - origin[1])}" for q in (frame.xy(o) for o in offsets))
+    body = "".join(frame.items[start:])
+    del frame.items[start:]
+    frame.items.append(f'<g>{body}<animateTransform attributeName="transform" type="translate" values="{moves}" '
+                       f'dur="{num(ANIMATION_SECONDS)}s" repeatCount="indefinite"/></g>')
+    frame.circle(mech.shafts[0], sl.pitch_radius(), stroke="#1f3b73", width=stroke * 0.6, dash=f"{num(stroke * 4)}",
+                 key="crank")
+    for s in mech.sliders:
+        if s.arm_mm:
+            loose = np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u)
+            frame.polyline([loose, loose + s.arm_mm * np.asarray(s.u)], "#d9822b", stroke * 2)
+
+
+def _sweep_points(drive):
+    from pipeline.drive import check as ck
+    from pipeline.drive import slide as sl
+
+    th = ck.thetas(drive.mech)
+    sweep = sl.sweep_polygon(drive.mech, sl.plate_rects(drive.mech, drive.stack, th, ck.motion_table(drive.mech, th)))
+    return np.vstack([np.asarray(g.exterior.coords) for g in getattr(sweep, "geoms", [sweep])])
 
 
 def _plan_notes(frame, drive, font) -> None:
@@ -138,6 +190,8 @@ def drive_svg(drive, title: str) -> bytes:
     """The plan (animated), dimensioned, with its legend, and the motion chart (mm)."""
     mech = drive.mech
     outline = np.asarray(drive.plate_outline)
+    if mech.slide:  # the cam plate's sweep reaches past the base plate
+        outline = np.vstack([outline, _sweep_points(drive)])
     xs, ys = outline[:, 0], outline[:, 1]
     chart_h, gap = 60.0, 25.0
     width = float(xs.max() - xs.min())

@@ -37,10 +37,11 @@ import numpy as np
 from pipeline.artifacts import Drive
 from pipeline.drive import check as ck
 from pipeline.drive import parts as pp
+from pipeline.drive import slide
+from pipeline.drive.hardware import TORQUE_MARGIN, hardware as bought
 from pipeline.drive import synthesis as sy
 
 PASSIVE_MARGIN = 2.0
-TORQUE_MARGIN = 2.0
 STEP_FRACTION = 0.25  # of the disc radius: the largest rod move per re-solved step
 FINE_DEG = 0.25
 ROD_DENSITY_G_MM3 = 7.85e-3  # steel
@@ -49,8 +50,6 @@ SCREEN_DEG = 10.0  # candidates are screened at this input step before the 1° c
 PLATE_MARGINS_MM = (15.0, 12.0, 10.0)  # the plate's margin around rods, shafts, columns and legs
 COLUMN_GRID_MM = 5.0  # column positions are searched on this grid
 COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the plate grows to hold them)
-NEMA17_TORQUE_NM = 0.40  # a 48 mm NEMA 17's holding torque
-RUN_SECONDS = 20.0  # the tightening's duration the motor speed is given for
 
 
 def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, printer) -> Drive:
@@ -150,8 +149,8 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
             one = ("tracks run at each other" if sy.opposite_pairs(sliders)
                    else "no shaft position keeps every pressure angle within 50°")
             return None, f"one shaft: {one}; a shaft per slider: {why_not}", None
-    else:
-        candidates = sy.cam_candidates(sliders, layout.unit_centres)
+    else:  # turning plates first; a plate that slides when every turning one fails
+        candidates = itertools.chain(sy.cam_candidates(sliders, layout.unit_centres), slide.candidates(sliders, stack))
     last = "no candidate"
     for mech in candidates:
         if kind == "linkage" and not ck.is_stacked(mech):
@@ -209,6 +208,10 @@ def _fixed_parts(mech, stack, stationary, layout):
     plate's corners): positions clear of every moving part under the plate by the
     clearance and 2 mm, of the shafts, and of the slots (a column's screw goes through
     the plate); None when a mount finds no three."""
+    if mech.slide:
+        from pipeline.drive.slide_fixed import fixed_parts
+
+        return fixed_parts(mech, stack, stationary)
     from shapely.geometry import LineString, MultiPoint, Point
     from shapely.ops import unary_union
 
@@ -457,6 +460,8 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     holes = [r for _, r in slots]
     holes += [pp._circle(p, stack.rod_r + stack.hole_comp / 2, 128) for p in stationary.values()]
     holes += [pp._circle(p, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for _, p, _ in fixed]
+    if mech.slide:  # the motor's shaft reaches up past the pinion
+        holes += [pp._circle(mech.shafts[0], pp.D_SHAFT_MM / 2 + 1.5, 32)]
     keep_out = unary_union(holes)
     points = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
     points += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
@@ -481,25 +486,9 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         except ValueError:
             if margin == PLATE_MARGINS_MM[-1]:
                 raise
-    parts += plate_parts
-    if mech.kind != "cam":
-        joints = tuple(("base-plate",) + j for j in joints)
-    parts += pp.slider_parts(mech, stack)
-    th = ck.thetas(mech)
-    table = ck.motion_table(mech, th)
-    layers = len(mech.sliders) if mech.kind == "linkage" else 1
-    if mech.kind == "linkage":
-        parts += pp.linkage_parts(mech, stack, fixture["drive_shaft"])
-    elif mech.kind == "cam":
-        cams, cam_joints = pp.cam_parts(mech, stack, fixture["drive_shaft"], th, table, bed)
-        parts += cams
-        joints = tuple(("base-plate",) + j for j in joints) + tuple(cam_joints)
-    if ck.is_stacked(mech):
-        mount_top = stack.level_disc_top(len(mech.sliders) - 1) - stack.disc_t - stack.gap
-    elif mech.kind == "linkage":
-        mount_top = stack.disc_top(layers) - stack.disc_t - stack.gap
-    else:
-        mount_top = stack.layer_top(0) - stack.link_t - stack.gap
+    parts += plate_parts + pp.slider_parts(mech, stack)
+    more, joints, mount_top, how = _mechanism_parts(mech, stack, fixture, fixed, bed, joints)
+    parts, notes = parts + more, notes + how
     if mech.kind != "passive":
         for n, (group, cols) in enumerate(_mounts(mech, fixed, stack)):
             name = "motor-mount" if n == 0 else f"shaft-mount-{n + 1}"
@@ -518,7 +507,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     height = float(fixture["rod_height_mm"])
     for s in mech.sliders:
         # a linkage's rod ends in its arm under the plate; a cam's rides in the cam slot
-        if mech.kind == "linkage" and s.arm_mm:
+        if mech.kind in ("linkage", "cam") and s.arm_mm:  # ... or a sliding cam's arm, its pin in the slot
             bottom = -stack.plate_t - stack.collar_h
         elif mech.kind == "linkage":  # no arm: the rod's end is the coupler's pin
             top = stack.level_top(s.layer) if ck.is_stacked(mech) else stack.layer_top(s.layer)
@@ -532,9 +521,9 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     need = float(arrangement.rods_straight_above_mm or 0.0)
     if arrangement.variant == "six-piece" and need > height:
         notes.append(f"the six-piece fixture needs {need:.1f} mm of straight rod; rod_height_mm is {height:g} mm")
-    hardware = _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed, mount_top - stack.disc_t)
     pull = schedule[0][1] - schedule[-1][1]
     tq, at = torque(mech, forces, stack, fixture) if mech.kind != "passive" else (0.0, 0.0)
+    hardware = bought(mech, rod_len, stack, fixture, tq, schedule, fixed, mount_top - stack.disc_t)
     kin_rows = []
     for theta in np.arange(0.0, (mech.input_deg or 180.0) + 1e-9, 10.0):
         row = [round(float(theta), 3)]
@@ -552,6 +541,37 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
                  kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())), seat_notes=tuple(seat_notes),
                  stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
                      outline.exterior.coords).round(4).tolist())), notes=tuple(notes + seat_notes))
+
+
+def _mechanism_parts(mech, stack, fixture, fixed, bed, plate_joints):
+    """What moves the sliders, printed: couplers and cranks, or cam plates (a sliding
+    one with its pinion and guide columns); with every tile joint (plate, kind, at, tabs)
+    and the mount's top (z mm), under the lowest moving layer, and notes on assembly."""
+    th = ck.thetas(mech)
+    table = ck.motion_table(mech, th)
+    parts, notes, joints = [], [], tuple(("base-plate",) + j for j in plate_joints)
+    if mech.kind == "linkage":
+        parts += pp.linkage_parts(mech, stack, fixture["drive_shaft"])
+    elif mech.slide:
+        from pipeline.drive import slide_parts as sp
+
+        cams, cam_joints = sp.plate_parts(mech, stack, fixed, th, table, bed)
+        parts += cams + [sp.pinion_part(mech, stack, fixture["drive_shaft"])] + sp.guide_parts(fixed, stack)
+        joints += tuple(cam_joints)
+        notes += sp.assembly_notes(mech, stack, fixed, len(cams))
+    elif mech.kind == "cam":
+        cams, cam_joints = pp.cam_parts(mech, stack, fixture["drive_shaft"], th, table, bed)
+        parts += cams
+        joints += tuple(cam_joints)
+    if ck.is_stacked(mech):
+        mount_top = stack.level_disc_top(len(mech.sliders) - 1) - stack.disc_t - stack.gap
+    elif mech.kind == "linkage":
+        mount_top = stack.disc_top(len(mech.sliders)) - stack.disc_t - stack.gap
+    elif mech.slide:  # under the guides' flanges
+        mount_top = stack.layer_top(0) - stack.link_t - slide.GUIDE_FLANGE_T_MM - stack.gap
+    else:
+        mount_top = stack.layer_top(0) - stack.link_t - stack.gap
+    return parts, joints, mount_top, notes
 
 
 def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stationary, arrangement, fixture, bed):
@@ -623,62 +643,3 @@ def _mounts(mech, fixed, stack):
 
 def _plain(report):
     return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in report.items()}
-
-
-def _hardware(mech, rod_len, stack, fixture, forces, schedule, fixed, mount_bottom=0.0):
-    """Bought parts: (item, quantity, spec)."""
-    out = []
-    d = 2 * stack.rod_r
-    lengths = {}
-    for r, length in rod_len.items():
-        key = math.ceil(length / 5.0) * 5.0
-        lengths[key] = lengths.get(key, 0) + 1
-    for key, n in sorted(lengths.items()):
-        out.append(("steel rod", n, f"⌀{d:g} mm × {key:g} mm, ground (h6), ends chamfered"))
-    if mech.kind == "linkage":
-        pins = {}
-        for s in mech.sliders:
-            length = stack.disc_t + (stack.link_t + stack.gap if ck.is_stacked(mech) else
-                                     stack.layer_top(s.layer) - stack.disc_top(len(mech.sliders)))
-            key = math.ceil(length / 2.0) * 2.0
-            pins[key] = pins.get(key, 0) + 1
-        for key, n in sorted(pins.items()):
-            out.append(("dowel pin (crank pin)", n, f"⌀{2 * stack.pin_r:g} mm × {key:g} mm, steel"))
-        out.append(("e-clip", 2 * len(mech.sliders), f"for ⌀{2 * stack.pin_r:g} mm pins and ⌀{d:g} mm rod ends"))
-    if mech.kind != "passive":
-        tq, _ = torque(mech, forces, stack, fixture)
-        speed = mech.input_deg / 360.0 / RUN_SECONDS * 60.0
-        ratio = max(1, math.ceil(tq / NEMA17_TORQUE_NM))
-        motor = "NEMA 17 stepper, 48 mm, 5 mm D-shaft" if fixture["drive_shaft"] == "d-shaft-5" else \
-            "hobby servo (metal gears), 25T horn"
-        spec = f"{motor}; needs {tq:.3f} N·m (×{TORQUE_MARGIN:g} margin) over {mech.input_deg:g}° at {speed:.2f} rpm"
-        if ratio > 1 and fixture["drive_shaft"] == "d-shaft-5":
-            spec += f"; with a {ratio}:1 planetary gearbox"
-        out.append(("motor", 1, spec))
-        out.append(("M3 × 8 screw", 4, "motor to its mount"))
-        out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("mount")), "mount columns to plate"))
-        if len(mech.shafts) > 1:
-            idle = len(mech.shafts) - 1
-            out.append(("GT2 pulley, 20 teeth, 5 mm bore", len(mech.shafts), "one per shaft (1:1, all turn together)"))
-            out.append(("625ZZ ball bearing (5 × 16 × 5 mm)", idle, "one per idle shaft, in its mount"))
-            lengths = {}
-            for s in mech.sliders[1:] if len(mech.sliders) == len(mech.shafts) else ():
-                top = stack.level_disc_top(s.layer) if ck.is_stacked(mech) else stack.disc_top(len(mech.sliders))
-                key = math.ceil((top - mount_bottom + 20.0) / 5.0) * 5.0  # through the mount, the pulley below
-                lengths[key] = lengths.get(key, 0) + 1
-            for key, n in sorted(lengths.items()):
-                out.append(("steel shaft", n, f"⌀5 mm × {key:g} mm, with a flat for the crank and the pulley"))
-            out.append(("GT2 timing belt, closed loop", 1, f"length {_belt_mm(mech.shafts):.0f} mm or the next size up"))
-    out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("leg")) or 4, "legs to plate"))
-    tension = float(fixture["end_tension_n"])
-    out.append(("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g ({tension:g} N) on each "
-                f"string end; pull length {schedule[0][1] - schedule[-1][1]:.1f} mm in all"))
-    return out
-
-
-def _belt_mm(shafts) -> float:
-    from shapely.geometry import MultiPoint
-
-    hull = MultiPoint([tuple(p) for p in shafts]).convex_hull
-    r = 6.4  # a 20-tooth GT2 pulley's pitch radius
-    return float(hull.length if hull.geom_type != "Point" else 0.0) + 2 * math.pi * r

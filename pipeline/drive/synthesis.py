@@ -68,7 +68,9 @@ class Slider:
 class Mechanism:
     """A drive candidate: ``kind`` (passive, linkage, cam, tilted), the shafts (plan, mm),
     the input range (degrees; for ``tilted`` the carrier's lowering in mm), the turning
-    sense (+1 ccw seen from above) and the sliders. ``straight_mm`` and ``lean_mm``
+    sense (+1 ccw seen from above) and the sliders. ``slide`` and ``pitch_mm`` (a cam
+    whose plate slides, :mod:`pipeline.drive.slide`): the plate's travel direction and
+    the pinion's pitch radius; ``shafts`` then holds the pinion's axis. ``straight_mm`` and ``lean_mm``
     (tilted): how far the carrier lowers before the leans reach the deck, and the leans'
     height, over which every rod's deck crossing runs from loose to tight."""
 
@@ -79,6 +81,8 @@ class Mechanism:
     sliders: tuple
     straight_mm: float = 0.0
     lean_mm: float = 0.0
+    slide: tuple = ()  # a sliding cam (pipeline.drive.slide): the plate's travel direction
+    pitch_mm: float = 0.0  # ... and its pinion's pitch radius: travel = pitch · θ (rad)
 
 
 def sliders_of(layout) -> tuple:
@@ -259,6 +263,8 @@ def slider_s_at(mech, slider, theta_deg):
         psi = math.radians(slider.dead_deg) - mech.sense * np.radians(mech.input_deg - th)
         pins = kin.crank_pin(shaft, slider.crank_mm, psi)
         return kin.slider_s(pin_tight(slider, slider.arm_mm), np.asarray(slider.u), pins, slider.coupler_mm)
+    if mech.kind == "cam" and mech.slide:
+        return kin.ramped_s(slider.stroke_mm, slider.finish_deg, th)
     if mech.kind == "cam":
         return kin.cam_s(slider.stroke_mm, slider.finish_deg, th)
     if mech.kind == "tilted":  # θ: the carrier's lowering, mm
