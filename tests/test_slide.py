@@ -222,3 +222,48 @@ def test_sounding_line_cam_plate_tiles_read_back_closed_flat_and_on_the_bed(soun
         lo, hi = np.asarray(v).min(axis=0), np.asarray(v).max(axis=0)
         assert abs(lo[2]) < 1e-4, p["name"]
         assert all(a <= b + 1e-6 for a, b in zip(sorted((hi - lo)[:2].tolist()), bed)), p["name"]
+
+
+# ------------------------------------------------------------------ powered rods (pipeline/drive/powered.py)
+
+
+def test_a_powered_rod_gets_a_bearing_seat_and_its_bracket_keeps_off_tracks_and_columns():
+    from types import SimpleNamespace
+
+    from pipeline.drive import powered
+
+    layout = SimpleNamespace(low_tension_rods=(7, 9))
+    seats, notes = powered.seats(layout, {7: (0.0, 0.0), 8: (50.0, 0.0)})
+    assert seats == ((7, (0.0, 0.0)),) and len(notes) == 1 and "rod 9" in notes[0]  # 9 rides a slider
+    holes = powered.plate_holes(seats, STACK)
+    assert holes[0].contains(__import__("shapely").geometry.Point(powered.BEARING_OD_MM / 2 - 0.05, 0.0))
+    mech = sy.Mechanism("passive", (), 0.0, 0, (_slider(1, (0.0, 20.0), (1.0, 0.0), 60.0),))
+    fixed = tuple(powered.fixed_items(seats))
+    assert powered.clash(fixed, mech, STACK) is None
+    near = fixed + (("leg 1", (20.0, 0.0), 8.0),)
+    assert "leg 1 stands on the motor bracket" in powered.clash(near, mech, STACK)
+    crossing = sy.Mechanism("passive", (), 0.0, 0, (_slider(1, (-30.0, 0.0), (0.0, 1.0), 60.0),
+                                                     _slider(2, (powered.COLUMN_AT_MM, -30.0), (0.0, 1.0), 60.0)))
+    assert "falls in the track of slider 2" in powered.clash(fixed, crossing, STACK)
+    (part,) = powered.parts(seats, STACK)
+    from pipeline.geom import meshcheck as mc
+
+    r = mc.mesh_report(part.vertices, part.triangles)
+    assert r.open_edges == r.nonmanifold_edges == 0 and r.components == 1 and r.volume_mm3 > 0
+
+
+@pytest.mark.slow
+def test_a_flagged_stationary_rod_is_powered_and_its_bracket_is_certified_clear(tmp_path):
+    from conftest import stage_values
+
+    _, values = stage_values(tmp_path, "cloverleaf-powered", "drive", keep=("layout",))
+    layout, drive = values["layout"], values["drive"]
+    assert 0 in layout.low_tension_rods and 0 in dict(drive.stationary)
+    assert any(n == "powered rod 0" for n, _, _ in drive.fixed)
+    report = ck.kinematic_report(drive.mech, drive.stack, dict(drive.stationary), fixed=drive.fixed)
+    assert not report["failures"] and report["clearance_mm"] >= drive.stack.clearance
+    assert "rod-motor-mount-0" in [p.name for p in drive.parts]
+    items = {i for i, _, _ in drive.hardware}
+    assert {"N20 gear motor", "606ZZ ball bearing (6 × 17 × 6 mm)", "rigid shaft coupler"} <= items
+    lengths = dict(drive.rod_length_mm)
+    assert lengths[0] > lengths[3]  # rod 0 reaches down into its coupler; rod 3 stops at the plate

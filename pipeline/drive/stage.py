@@ -37,7 +37,7 @@ import numpy as np
 from pipeline.artifacts import Drive
 from pipeline.drive import check as ck
 from pipeline.drive import parts as pp
-from pipeline.drive import slide
+from pipeline.drive import powered, slide
 from pipeline.drive.hardware import TORQUE_MARGIN, hardware as bought
 from pipeline.drive import synthesis as sy
 
@@ -89,12 +89,30 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
             reasons.append((kind, False, note))
             continue
         report, fixed, schedule, forces = extra
+        fixed, why = _with_powered_rods(mech, stack, stationary, fixed, layout, bed)
+        if why:
+            reasons.append((kind, False, f"{note}, but {why}"))
+            continue
         try:
             return _assemble(mech, report, fixed, schedule, forces, reasons + [(kind, True, note)], stack,
                              stationary, layout, arrangement, fixture, material, bed)
         except ValueError as exc:  # its parts cannot be made (no tiling of the plate)
             reasons.append((kind, False, f"{note}, but {exc}"))
     return Drive.none("no mechanism passes: " + "; ".join(f"{k}: {n}" for k, _, n in reasons), reasons=reasons)
+
+
+def _with_powered_rods(mech, stack, stationary, fixed, layout, bed):
+    """``fixed`` with the powered rods' motor brackets (:mod:`pipeline.drive.powered`),
+    and why they do not fit (None when they do): re-checked against every moving part."""
+    seats, _ = powered.seats(layout, stationary)
+    if not seats or mech.kind == "tilted":
+        return fixed, None
+    fixed = tuple(fixed) + tuple(powered.fixed_items(seats))
+    why = powered.clash(fixed, mech, stack)
+    if why is None:
+        report = ck.kinematic_report(mech, stack, stationary, fixed=fixed, bed=bed)
+        why = report["failures"][0] if report["failures"] else None
+    return fixed, why
 
 
 def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture, memo, arrangement=None):
@@ -455,13 +473,9 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
                                 fixture, bed)
     from shapely.ops import unary_union
 
-    parts, notes = [], []
-    slots = pp.slot_regions(mech, stack)
-    holes = [r for _, r in slots]
-    holes += [pp._circle(p, stack.rod_r + stack.hole_comp / 2, 128) for p in stationary.values()]
-    holes += [pp._circle(p, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for _, p, _ in fixed]
-    if mech.slide:  # the motor's shaft reaches up past the pinion
-        holes += [pp._circle(mech.shafts[0], pp.D_SHAFT_MM / 2 + 1.5, 32)]
+    seats = powered.seats_in(fixed)
+    parts, notes = powered.parts(seats, stack), powered.notes(seats) + powered.seats(layout, stationary)[1]
+    holes = _plate_holes(mech, stack, stationary, fixed, seats)
     keep_out = unary_union(holes)
     points = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
     points += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
@@ -502,28 +516,15 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         (-stack.plate_t - stack.collar_h - 20.0)
     parts += pp.leg_parts(legs, -stack.plate_t - table_z, stack)
 
-    # the rods' lengths: above the plate, through carriage and plate, down to their layer
-    rod_len = {}
     height = float(fixture["rod_height_mm"])
-    for s in mech.sliders:
-        # a linkage's rod ends in its arm under the plate; a cam's rides in the cam slot
-        if mech.kind in ("linkage", "cam") and s.arm_mm:  # ... or a sliding cam's arm, its pin in the slot
-            bottom = -stack.plate_t - stack.collar_h
-        elif mech.kind == "linkage":  # no arm: the rod's end is the coupler's pin
-            top = stack.level_top(s.layer) if ck.is_stacked(mech) else stack.layer_top(s.layer)
-            bottom = top - stack.link_t
-        else:
-            bottom = stack.layer_top(0) - stack.link_t
-        for r in s.rods:
-            rod_len[r] = height + (0.0 - bottom)
-    for r in stationary:
-        rod_len[r] = height + stack.plate_t
+    rod_len = _rod_lengths(mech, stack, stationary, seats, height)
     need = float(arrangement.rods_straight_above_mm or 0.0)
     if arrangement.variant == "six-piece" and need > height:
         notes.append(f"the six-piece fixture needs {need:.1f} mm of straight rod; rod_height_mm is {height:g} mm")
     pull = schedule[0][1] - schedule[-1][1]
     tq, at = torque(mech, forces, stack, fixture) if mech.kind != "passive" else (0.0, 0.0)
-    hardware = bought(mech, rod_len, stack, fixture, tq, schedule, fixed, mount_top - stack.disc_t)
+    hardware = bought(mech, rod_len, stack, fixture, tq, schedule, fixed, mount_top - stack.disc_t) + \
+        powered.hardware(seats, stack)
     kin_rows = []
     for theta in np.arange(0.0, (mech.input_deg or 180.0) + 1e-9, 10.0):
         row = [round(float(theta), 3)]
@@ -541,6 +542,43 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
                  kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())), seat_notes=tuple(seat_notes),
                  stationary=tuple(sorted(stationary.items())), plate_outline=tuple(map(tuple, np.asarray(
                      outline.exterior.coords).round(4).tolist())), notes=tuple(notes + seat_notes))
+
+
+def _plate_holes(mech, stack, stationary, fixed, seats) -> list:
+    """The base plate's holes: a slot per track, a press fit per stationary rod (a
+    bearing's seat and its bracket's screws for a powered one), an M3 hole per column
+    and leg, and room for a sliding cam's motor shaft."""
+    holes = [r for _, r in pp.slot_regions(mech, stack)]
+    spun = {r for r, _ in seats}
+    holes += [pp._circle(p, stack.rod_r + stack.hole_comp / 2, 128) for r, p in stationary.items() if r not in spun]
+    holes += [pp._circle(p, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for name, p, _ in fixed
+              if not name.startswith(powered.FIXED_PREFIX)]
+    holes += powered.plate_holes(seats, stack)
+    if mech.slide:  # the motor's shaft reaches up past the pinion
+        holes += [pp._circle(mech.shafts[0], pp.D_SHAFT_MM / 2 + 1.5, 32)]
+    return holes
+
+
+def _rod_lengths(mech, stack, stationary, seats, height: float) -> dict:
+    """Rod id → length (mm): ``height`` above the plate, through carriage and plate, down
+    to its layer: a linkage's (a sliding cam's) rod ends in its arm under the plate, a
+    cam's rides in the cam slot; a stationary rod ends at the plate's underside, a
+    powered one in its motor's coupler."""
+    rod_len = {}
+    for s in mech.sliders:
+        if mech.kind in ("linkage", "cam") and s.arm_mm:
+            bottom = -stack.plate_t - stack.collar_h
+        elif mech.kind == "linkage":  # no arm: the rod's end is the coupler's pin
+            top = stack.level_top(s.layer) if ck.is_stacked(mech) else stack.layer_top(s.layer)
+            bottom = top - stack.link_t
+        else:
+            bottom = stack.layer_top(0) - stack.link_t
+        for r in s.rods:
+            rod_len[r] = height + (0.0 - bottom)
+    spun = {r for r, _ in seats}
+    for r in stationary:
+        rod_len[r] = height + stack.plate_t + (powered.COUPLER_MM[1] / 2 if r in spun else 0.0)
+    return rod_len
 
 
 def _mechanism_parts(mech, stack, fixture, fixed, bed, plate_joints):
