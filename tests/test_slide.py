@@ -199,6 +199,9 @@ def test_sounding_line_builds_a_sliding_cam_after_the_turning_ones_fail(sounding
     roles = {p["name"]: p["role"] for p in manifest["parts"]}
     for name in ("pinion", "guide-1", "motor-mount", "leg-1"):
         assert name in roles
+    assert roles["pinion"] == "pinion" and roles["guide-1"] == "guide"
+    # the legs stand outside the plate's sweep, at the plate's ends: stands under guides carry it between them
+    assert any(n.startswith("guide-stand-") and r == "leg" for n, r in roles.items())
     assert sum(r == "cam-plate" for r in roles.values()) >= 2  # tiled between the units
     assert any(t["plate"] == "cam-plate" for t in drive["tiles"])
     items = {h["item"] for h in drive["hardware"]}
@@ -214,7 +217,7 @@ def test_sounding_line_cam_plate_tiles_read_back_closed_flat_and_on_the_bed(soun
     out, manifest = sounding_line
     bed = sorted([250.0, 210.0])
     for p in manifest["parts"]:
-        if p["role"] not in ("cam-plate", "crank", "motor-mount", "collar"):
+        if p["role"] not in ("cam-plate", "pinion", "guide", "leg", "motor-mount", "collar"):
             continue
         v, t = mc.read_binary_stl((out / "parts" / f"{p['name']}.stl").read_bytes())
         r = mc.mesh_report(v, t)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 from pipeline.drive import check as ck
+from pipeline.drive import slide
 
 TORQUE_MARGIN = 2.0
 NEMA17_TORQUE_NM = 0.40  # a 48 mm NEMA 17's holding torque
@@ -39,7 +40,13 @@ def hardware(mech, rod_len, stack, fixture, torque_nm, schedule, fixed, mount_bo
             out.append(("dowel pin (cam pin)", armed, f"⌀{2 * stack.pin_r:g} mm × {length:g} mm, steel, pressed "
                         "into its arm, riding in the cam plate's slot"))
         guides = sum(1 for n, _, _ in fixed if n.startswith("guide"))
-        out.append(("M3 × 12 screw", guides, "guide columns to plate (the cam plate rests on their flanges)"))
+        stands = sum(1 for n, _, _ in fixed if n.startswith(slide.STAND_PREFIX))
+        if guides > stands:
+            out.append(("M3 × 12 screw", guides - stands, "flanged guide columns to plate (the cam plate rests on "
+                        "their flanges)"))
+        if stands:
+            out.append(("M3 × 25 screw", stands, "through the plate and a guide column into the stand under it "
+                        "(the cam plate rests on the stands)"))
     if mech.kind != "passive":
         tq = torque_nm
         speed = mech.input_deg / 360.0 / RUN_SECONDS * 60.0

@@ -32,7 +32,7 @@ from pipeline.artifacts import Part
 
 COLOURS = {"base-plate": "#c9c9c9", "slider": "#d9822b", "collar": "#d9822b", "coupler": "#2e6b30",
            "crank": "#1f3b73", "cam-plate": "#1f3b73", "motor-mount": "#7a7a7a", "leg": "#9a9a9a",
-           "carrier": "#d9822b", "knob": "#1f3b73", "spacer": "#b0b0b0"}
+           "carrier": "#d9822b", "knob": "#1f3b73", "spacer": "#b0b0b0", "pinion": "#1f3b73", "guide": "#7a7a7a"}
 TAB = (6.0, 9.0, 5.0)  # dovetail root width, tip width, depth (mm): the arrangement's tiles' tab
 PLATE_MARGIN_MM = 15.0
 M3_CLEAR_MM = 3.4

@@ -16,7 +16,8 @@ from pipeline.svg_notes import dimension
 
 ANIMATION_SECONDS = 8.0
 FIXED_KINDS = (("leg", "leg"), ("mount column", "motor mount column"), ("guide", "guide"),
-               ("lead screw", "lead screw"))  # drive.fixed names → legend text
+               ("lead screw", "lead screw"), ("stand", "stand under a guide"),
+               ("powered rod", "powered rod's motor bracket"))  # drive.fixed names → legend text
 
 
 def _fixed_key(name: str) -> str:

@@ -57,6 +57,7 @@ GUIDE_FLANGE_R_MM = 9.0  # the flange under the cam plate it rests on
 GUIDE_FLANGE_T_MM = 3.0
 GUIDE_GRID_MM = 5.0
 GUIDES = 3
+STAND_PREFIX = "stand under guide"  # fixed parts: a stand from a guide column's foot to the table
 MAX_NODES = 20000  # backtracking budget per candidate
 INPUT_STEP_DEG = 10.0
 CLUSTER_GAP_MM = 12.0  # room for a tile joint's dovetail between two clusters of slots

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from pipeline.drive import kinematics as kin
-from pipeline.drive.slide import (GUIDE_R_MM, PINION_MODULE_MM, frame_of, guide_paths, pitch_radius, plate_polygon,
+from pipeline.drive.slide import (GUIDE_R_MM, PINION_MODULE_MM, STAND_PREFIX, frame_of, guide_paths, pitch_radius, plate_polygon,
                                   plate_rects, rack_rect, slot_line, slot_need, slot_regions, sweep_polygon, travel_mm)
 
 
@@ -51,6 +51,8 @@ def plate_report(mech, stack, th, table, fixed=()) -> dict:
     slots = [r for _, r in slot_regions(mech, stack, th, table)]
     sweep_gap, guide_gap = math.inf, math.inf
     for name, p, r in fixed:
+        if name.startswith(STAND_PREFIX):
+            continue  # under the plate, which rests on it
         if name.startswith("guide"):
             a, b = guide_paths(mech, p)
             path = LineString([tuple(a), tuple(b)])

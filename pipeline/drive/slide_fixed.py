@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, frame_of,
+from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
+                                  frame_of,
                                   guide_paths, plate_polygon, plate_rects, slot_regions, sweep_polygon)
 
 
@@ -24,7 +25,23 @@ def fixed_parts(mech, stack, stationary):
     if guides is None:
         return None
     rest = _mount_and_legs(mech, stack, stationary, rects, th, table)
-    return None if rest is None else tuple(guides + rest)
+    if rest is None:
+        return None
+    return tuple(guides + rest + _stands(mech, stack, guides, rest))
+
+
+def _stands(mech, stack, guides, rest):
+    """A stand under every guide column clear of the motor's mount (its plate and the
+    motor's body) by a leg's radius, the clearance and 2 mm."""
+    from shapely.geometry import Point
+
+    from pipeline.drive import parts as pp
+
+    cols = [p for name, p, _ in rest if name.startswith("mount column")]
+    mount = pp.mount_region([tuple(mech.shafts[0])], cols)
+    leg_r = pp.LEG_D_MM / 2
+    return [(f"{STAND_PREFIX} {name.split()[-1]}", p, leg_r) for name, p, _ in guides
+            if mount.distance(Point(p)) >= leg_r + stack.clearance + 2.0]
 
 
 def _tracks(mech):
@@ -90,7 +107,7 @@ def _mount_and_legs(mech, stack, stationary, rects, th, table):
 
     from pipeline.drive import check as ck
     from pipeline.drive import parts as pp
-    from pipeline.drive.stage import COLUMN_GRID_MM, _three_around
+    from pipeline.drive.mounts import COLUMN_GRID_MM, three_around
 
     e1, e2 = frame_of(mech.slide)
     sweep = sweep_polygon(mech, rects)
@@ -105,7 +122,7 @@ def _mount_and_legs(mech, stack, stationary, rects, th, table):
     col_r, leg_r = pp.COLUMN_D_MM / 2, pp.LEG_D_MM / 2
     for_col = clear & (gap >= col_r + stack.clearance + 2.0) & (off_sweep >= col_r + stack.clearance + 2.0)
     d = np.hypot(*(grid - shaft[None, :]).T)
-    pick = _three_around(grid[for_col & (d >= pp.NEMA17_BODY_MM / 2 + col_r) & (d <= 120.0)], shaft)
+    pick = three_around(grid[for_col & (d >= pp.NEMA17_BODY_MM / 2 + col_r) & (d <= 120.0)], shaft)
     if pick is None:
         return None
     out = [(f"mount column 1.{k + 1}", p, col_r) for k, p in enumerate(pick)]

@@ -10,7 +10,9 @@
 * **pinion** — an involute spur gear of ``PINION_TEETH`` teeth on the motor's shaft,
   in the plate's band; at θ = 0 a tooth points into the rack's space there.
 * **guide column** — a column from the base plate's underside through a guide slot,
-  with a flange the plate rests on; printed flange down.
+  with a flange the plate rests on (printed flange down), or on a stand down to the
+  table where the motor's mount leaves room: the base plate's legs stand outside the
+  plate's sweep, the stands carry it between them.
 """
 
 from __future__ import annotations
@@ -134,7 +136,7 @@ def pinion_part(mech, stack, shaft_kind: str) -> Part:
     gear = affinity.rotate(gear, math.degrees(math.atan2(towards[1], towards[0])), origin=(0.0, 0.0))
     centre = np.asarray(mech.shafts[0])
     gear = affinity.translate(gear, centre[0], centre[1]).difference(pp._hub(centre, shaft_kind, stack.hole_comp))
-    return pp._placed_part("pinion", "crank", gear, stack.link_t, stack.layer_top(0) - stack.link_t)
+    return pp._placed_part("pinion", "pinion", gear, stack.link_t, stack.layer_top(0) - stack.link_t)
 
 
 def _fine(mech):
@@ -144,32 +146,40 @@ def _fine(mech):
     return th, ck.motion_table(mech, th)
 
 
-def guide_parts(fixed, stack):
-    """Guide columns: a flange the plate rests on and a column up to the base plate,
-    printed flange down, with a pilot hole for the M3 screw from above."""
+def guide_parts(fixed, stack, table_z: float):
+    """Guide columns: a column from the base plate's underside through its guide slot, and
+    under it what the plate rests on: a flange, printed under the column (flange down),
+    or, where a stand stands under the guide (``stand under guide k`` in ``fixed``), a
+    stand down to the table (``table_z``) that also carries the base plate mid-span;
+    each with a pilot hole for the M3 screw from above."""
     from shapely import affinity
 
     from pipeline.geom import solid as so
 
     plate_bottom = stack.layer_top(0) - stack.link_t
     height = -stack.plate_t - plate_bottom
+    stands = {name.split()[-1] for name, _, _ in fixed if name.startswith(sl.STAND_PREFIX)}
     out = []
     for name, p, _ in fixed:
         if not name.startswith("guide"):
             continue
-        c = np.asarray(p)
+        c, n = np.asarray(p), name.split()[-1]
         pilot = pp._circle(c, 1.25, 24)
-        flange = pp._circle(c, sl.GUIDE_FLANGE_R_MM, 64).difference(pilot)
         column = pp._circle(c, sl.GUIDE_R_MM, 48).difference(pilot)
+        if n in stands:
+            out.append(pp._placed_part(f"guide-{n}", "guide", column, height, plate_bottom))
+            stand = pp._circle(c, pp.LEG_D_MM / 2, 48).difference(pilot)
+            out.append(pp._placed_part(f"guide-stand-{n}", "leg", stand, plate_bottom - table_z, table_z))
+            continue
+        flange = pp._circle(c, sl.GUIDE_FLANGE_R_MM, 64).difference(pilot)
         shift = np.array(flange.bounds[:2])
         t = sl.GUIDE_FLANGE_T_MM
         solid = so.union([so.prism([affinity.translate(flange, -shift[0], -shift[1])], 0.0, t),
                           so.prism([affinity.translate(column, -shift[0], -shift[1])], t - 0.5, t + height)])
         v, tri = so.arrays(solid)
         move = so.transform_matrix(translate=(shift[0], shift[1], plate_bottom - t))
-        n = name.split()[-1]
-        out.append(Part(name=f"guide-{n}", role="motor-mount", colour=pp.COLOURS["motor-mount"], vertices=v,
-                        triangles=tri, assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
+        out.append(Part(name=f"guide-{n}", role="guide", colour=pp.COLOURS["guide"], vertices=v, triangles=tri,
+                        assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
                         removal_order=0, moves=(), piece=f"guide-{n}"))
     return out
 

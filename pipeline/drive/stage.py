@@ -36,17 +36,15 @@ import numpy as np
 
 from pipeline.artifacts import Drive
 from pipeline.drive import check as ck
+from pipeline.drive import mounts, powered, slide
+from pipeline.drive.mounts import SCREEN_DEG
 from pipeline.drive import parts as pp
-from pipeline.drive import powered, slide
 from pipeline.drive.forces import follow, passive_certificate, torque
 from pipeline.drive.hardware import hardware as bought
 from pipeline.drive import synthesis as sy
 
 MAX_LAYER_ORDERS = 120
-SCREEN_DEG = 10.0  # candidates are screened at this input step before the 1° certificate
 PLATE_MARGINS_MM = (15.0, 12.0, 10.0)  # the plate's margin around rods, shafts, columns and legs
-COLUMN_GRID_MM = 5.0  # column positions are searched on this grid
-COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the plate grows to hold them)
 
 
 def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, printer) -> Drive:
@@ -177,7 +175,7 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
         if report["failures"]:
             last = report["failures"][0]
             continue
-        fixed = _fixed_parts(mech, stack, stationary, layout)
+        fixed = mounts.fixed_parts(mech, stack, stationary, layout)
         if fixed is None:
             last = "no place for the motor mount's columns clear of the moving parts"
             continue
@@ -218,92 +216,6 @@ def _layer_order(mech, stack, stationary):
     return best
 
 
-def _fixed_parts(mech, stack, stationary, layout):
-    """Columns of the mounts (three per mount, spread around its shafts) and the legs (the
-    plate's corners): positions clear of every moving part under the plate by the
-    clearance and 2 mm, of the shafts, and of the slots (a column's screw goes through
-    the plate); None when a mount finds no three."""
-    if mech.slide:
-        from pipeline.drive.slide_fixed import fixed_parts
-
-        return fixed_parts(mech, stack, stationary)
-    from shapely.geometry import LineString, MultiPoint, Point
-    from shapely.ops import unary_union
-
-    positions = [np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u) for s in mech.sliders]
-    positions += [np.asarray(s.tight) for s in mech.sliders] + [np.asarray(p) for p in stationary.values()]
-    positions += [np.asarray(o) for o in mech.shafts]
-    th = ck.thetas(mech, SCREEN_DEG)
-    table = ck.motion_table(mech, th)
-    hull = MultiPoint([tuple(p) for p in positions]).convex_hull.buffer(COLUMN_REACH_MM)
-    x0, y0, x1, y1 = hull.bounds
-    grid = np.array([(x, y) for x in np.arange(x0, x1, COLUMN_GRID_MM) for y in np.arange(y0, y1, COLUMN_GRID_MM)])
-    inside = np.array([hull.contains(Point(p)) for p in grid], dtype=bool)
-    grid = grid[inside]
-    gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)
-    col_r = pp.COLUMN_D_MM / 2
-    ok = gap >= col_r + stack.clearance + 2.0
-    for o in mech.shafts:
-        ok &= np.hypot(*(grid - np.asarray(o)[None, :]).T) >= col_r + ck.SHAFT_R_MM + stack.clearance + 2.0
-    slots = unary_union([LineString([tuple(s.tight), tuple(np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u))])
-                         for s in mech.sliders])
-    reach = stack.rod_r + stack.clearance / 2 + (pp.M3_CLEAR_MM + stack.hole_comp) / 2 + stack.wall
-    ok &= np.array([slots.distance(Point(p)) >= reach for p in grid], dtype=bool)
-    free = grid[ok]
-    fixed = []
-    for n, group in enumerate(pp.mount_groups(mech.shafts, stack.clearance)):
-        centre = np.mean([mech.shafts[k] for k in group], axis=0)
-        spread = max(np.hypot(*(np.asarray(mech.shafts[k]) - centre)) for k in group)
-        d = np.hypot(*(free - centre[None, :]).T)
-        near = free[(d >= spread + pp.NEMA17_BODY_MM / 2 + col_r) & (d <= spread + 120.0)]
-        pick = _three_around(near, centre)
-        if pick is None:
-            return None
-        fixed += [(f"mount column {group[0] + 1}.{m + 1}", p, col_r) for m, p in enumerate(pick)]
-    # legs: the free grid points nearest the corners of the rectangle around everything
-    leg_r = pp.LEG_D_MM / 2
-    room = ok & (gap >= leg_r + stack.clearance + 2.0)
-    for _, p, _ in fixed:
-        room &= np.hypot(*(grid - np.asarray(p)[None, :]).T) >= leg_r + col_r + 2.0
-    spots = grid[room]
-    hull = MultiPoint([tuple(p) for p in positions + [np.asarray(f[1]) for f in fixed]]).convex_hull
-    corners = np.asarray(hull.minimum_rotated_rectangle.exterior.coords)[:4]
-    if not len(spots):
-        return None
-    for n, c in enumerate(corners):
-        p = spots[int(np.argmin(np.hypot(*(spots - c[None, :]).T)))]
-        fixed.append((f"leg {n + 1}", tuple(map(float, p)), leg_r))
-    return tuple(fixed)
-
-
-def _three_around(points, centre):
-    """Three of ``points`` around ``centre``, one in each third of the circle (sectors 60°
-    wide about directions 120° apart, the set turned in 10° steps), nearest first: the
-    set whose farthest pick is nearest; None when no turn finds all three."""
-    if not len(points):
-        return None
-    rel = points - centre[None, :]
-    dist = np.hypot(*rel.T)
-    ang = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
-    best = None
-    for turn in np.arange(0.0, 120.0, 10.0):
-        pick, worst = [], 0.0
-        for k in range(3):
-            off = (ang - (turn + 120.0 * k) + 180.0) % 360.0 - 180.0
-            ok = np.abs(off) <= 30.0
-            if not np.any(ok):
-                break
-            j = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
-            pick.append(tuple(map(float, points[j])))
-            worst = max(worst, float(dist[j]))
-        if len(pick) == 3 and (best is None or worst < best[0] - 1e-9):
-            best = (worst, pick)
-    return None if best is None else best[1]
-
-
-# ------------------------------------------------------------------------ assembly
-
-
 def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary, layout, arrangement, fixture,
               material, bed):
     if mech.kind == "tilted":
@@ -342,7 +254,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
     more, joints, mount_top, how = _mechanism_parts(mech, stack, fixture, fixed, bed, joints)
     parts, notes = parts + more, notes + how
     if mech.kind != "passive":
-        for n, (group, cols) in enumerate(_mounts(mech, fixed, stack)):
+        for n, (group, cols) in enumerate(mounts.mount_parts_groups(mech, fixed, stack)):
             name = "motor-mount" if n == 0 else f"shaft-mount-{n + 1}"
             parts.append(pp.mount_parts([mech.shafts[k] for k in group], cols, mount_top, stack, name, motor=n == 0))
     legs = [p for name, p, _ in fixed if name.startswith("leg")]
@@ -350,9 +262,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         corners = np.asarray(outline.minimum_rotated_rectangle.exterior.coords)[:4]
         centre = np.asarray(outline.centroid.coords[0])
         legs = [tuple(c + (centre - c) / np.hypot(*(centre - c)) * 25.0) for c in corners]
-    table_z = (mount_top - stack.disc_t - pp.MOTOR_LENGTH_MM - 5.0) if mech.kind != "passive" else \
-        (-stack.plate_t - stack.collar_h - 20.0)
-    parts += pp.leg_parts(legs, -stack.plate_t - table_z, stack)
+    parts += pp.leg_parts(legs, -stack.plate_t - mounts.table_z(mech, stack, mount_top), stack)
 
     height = float(fixture["rod_height_mm"])
     rod_len = _rod_lengths(mech, stack, stationary, seats, height)
@@ -390,7 +300,7 @@ def _plate_holes(mech, stack, stationary, fixed, seats) -> list:
     spun = {r for r, _ in seats}
     holes += [pp._circle(p, stack.rod_r + stack.hole_comp / 2, 128) for r, p in stationary.items() if r not in spun]
     holes += [pp._circle(p, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for name, p, _ in fixed
-              if not name.startswith(powered.FIXED_PREFIX)]
+              if not name.startswith((powered.FIXED_PREFIX, slide.STAND_PREFIX))]
     holes += powered.plate_holes(seats, stack)
     if mech.slide:  # the motor's shaft reaches up past the pinion
         holes += [pp._circle(mech.shafts[0], pp.D_SHAFT_MM / 2 + 1.5, 32)]
@@ -426,27 +336,21 @@ def _mechanism_parts(mech, stack, fixture, fixed, bed, plate_joints):
     th = ck.thetas(mech)
     table = ck.motion_table(mech, th)
     parts, notes, joints = [], [], tuple(("base-plate",) + j for j in plate_joints)
+    mount_top = mounts.mount_top(mech, stack)
     if mech.kind == "linkage":
         parts += pp.linkage_parts(mech, stack, fixture["drive_shaft"])
     elif mech.slide:
         from pipeline.drive import slide_parts as sp
 
         cams, cam_joints = sp.plate_parts(mech, stack, fixed, th, table, bed)
-        parts += cams + [sp.pinion_part(mech, stack, fixture["drive_shaft"])] + sp.guide_parts(fixed, stack)
+        parts += cams + [sp.pinion_part(mech, stack, fixture["drive_shaft"])] + \
+            sp.guide_parts(fixed, stack, mounts.table_z(mech, stack, mount_top))
         joints += tuple(cam_joints)
         notes += sp.assembly_notes(mech, stack, fixed, len(cams))
     elif mech.kind == "cam":
         cams, cam_joints = pp.cam_parts(mech, stack, fixture["drive_shaft"], th, table, bed)
         parts += cams
         joints += tuple(cam_joints)
-    if ck.is_stacked(mech):
-        mount_top = stack.level_disc_top(len(mech.sliders) - 1) - stack.disc_t - stack.gap
-    elif mech.kind == "linkage":
-        mount_top = stack.disc_top(len(mech.sliders)) - stack.disc_t - stack.gap
-    elif mech.slide:  # under the guides' flanges
-        mount_top = stack.layer_top(0) - stack.link_t - slide.GUIDE_FLANGE_T_MM - stack.gap
-    else:
-        mount_top = stack.layer_top(0) - stack.link_t - stack.gap
     return parts, joints, mount_top, notes
 
 
@@ -494,27 +398,6 @@ def _seat_notes(seat, arrangement, rod_height):
         out.append(f"the rods must stand straight {need:.1f} mm above the plate (rod_height_mm is {rod_height:g}): "
                    "the rods listed are that much longer")
     return out
-
-
-def _mounts(mech, fixed, stack):
-    """[(shaft indices, column points)] per mount part: the mount groups, merged while two
-    groups' plates (squares and column arms, one band under the cranks) would touch."""
-    groups = [(list(g), [p for name, p, _ in fixed if name.startswith(f"mount column {g[0] + 1}.")])
-              for g in pp.mount_groups(mech.shafts, stack.clearance)]
-    merged = True
-    while merged:
-        merged = False
-        regions = [pp.mount_region([mech.shafts[k] for k in g], cols) for g, cols in groups]
-        for a in range(len(groups)):
-            for b in range(a + 1, len(groups)):
-                if regions[a].distance(regions[b]) < stack.clearance:
-                    groups[a] = (sorted(groups[a][0] + groups[b][0]), groups[a][1] + groups[b][1])
-                    del groups[b]
-                    merged = True
-                    break
-            if merged:
-                break
-    return sorted(groups)
 
 
 def _plain(report):
