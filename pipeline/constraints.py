@@ -37,6 +37,9 @@ MAX_DISPLACEMENT_MM = 400.0
 RAMP_MARGIN = 0.3  # of a bridge at each end moves rigidly with its unit
 
 
+CARRY_STEP_SHARE = 0.25  # of the disc radius: carry_curve's safe step
+
+
 def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify):
     """Move stationary rods (or stretch bridges) until every length constraint holds.
 
@@ -141,23 +144,39 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length):
 
 def _normal_move(tight, strands, movers, disc_r):
     """Move ``movers`` along their normals; the strand goes with them (a rod pushes the
-    string, it never passes through it: :func:`pipeline.tightening.carry_curve`)."""
+    string, it never passes through it: :func:`pipeline.tightening.carry_curve`).
+
+    The string is carried on a fixed grid of ``t`` (steps of a quarter disc radius,
+    carry_curve's safe step), each grid state kept, and from the last grid point short
+    of ``t`` by one partial step: the root finder's trial moves then re-carry only the
+    grid steps no trial has reached yet, not the whole way from 0 each time."""
     from pipeline.tightening import carry_curve
 
     ids = sorted(tight)
     before = np.array([tight[i] for i in ids])
+    normal = np.array([movers[i] if i in movers else (0.0, 0.0) for i in ids], dtype=np.float64)
+    h = CARRY_STEP_SHARE * disc_r
+    grid = {(0, 1.0): [np.asarray(s, dtype=np.float64) for s in strands],
+            (0, -1.0): [np.asarray(s, dtype=np.float64) for s in strands]}
+
+    def at_grid(k, sign):
+        done = max(j for j, g in grid if g == sign and j <= k)
+        carried = grid[(done, sign)]
+        for j in range(done, k):
+            a, b = before + sign * j * h * normal, before + sign * (j + 1) * h * normal
+            carried = [carry_curve(c, a, b) for c in carried]
+            grid[(j + 1, sign)] = carried
+        return carried
 
     def move(t):
         moved = dict(tight)
         for rod, n in movers.items():
             moved[rod] = tight[rod] + t * n
-        after = np.array([moved[i] for i in ids])
-        # Carry in steps of at most a quarter disc radius (carry_curve's safe step).
-        steps = max(1, int(math.ceil(abs(t) / (0.25 * disc_r))))
-        carried = [np.asarray(s, dtype=np.float64) for s in strands]
-        for n in range(steps):
-            a = before + (after - before) * n / steps
-            b = before + (after - before) * (n + 1) / steps
+        sign = 1.0 if t >= 0 else -1.0
+        k = int(math.floor(abs(t) / h))
+        carried = at_grid(k, sign)
+        if abs(t) > k * h:
+            a, b = before + sign * k * h * normal, before + t * normal
             carried = [carry_curve(c, a, b) for c in carried]
         return moved, carried
 

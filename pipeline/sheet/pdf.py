@@ -61,6 +61,9 @@ def register_fonts() -> None:
 
     # a canvas's and a drawing's first font, else an unembedded Helvetica enters every page
     rl_config.canvas_basefontname = rl_config.defaultGraphicsFontName = FONT
+    # binary (Flate) streams, not ASCII85 on top: reportlab's A85 encoder is pure Python
+    # without its C accelerator, and a print shop's PDF reader takes binary streams
+    rl_config.useA85 = 0
     shapes.STATE_DEFAULTS["fontName"] = FONT
     _REGISTERED.append(True)
 
