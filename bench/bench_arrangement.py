@@ -11,7 +11,7 @@ from pathlib import Path
 
 from pipeline.arrangement import arrangement
 from pipeline.diagram import diagram
-from pipeline.layout import layout
+from pipeline.layout.stage import layout
 from pipeline.loader import load_knot
 from pipeline.rods import rods
 from pipeline.export import encoded_parts

@@ -206,7 +206,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         raise ValueError(f"the channel's {fault}")
 
     # 4. the cut y = f(x) through every vertical element
-    # (half-widths as the layout's occlusion plan spaced them; see occlusion_plan)
+    # (half-widths as the layout's occlusion plan spaced them; see layout/candidates.py)
     inside = (dim["s"] / 2 + clr + c / 2) / 2  # a step through a section's hole: string-side clear
     elems = [(s.q[0], s.q[1], (c + wall + clr) / 2, s.key, inside) for s in sections]
     elems += [(float(p[0]), float(p[1]), rod_hole + wall, f"rod {i}", None) for i, p in rods]

@@ -169,7 +169,7 @@ def cmd_check(args) -> int:
     spec = load_knot(args.file, args.knots_dir)
     from pipeline.runner import _locate
 
-    from pipeline.layout import layout
+    from pipeline.layout.stage import layout
     from pipeline.rods import rods
 
     try:  # everything first, so a bad file prints nothing but the error

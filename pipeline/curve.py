@@ -2,8 +2,8 @@
 
 The solver itself is :func:`pipeline.geom.taut.taut_path` (exact tangent segments
 and arcs, the shortest curve of the input's homotopy class among the rod discs);
-:func:`taut_strings` applies it to every strand and is what the ``rods`` and
-``layout`` stages call. This stage computes the final curves from the rod set on
+:func:`pipeline.geom.strings.taut_strings` applies it to every strand and is what
+the ``rods``, ``layout`` and ``drive`` stages call. This stage computes the final curves from the rod set on
 its own — it does not trust the rods stage's copy — and certifies them: the
 signed Gauss code is the input's (:mod:`pipeline.geom.tautcheck`), every contact
 wraps a positive angle, every curve is no longer than the one it came from.
@@ -13,37 +13,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from pipeline.artifacts import Curve, RodContact, TautCrossing
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_length
-from pipeline.geom.taut import taut_path
+from pipeline.geom.strings import taut_strings
 from pipeline.geom.tautcheck import cell_test
-
-# A doubled copy may stand nearer the trace than a disc radius (see pipeline.rods);
-# the homotopy class is fixed relative to the rod centres, so allow that much.
-INTRUSION_FRACTION = 0.75
-
-
-def taut_strings(strands, centres, disc_radius: float) -> list:
-    """Taut paths of every strand among equal discs.
-
-    Parameters
-    ----------
-    strands : sequence of (n_i, 2) float, mm
-        The loose curves (their homotopy class relative to the rod centres is kept).
-    centres : (m, 2) float, mm
-    disc_radius : float, mm
-        Rod radius + string radius + clearance.
-
-    Returns
-    -------
-    list of TautPath
-    """
-    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
-    radii = np.full(len(centres), disc_radius)
-    return [taut_path(s, centres, radii, intrusion_tol=INTRUSION_FRACTION * disc_radius) for s in strands]
 
 
 def curve(rods, diagram, material) -> Curve:

@@ -78,7 +78,7 @@ STAGES = (
           "a rod per cell, the minimal subset that keeps every cell, doubled rods (§4.3.3, Thm 3)"),
     Stage("curve", "pipeline.curve:curve", ("rods", "diagram", "material"),
           "the taut string among the rods: tangent segments and arcs, contacts, rope length (§4.2)"),
-    Stage("layout", "pipeline.layout:layout",
+    Stage("layout", "pipeline.layout.stage:layout",
           ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer", "rejected"),
           "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4)"),
     Stage("arrangement", "pipeline.arrangement:arrangement",

@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from pipeline.curve import taut_strings
+from pipeline.geom.strings import taut_strings
 from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen, polyline_distance, polyline_length

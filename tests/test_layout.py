@@ -12,12 +12,12 @@ import shapely
 
 from conftest import LIBRARY, stage_values
 from pipeline.artifacts import LengthConstraint
-from pipeline.constraints import meet_constraints
-from pipeline.curve import taut_strings
+from pipeline.layout.constraints import meet_constraints
+from pipeline.geom.strings import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_distance
 from pipeline.geom.tautcheck import certified_curves
-from pipeline.layout import layout
+from pipeline.layout.stage import layout
 
 LAID_OUT = LIBRARY
 

@@ -10,7 +10,7 @@ import pytest
 import shapely
 
 from conftest import KNOTS, LIBRARY
-from pipeline.curve import taut_strings
+from pipeline.geom.strings import taut_strings
 from pipeline.diagram import diagram
 from pipeline.geom.tautcheck import certified_curves
 from pipeline.loader import load_knot

@@ -20,7 +20,7 @@ from pipeline.diagram import diagram
 from pipeline.errors import KnotError
 from pipeline.geom.planar import bounded_faces
 from pipeline.geom.polyline import cumulative_length, direction_at, point_at, polyline_distance
-from pipeline.layout import layout
+from pipeline.layout.stage import layout
 from pipeline.loader import load_knot
 from pipeline.previews_spool import spool_svg
 from pipeline.rods import rods

@@ -178,7 +178,7 @@ def test_swept_hulls_are_the_union_swept_union_makes():
 def overhand():
     from pipeline.arrangement import arrangement
     from pipeline.diagram import diagram
-    from pipeline.layout import layout
+    from pipeline.layout.stage import layout
     from pipeline.loader import load_knot
     from pipeline.rods import rods
 

@@ -61,7 +61,7 @@ def _retimed(mech, memo):
 
 def _follow(mech, layout, rods, diagram, material):
     from pipeline.geom.tautcheck import cell_test
-    from pipeline.tightening import follow_motion
+    from pipeline.geom.follow import follow_motion
 
     ids = sorted(r.id for r in layout.rods)
     loose = {r.id: tuple(r.loose) for r in layout.rods}

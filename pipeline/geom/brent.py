@@ -1,6 +1,6 @@
 """Brent's root finder, step for step as ``scipy.optimize.brentq`` takes it.
 
-The constraints (:mod:`pipeline.constraints`) need one 1-D root, and importing
+The constraints (:mod:`pipeline.layout.constraints`) need one 1-D root, and importing
 ``scipy.optimize`` for it cost a cold build about 0.15 s of CPU (its import pulls in the
 linear-programming and minimisation packages). This is the algorithm of SciPy's C
 routine (``scipy/optimize/Zeros/brentq.c``: R. P. Brent, "Algorithms for Minimization

@@ -7,7 +7,7 @@ import pytest
 
 from pipeline.geom.deform import UnitScaling, displacements, ramp_translation
 from pipeline.geom.taut import homotopy_word
-from pipeline.tightening import carry_curve
+from pipeline.geom.follow import carry_curve
 
 
 def line(n=101, length=100.0):

@@ -9,8 +9,8 @@ and tight". The steps interact, so they run in one loop here:
    ``fixture.tight: reduce``, ReduceRopeLength: each moving rod slides along the line
    to its unit's centre and stops k·d + rod radius + clearance from it (k = crossings
    of that line with the drawing), backed off (bisection) until the taut string keeps
-   the knot. Then the distance constraints (:mod:`pipeline.constraints`).
-2. **Loose** (:mod:`pipeline.loose`). The tight layout scaled about one centre per
+   the knot. Then the distance constraints (:mod:`pipeline.layout.constraints`).
+2. **Loose** (:mod:`pipeline.layout.loose`). The tight layout scaled about one centre per
    atomic knot unit by the smallest λ ≥ 1 at which every rod stands in its cell with
    clearance and strand pieces that do not cross are a channel plus a wall apart.
    Stationary rods stand in both configurations, so they are not scaled.
@@ -20,7 +20,7 @@ and tight". The steps interact, so they run in one loop here:
 4. **Tracks**: one straight slot per moving rod, loose → tight, crossing no other and
    clear of every other rod; slider carriages that would touch at the tight end back
    off along their track (bisection), the rope length given up reported.
-5. **Motion** (:mod:`pipeline.tightening`): every sampled step keeps the signed Gauss
+5. **Motion** (:mod:`pipeline.layout.motion`): every sampled step keeps the signed Gauss
    code and never lengthens the rope; groups, pull schedule, tension.
 """
 
@@ -29,14 +29,14 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.artifacts import Layout, LayoutRod
-from pipeline.constraints import meet_constraints
-from pipeline.curve import taut_strings
+from pipeline.layout.constraints import meet_constraints
+from pipeline.geom.strings import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen
 from pipeline.geom.tautcheck import cell_test
-from pipeline.loose import LooseSetup, centred_on_rods, discs_overlap, rod_units, unit_scalings
-from pipeline.occlusion_plan import arrangement_candidates
-from pipeline.tightening import crossing_tracks, motion_report, slot_conflicts, tracks_and_backoff
+from pipeline.layout.loose import LooseSetup, centred_on_rods, discs_overlap, rod_units, unit_scalings
+from pipeline.layout.candidates import arrangement_candidates
+from pipeline.layout.motion import crossing_tracks, motion_report, slot_conflicts, tracks_and_backoff
 
 
 class Frame:
@@ -265,7 +265,7 @@ def _configuration_key(strands, centres) -> bytes:
 
 def _passive_motion(loose, tight, loose_strands, tight_strands, certify):
     """The loose and tight taut strings when nothing moves the rods (tightening none)."""
-    from pipeline.tightening import Motion
+    from pipeline.layout.motion import Motion
 
     ids = sorted(loose)
     ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]

@@ -144,13 +144,13 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length):
 
 def _normal_move(tight, strands, movers, disc_r):
     """Move ``movers`` along their normals; the strand goes with them (a rod pushes the
-    string, it never passes through it: :func:`pipeline.tightening.carry_curve`).
+    string, it never passes through it: :func:`pipeline.geom.follow.carry_curve`).
 
     The string is carried on a fixed grid of ``t`` (steps of a quarter disc radius,
     carry_curve's safe step), each grid state kept, and from the last grid point short
     of ``t`` by one partial step: the root finder's trial moves then re-carry only the
     grid steps no trial has reached yet, not the whole way from 0 each time."""
-    from pipeline.tightening import carry_curve
+    from pipeline.geom.follow import carry_curve
 
     ids = sorted(tight)
     before = np.array([tight[i] for i in ids])

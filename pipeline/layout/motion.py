@@ -3,11 +3,12 @@
 
 Motion: every moving rod runs along its straight track, rod i of group g at
 u_i(t) = min(1, t / t_g) of the way (groups that finish early then hold still).
-The taut string is tracked step by step — each step re-tautens the previous
-step's curve among the moved rods, so it follows the string's real homotopy class —
-with steps small enough that no rod moves more than a quarter of a disc radius.
-Every step must keep the signed Gauss code and cells (the certificate) and must not
-lengthen the rope: the thesis' failures in §4.3.2 were strings gone slack.
+The taut string is followed step by step (:func:`pipeline.geom.follow.follow_motion`:
+each step re-tautens the previous step's curve among the moved rods, so it follows
+the string's real homotopy class) with steps small enough that no rod moves more
+than a quarter of a disc radius. Every step must keep the signed Gauss code and cells
+(the certificate) and must not lengthen the rope: the thesis' failures in §4.3.2
+were strings gone slack.
 
 Tension (capstan, §4.4): walking in from a pulled end, a contact wrapped by φ
 leaves T2 = T1·exp(−μφ) (the slip angle is ln(T1/T2)/μ; the thesis' eq. 4.11
@@ -23,12 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import KnotError
+from pipeline.geom.follow import follow_motion
 from pipeline.geom.tautcheck import cell_test
 
 STEP_FRACTION = 0.25  # of the disc radius, the largest rod move per step
 MIN_STEPS = 24
-LENGTH_SLACK_MM = 1e-6  # rope length may not grow by more than this per step
-SAMPLE_MM = 0.5
 DEPTH_TIE_MM = 20.0  # units whose distance from the open ends differs less than this lock together
 
 
@@ -214,102 +214,6 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     return Motion(loose_paths=loose_paths, tight_paths=tuple(paths), groups=tuple((float(t), tuple(m)) for t, m in groups),
                   group_of=group_of, finish_of=finish, schedule=tuple(schedule), steps=len(times) - 1,
                   tension=tuple(tension), low_tension_rods=tuple(low))
-
-
-def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: float, test, *, what: str, on_step=None):
-    """Follow the taut string through a rod motion, step by step (module docstring).
-
-    Parameters
-    ----------
-    paths : list of TautPath
-        The taut string at the first configuration, ``centres_at(start)``.
-    centres_at : callable
-        Time → rod centres (list of (2,) float, mm, in ``ids`` order).
-    start : float
-        The time of the first configuration.
-    times : sequence of float
-        The steps after ``start``, increasing; each must move no rod by
-        more than a quarter of a disc radius (the caller's refinement).
-    ids : list of int
-        Rod ids, in the order of the centres (for messages).
-    disc_radius_mm : float
-    test : callable
-        The cell test (:func:`pipeline.geom.tautcheck.cell_test`): the certificate.
-    what : str
-        What the times are, for messages (``motion parameter``, ``input angle``).
-    on_step : callable, optional
-        Called as ``on_step(t, paths, centres)`` after each certified step.
-
-    Returns
-    -------
-    schedule : list of (t, rope length mm), the first entry at the start
-    paths : list of TautPath at the last step
-
-    Raises
-    ------
-    KnotError
-        When rods collide, the string cannot be followed, loses a crossing or lengthens.
-    """
-    from pipeline.curve import taut_strings
-
-    schedule = [(float(start), float(sum(p.length for p in paths)))]
-    previous = centres_at(start)
-    for t in times:
-        current = centres_at(t)
-        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
-        pts = np.asarray(current)
-        gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
-        if gaps.min() < 2 * disc_radius_mm:
-            a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
-            raise KnotError(f"rods {ids[a]} and {ids[b]} would collide at {what} {t:.3f}",
-                            where="fixture", fix="try fixture.tight: reduce, or report this knot")
-        try:
-            paths = taut_strings(carried, current, disc_radius_mm)
-        except (ValueError, RuntimeError) as exc:
-            raise KnotError(f"at {what} {t:.3f} the taut string cannot be followed ({exc})",
-                            where="fixture", fix="report this knot") from None
-        previous = current
-        ok = test(paths) is not None
-        length = float(sum(p.length for p in paths))
-        if not ok:
-            raise KnotError(f"at {what} {t:.3f} the taut string loses the knot's crossings",
-                            where="fixture", fix="try fixture.tight: reduce, a larger loose layout, or report it")
-        if length > schedule[-1][1] + LENGTH_SLACK_MM:
-            raise KnotError(f"at {what} {t:.3f} the rope would lengthen by "
-                            f"{length - schedule[-1][1]:.3f} mm (the string would go slack)", where="fixture",
-                            fix="try fixture.tight: reduce, or report this knot")
-        schedule.append((float(t), length))
-        if on_step is not None:
-            on_step(t, paths, current)
-    return schedule, paths
-
-
-def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
-    """Move a curve with the rods: every point by the inverse-distance-weighted mean
-    (weights 1/d^power) of the rods' displacements, stationary rods moving by zero.
-
-    Near a rod the weight of that rod dominates, so the curve moves with it and never
-    crosses its centre while each step moves a rod less than a quarter of its disc
-    radius (relative motion < half a radius at a point a radius away): the string's
-    homotopy class relative to the rods is carried through the step, as in the fixture,
-    where a rod can only push the string, never pass through it. The curve's two ends
-    stay where they are: they run through eyelets to their weights.
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    b = np.asarray(before, dtype=np.float64).reshape(-1, 2)
-    d = np.asarray(after, dtype=np.float64).reshape(-1, 2) - b
-    if not len(b) or not np.any(d):
-        return pts.copy()
-    # The element-wise part runs on (m, n) rows, one contiguous row per rod (an (n, m) array's
-    # rows are m long: most of the time went to looping over them); the weights are then laid
-    # out (n, m) again, so the sum and the product see the same array as ever: the same bits.
-    dist = np.hypot(pts[:, 0] - b[:, 0, None], pts[:, 1] - b[:, 1, None])
-    np.maximum(dist, 1e-9, out=dist)
-    np.power(dist, power, out=dist)
-    w = np.divide(1.0, dist, out=dist).T.copy()
-    out = pts + (w @ d) / w.sum(axis=1, keepdims=True)
-    out[0], out[-1] = pts[0], pts[-1]
-    return out
 
 
 def _tension(paths, ids, stationary, material, fixture):

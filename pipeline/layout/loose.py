@@ -22,7 +22,7 @@ from pipeline.errors import KnotError
 from pipeline.geom.deform import UnitScaling, displacements
 from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
-from pipeline.occlusion_plan import occlusion_for, vertical_elements
+from pipeline.layout.candidates import occlusion_for, vertical_elements
 
 LOOSE_GROWTH = 1.04  # λ search: geometric growth, then bisection
 MAX_LOOSE_SCALE = 6.0
@@ -177,7 +177,7 @@ def _scaled(units, factor):
 def _apply_loose(units, rod_unit, tight, stationary, tight_strands, lam, homes=None, rod_gap=0.0, disc_r=0.0):
     """The loose layout at λ: strands and rods scaled per unit; then the stationary rods
     go back to where they stand in the tight layout (they stand in both), pushing the
-    string with them in small steps (:func:`pipeline.tightening.carry_curve`), so the
+    string with them in small steps (:func:`pipeline.geom.follow.carry_curve`), so the
     loose string keeps the class the motion will carry back to the tight one."""
     scaled = _scaled(units, lam)
     strands = []
@@ -198,8 +198,8 @@ def _apply_loose(units, rod_unit, tight, stationary, tight_strands, lam, homes=N
 
 def return_stationary(strands, positions, home, stationary):
     """Move the stationary rods from ``positions`` back to ``home``, pushing the string
-    with them in :data:`CARRY_STEPS` steps (:func:`pipeline.tightening.carry_curve`)."""
-    from pipeline.tightening import carry_curve
+    with them in :data:`CARRY_STEPS` steps (:func:`pipeline.geom.follow.carry_curve`)."""
+    from pipeline.geom.follow import carry_curve
 
     ids = sorted(positions)
     start = np.array([positions[i] for i in ids])
