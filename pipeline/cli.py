@@ -163,21 +163,22 @@ def cmd_build(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from pipeline.diagram import diagram
+    import tempfile
+
+    from pipeline import dag
     from pipeline.loader import load_knot
+    from pipeline.runner import _locate, run_stages
 
     spec = load_knot(args.file, args.knots_dir)
-    from pipeline.runner import _locate
-
-    from pipeline.layout.stage import layout
-    from pipeline.rods import rods
-
-    try:  # everything first, so a bad file prints nothing but the error
-        d = diagram(spec.drawing(), spec.tolerance)
-        r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-        lay = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    except KnotError as exc:
-        raise _locate(exc, spec) from None
+    # through the stage table, as a build runs them, into a throw-away cache: nothing is written here
+    with tempfile.TemporaryDirectory(prefix="knotfix-check-") as tmp:
+        ws = _workspace(args)
+        ws.cache = dag.Cache(Path(tmp), note=None)
+        try:  # everything first, so a bad file prints nothing but the error
+            values = run_stages(spec, ws, "layout", keep=("diagram", "rods")).values
+        except KnotError as exc:
+            raise _locate(exc, spec) from None
+    d, r, lay = values["diagram"], values["rods"], values["layout"]
     print(f"{spec.file}: {spec.title}")
     print(f"  strands: {len(d.strands)} ({', '.join(f'{s.id} {s.length_mm:.1f} mm' for s in d.strands)})")
     for simple in d.simplified:

@@ -7,20 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from conftest import KNOTS, LIBRARY
-from pipeline.curve import curve
-from pipeline.diagram import diagram
+from conftest import LIBRARY
 from pipeline.geom.taut import Arc, Segment, homotopy_word, tautpath_homotopy_word
-from pipeline.loader import load_knot
-from pipeline.rods import rods
 
 
 @pytest.fixture(scope="module", params=LIBRARY)
-def built(request):
-    spec = load_knot(request.param, KNOTS)
-    d = diagram(spec.drawing(), spec.tolerance)
-    rs = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    return spec, d, rs, curve(rs, d, spec.material)
+def built(request, tmp_path_factory):
+    """(spec, diagram, rods, curve), run by the stage table through the session's shared cache."""
+    from conftest import stage_values
+
+    spec, v = stage_values(tmp_path_factory.mktemp("curve"), request.param, "curve", keep=("diagram", "rods"))
+    return spec, v["diagram"], v["rods"], v["curve"]
 
 
 def test_code_is_preserved_with_handedness(built):

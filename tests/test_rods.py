@@ -17,15 +17,17 @@ from pipeline.loader import load_knot
 from pipeline.rods import rods
 
 
-def _build(name):
-    spec = load_knot(name, KNOTS)
-    d = diagram(spec.drawing(), spec.tolerance)
-    return spec, d, rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+def _build(root, name):
+    """(spec, diagram, rod set) through the stage table and the session's shared cache."""
+    from conftest import stage_values
+
+    spec, values = stage_values(root, name, "rods", keep=("diagram",))
+    return spec, values["diagram"], values["rods"]
 
 
 @pytest.fixture(scope="module", params=LIBRARY)
-def built(request):
-    return _build(request.param)
+def built(request, tmp_path_factory):
+    return _build(tmp_path_factory.mktemp("rods"), request.param)
 
 
 def _cell_polygon(rs, cell):
@@ -101,9 +103,9 @@ def test_removal_is_accounted_for(built):
 
 
 @pytest.mark.parametrize("name", [n for n in ("overhand", "figure-eight", "square-knot") if n in LIBRARY])
-def test_no_kept_rod_is_superfluous(name):
+def test_no_kept_rod_is_superfluous(name, tmp_path):
     """Minimality: removing any one kept rod breaks the cell test or piles passes on a rod."""
-    spec, d, rs = _build(name)
+    spec, d, rs = _build(tmp_path, name)
     expected = len(d.crossings) - len(d.strands) + 1
     base_shared = len(rs.shared)
     for rod in rs.rods:
@@ -114,13 +116,13 @@ def test_no_kept_rod_is_superfluous(name):
         assert ok is None or shared > base_shared, f"rod {rod.id} of {name} could go"
 
 
-def test_length_constraints_make_rods_stationary():
+def test_length_constraints_make_rods_stationary(tmp_path):
     """Bows (a constraint inside one knot unit) hold their rods still; a spacing between
     knot units (the sounding line) is met by moving whole units, so it pins no rod."""
     for name, expect in (("cloverleaf", True), ("sounding-line", False)):
         if name not in LIBRARY:
             continue
-        _, _, rs = _build(name)
+        _, _, rs = _build(tmp_path / name, name)
         assert any(r.stationary for r in rs.rods) is expect, name
 
 
