@@ -49,7 +49,7 @@ def _parser() -> argparse.ArgumentParser:
                        description="Compute (or read from the cache) one artifact and print it as JSON.")
     s.add_argument("name", help="knot name")
     s.add_argument("stage", help="an artifact: knot, material, fixture, printer, tolerance, or a stage name")
-    s.add_argument("--svg", metavar="FILE", help="also write the stage's preview drawing (rods, curve, layout, arrangement) here")
+    s.add_argument("--svg", metavar="FILE", help="also write the stage's preview drawing (diagram, rods, curve, layout, arrangement, drive) here")
 
     d = sub.add_parser(
         "diff", help="what changed between two STL files or two build folders (exit 1: a part moved)",
@@ -247,9 +247,10 @@ def cmd_show(args) -> int:
     if args.stage in ROOTS:
         values = {args.stage: roots_of(spec)[args.stage]}
     elif args.stage in STAGE_BY_NAME:
-        # The drawings of rods and curve also need the artifact upstream of them.
-        extra = {"rods": ("diagram",), "curve": ("rods",), "arrangement": ("layout",)}.get(args.stage, ()) \
-            if getattr(args, "svg", None) else ()
+        from pipeline import previews
+
+        # a stage's drawings may also need the artifacts upstream of it
+        extra = previews.needs(args.stage) if getattr(args, "svg", None) and args.stage in previews.PREVIEWS else ()
         values = run_stages(spec, _workspace(args), args.stage, keep=(args.stage,) + extra).values
     else:
         raise KnotError(f"no artifact named {args.stage!r}",
@@ -269,30 +270,20 @@ def cmd_show(args) -> int:
 
 
 def _write_preview(target, stage, values, spec):
+    """Write ``stage``'s drawing to ``target``; a stage with more than one (layout: its
+    pull and occlusion charts too) writes the others beside it, ``FILE.<name>.svg``."""
     from pipeline import previews
 
-    value = values[stage]
-    if stage == "diagram":
-        data = previews.diagram_svg(value, spec.title)
-    elif stage == "rods":
-        data = previews.rods_svg(value, values["diagram"], spec.title)
-    elif stage == "curve":
-        data = previews.curve_svg(value, values["rods"], spec.title)
-    elif stage == "layout":
-        data = previews.layout_svg(value, spec.title)
-        _write_output(Path(target).with_suffix(".pull.svg"), previews.pull_svg(value, spec.title))
-    elif stage == "arrangement":
-        if value.variant == "spool":
-            from pipeline.previews_spool import spool_svg
-
-            data = spool_svg(value.spool, values["layout"], spec.title)
-        else:
-            from pipeline.previews_arrangement import arrangement_svg
-
-            data = arrangement_svg(value, spec.title)
-    else:
-        raise KnotError(f"stage {stage!r} has no preview drawing", fix="use diagram, rods, curve, layout or arrangement")
-    _write_output(target, data)
+    if stage not in previews.PREVIEWS:
+        raise KnotError(f"stage {stage!r} has no preview drawing",
+                        fix="use one of: " + ", ".join(previews.PREVIEWS))
+    drawn = previews.draw(stage, values, spec.title)
+    if not drawn:
+        raise KnotError(f"the {stage} of {spec.name} has nothing to draw", fix="see `knotfix show` without --svg")
+    first, *rest = drawn.items()
+    _write_output(target, first[1])
+    for rel, data in rest:
+        _write_output(Path(target).with_suffix(f".{Path(rel).stem}.svg"), data)
 
 
 def _check_output_path(target) -> None:

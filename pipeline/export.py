@@ -15,7 +15,7 @@ import numpy as np
 
 from pipeline.artifacts import Encoded
 from pipeline.geom.grid import snap
-from pipeline.previews import curve_svg, diagram_svg, layout_svg, occlusion_svg, pull_svg, rods_svg
+from pipeline import previews
 
 JSON_DECIMALS = 4  # string-path.json: 1e-4 mm, 10⁶ × the noise on those values
 
@@ -50,34 +50,26 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive, material, pri
     -------
     Encoded
     """
-    out = {"previews/diagram.svg": diagram_svg(diagram, knot.title),
-           "previews/rods.svg": rods_svg(rods, diagram, knot.title),
-           "previews/curve.svg": curve_svg(curve, rods, knot.title),
-           "previews/layout.svg": layout_svg(layout, knot.title),
-           "previews/pull.svg": pull_svg(layout, knot.title),
-           "previews/occlusion.svg": occlusion_svg(layout, knot.title)}
+    values = {"diagram": diagram, "rods": rods, "curve": curve, "layout": layout, "arrangement": arrangement,
+              "drive": drive}
+    out = {}
+    for stage in previews.PREVIEWS:
+        out.update(previews.draw(stage, values, knot.title))
     names = ()
     if arrangement.variant == "spool":
-        from pipeline.previews_spool import spool_svg
-
         from pipeline.spool_path import spool_string_path
 
-        out["previews/spool.svg"] = spool_svg(arrangement.spool, layout, knot.title)
         out["string-path.json"] = path_bytes(spool_string_path(layout, diagram, material))
     else:
         from pipeline.geom.solid import binary_stl
-        from pipeline.previews_arrangement import arrangement_svg
 
-        out["previews/arrangement.svg"] = arrangement_svg(arrangement, knot.title)
         for part in arrangement.parts:
             out[f"parts/{part.name}.stl"] = binary_stl(part.vertices, part.triangles)
         out["string-path.json"] = string_path_bytes(arrangement)
         names = tuple(p.name for p in arrangement.parts)
     if drive.mechanism != "none":
-        from pipeline.drive.preview import drive_svg
         from pipeline.geom.solid import binary_stl
 
-        out["previews/drive.svg"] = drive_svg(drive, knot.title)
         for part in drive.parts:
             out[f"parts/{part.name}.stl"] = binary_stl(part.vertices, part.triangles)
     printed = {p.name: p.colour for p in tuple(arrangement.parts) + tuple(drive.parts)}

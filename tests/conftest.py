@@ -72,15 +72,20 @@ def build_in(root: Path, name: str, *others):
     return ws.out_dir(name)
 
 
-def stage_values(root: Path, name: str, target: str, keep=()):
+def stage_values(root: Path, name: str, target: str, keep=(), fixture=None):
     """(spec, {artifact: value}) of knot ``name`` through ``target``, run by the stage
     table through the session's shared cache (a workspace under ``root``); ``keep``: the
-    artifacts to return (``target`` is always among them)."""
+    artifacts to return (``target`` is always among them); ``fixture``: parameters that
+    replace the knot's (its cache keys are then its own)."""
+    import dataclasses
+
     from pipeline.loader import load_knot
     from pipeline.runner import run_stages
 
     ws = shared_workspace(root, None if name in LIBRARY else [*LIBRARY, name])  # extends: needs its parent
     spec = load_knot(name, ws.knots_dir)
+    if fixture:
+        spec = dataclasses.replace(spec, fixture={**spec.fixture, **fixture})
     return spec, run_stages(spec, ws, target, keep=tuple(keep) + (target,)).values
 
 

@@ -1,4 +1,4 @@
-"""Unit tests of pipeline.previews_arrangement helpers (no build)."""
+"""Unit tests of pipeline.previews.arrangement helpers (no build)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from pipeline.previews_arrangement import _plan_dimensions
+from pipeline.previews.arrangement import _plan_dimensions
 
 
 class _Recorder:

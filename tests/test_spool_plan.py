@@ -14,16 +14,11 @@ import numpy as np
 import pytest
 import shapely
 
-from conftest import KNOTS
 from pipeline.artifacts import to_jsonable
-from pipeline.diagram import diagram
 from pipeline.errors import KnotError
 from pipeline.geom.planar import bounded_faces
 from pipeline.geom.polyline import cumulative_length, direction_at, point_at, polyline_distance
-from pipeline.layout.stage import layout
-from pipeline.loader import load_knot
-from pipeline.previews_spool import spool_svg
-from pipeline.rods import rods
+from pipeline.previews.spool import spool_svg
 from pipeline.spool_plan import OUTSIDE, STEP_KINDS, SpoolPlan, spool_plan
 
 # The layouts are planned for the spool variant with the default 20 mm spool (their cells,
@@ -37,18 +32,18 @@ def _with_spool(spec, diameter):
 
 
 @pytest.fixture(scope="module")
-def built():
-    """name → (spec, diagram, layout), each computed once for the module (~7 s together)."""
+def built(tmp_path_factory):
+    """name → (spec, diagram, layout), by the stage table (conftest.stage_values), once for
+    the module (~7 s together)."""
+    from conftest import stage_values
+
     out = {}
     for name in KNOT_NAMES:
-        spec = load_knot(name, KNOTS)
         # (no rod motion: the plan needs only the loose layout, and the long motions of a
         # spool-sized shoelace layout do not end where designed; see the layout note)
-        spec = dataclasses.replace(spec, fixture={**spec.fixture, "arrangement": "spool", "tightening": "none"})
-        d = diagram(spec.drawing(), spec.tolerance)
-        r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-        out[name] = (spec, d, layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance,
-                                     spec.printer))
+        spec, v = stage_values(tmp_path_factory.mktemp(name), name, "layout", keep=("diagram",),
+                               fixture={"arrangement": "spool", "tightening": "none"})
+        out[name] = (spec, v["diagram"], v["layout"])
     return out
 
 
