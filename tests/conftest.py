@@ -72,6 +72,31 @@ def build_in(root: Path, name: str, *others):
     return ws.out_dir(name)
 
 
+def built_manifest(root: Path, name: str):
+    """(output folder, manifest) of knot ``name`` built by :func:`build_in` under ``root``."""
+    import json
+
+    out = build_in(root, name)
+    return out, json.loads((out / "manifest.json").read_text())
+
+
+def assert_drive_motion(drive: dict) -> None:
+    """A manifest's drive entry as DESIGN §5 "The drive works" asks: ends within 0.2 mm,
+    pressure within 50°, the clearance kept; every slider's kinematic column starting at
+    its track's length, ending at its tight end and never moving back; the rope never
+    lengthening along the schedule, and the pull length its first less its last."""
+    check = drive["check"]
+    assert check["end_error_mm"] <= 0.2 and check["pressure_deg"] <= 50 and check["clearance_mm"] >= 0.3
+    rows = drive["kinematics"]["rows"]
+    for k, s in enumerate(drive["sliders"], 1):
+        col = [r[k] for r in rows]
+        assert abs(col[0] - s["track_mm"]) <= 1e-3 and abs(col[-1]) <= 0.2, s["slider"]
+        assert all(b <= a + 1e-6 for a, b in zip(col, col[1:])), s["slider"]
+    lengths = [x for _, x in drive["pull_schedule"]]
+    assert all(b <= a + 1e-6 for a, b in zip(lengths, lengths[1:]))
+    assert abs(drive["pull_length_mm"] - (lengths[0] - lengths[-1])) <= 1e-3
+
+
 def stage_values(root: Path, name: str, target: str, keep=(), fixture=None):
     """(spec, {artifact: value}) of knot ``name`` through ``target``, run by the stage
     table through the session's shared cache (a workspace under ``root``); ``keep``: the

@@ -4,12 +4,12 @@ drive works")."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
+from conftest import assert_drive_motion, built_manifest
 from pipeline.drive import check as ck
 from pipeline.drive import kinematics as kin
 from pipeline.drive import synthesis as sy
@@ -162,10 +162,7 @@ def test_the_report_catches_a_collision_and_a_short_stroke():
 
 @pytest.fixture(scope="module")
 def cloverleaf(tmp_path_factory):
-    from conftest import build_in
-
-    out = build_in(tmp_path_factory.mktemp("drive"), "cloverleaf")
-    return out, json.loads((out / "manifest.json").read_text())
+    return built_manifest(tmp_path_factory.mktemp("drive"), "cloverleaf")
 
 
 @pytest.mark.slow
@@ -178,16 +175,7 @@ def test_cloverleaf_builds_a_linkage_after_passive_sliders_fail(cloverleaf):
     assert chosen["kind"] == "linkage" and chosen["passed"]
     assert len(drive["sliders"]) == 4 and len(drive["shafts_mm"]) == 4  # stacked: opposite tracks
     assert sorted(s["layer"] for s in drive["sliders"]) == [0, 1, 2, 3]
-    check = drive["check"]
-    assert check["end_error_mm"] <= 0.2 and check["pressure_deg"] <= 50 and check["clearance_mm"] >= 0.3
-    rows = drive["kinematics"]["rows"]
-    for k, s in enumerate(drive["sliders"], 1):
-        col = [r[k] for r in rows]
-        assert col[0] == pytest.approx(s["track_mm"], abs=1e-3) and abs(col[-1]) <= 0.2
-        assert all(b <= a + 1e-6 for a, b in zip(col, col[1:]))
-    lengths = [x for _, x in drive["pull_schedule"]]
-    assert all(b <= a + 1e-6 for a, b in zip(lengths, lengths[1:]))
-    assert drive["pull_length_mm"] == pytest.approx(lengths[0] - lengths[-1], abs=1e-3)
+    assert_drive_motion(drive)
     items = {h["item"] for h in drive["hardware"]}
     assert {"motor", "steel rod", "GT2 timing belt, closed loop"} <= items
 

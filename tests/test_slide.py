@@ -5,12 +5,12 @@ drive read back from its files (DESIGN §5 "The drive works")."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
+from conftest import assert_drive_motion, built_manifest
 from pipeline.drive import check as ck
 from pipeline.drive import kinematics as kin
 from pipeline.drive import slide as sl
@@ -168,10 +168,7 @@ def test_pinion_turns_clockwise_on_the_high_edge_so_the_rack_moves_along_the_tra
 
 @pytest.fixture(scope="module")
 def sounding_line(tmp_path_factory):
-    from conftest import build_in
-
-    out = build_in(tmp_path_factory.mktemp("slide"), "sounding-line")
-    return out, json.loads((out / "manifest.json").read_text())
+    return built_manifest(tmp_path_factory.mktemp("slide"), "sounding-line")
 
 
 @pytest.mark.slow
@@ -181,21 +178,15 @@ def test_sounding_line_builds_a_sliding_cam_after_the_turning_ones_fail(sounding
     assert drive["mechanism"] == "cam"
     kinds = [(c["kind"], c["passed"]) for c in drive["candidates"]]
     assert kinds == [("passive", False), ("linkage", False), ("cam", True)]
+    assert_drive_motion(drive)
     check = drive["check"]
-    assert check["end_error_mm"] <= 0.2 and check["pressure_deg"] <= 50 and check["clearance_mm"] >= 0.3
     assert check["order_ok"] and check["cam_slot_margin_mm"] >= 0 and check["cam_guide_margin_mm"] >= 0
     assert check["cam_sweep_gap_mm"] >= 0 and check["cam_mesh_margin_mm"] >= 0
     rows = drive["kinematics"]["rows"]
-    groups = {s["slider"]: s for s in drive["sliders"]}
     for k, s in enumerate(drive["sliders"], 1):
-        col = [r[k] for r in rows]
-        assert col[0] == pytest.approx(s["track_mm"], abs=1e-3) and abs(col[-1]) <= 0.2
-        assert all(b <= a + 1e-6 for a, b in zip(col, col[1:]))
         at = [r[k] for r in rows if r[0] >= s["finish_deg"] - 1e-9]
         assert max(abs(x) for x in at) <= 0.2  # done at its group's angle, and holds
-    assert {s["group"] for s in groups.values()} == {0, 1}
-    lengths = [x for _, x in drive["pull_schedule"]]
-    assert all(b <= a + 1e-6 for a, b in zip(lengths, lengths[1:]))
+    assert {s["group"] for s in drive["sliders"]} == {0, 1}
     roles = {p["name"]: p["role"] for p in manifest["parts"]}
     for name in ("pinion", "guide-1", "motor-mount", "leg-1"):
         assert name in roles
