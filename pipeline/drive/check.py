@@ -30,8 +30,8 @@ from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
 
 STEP_DEG = 1.0
 END_MM = 0.2
-HOLD_MM = 1e-6
-ARM_MM = 30.0  # a linkage slider's arm under the plate: rod to coupler pin, outward along the track  # a slider "holds still" when it moves less than this after its finish
+HOLD_MM = 1e-6  # a slider "holds still" when it moves less than this after its finish
+ARM_MM = 30.0  # a linkage slider's arm under the plate: rod to coupler pin, outward along the track
 
 
 @dataclass(frozen=True)
@@ -105,10 +105,8 @@ def _seg_point(a, b, p):
 
 
 def _seg_seg(a, b, c, d):
-    """Distance between segments ab and cd per step (no crossing test needed for the
-    use here: the endpoint distances bound it from above; crossings give 0)."""
+    """Distance between segments ab and cd per step: the least endpoint distance, 0 where they cross."""
     out = np.minimum.reduce([_seg_point(a, b, c), _seg_point(a, b, d), _seg_point(c, d, a), _seg_point(c, d, b)])
-    # proper crossings
     def orient(p, q, r):
         return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
     cross = (np.sign(orient(a, b, c)) * np.sign(orient(a, b, d)) < 0) & (np.sign(orient(c, d, a)) * np.sign(orient(c, d, b)) < 0)
@@ -446,6 +444,8 @@ def _cam_plates(mech, st, th, table):
             if a.shaft != b.shaft:
                 continue
             pa, pb = slots[a.index], slots[b.index]
+            if np.hypot(*np.maximum(np.maximum(pa.min(0) - pb.max(0), pb.min(0) - pa.max(0)), 0.0)) >= best:
+                continue  # their boxes are farther apart than the closest pair so far: no closer pair here
             d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1]).min()
             if d < best:
                 best, who = float(d), f"of sliders {a.index} and {b.index}"

@@ -73,12 +73,12 @@ def _follow(mech, layout, rods, diagram, material):
         return sy.rod_positions(mech, mech.sliders, ids, stationary, float(theta))
 
     limit = STEP_FRACTION * rods.disc_radius_mm
-    steps, last = [], np.asarray(centres_at(0.0))
-    for theta in fine[1:]:
-        here = np.asarray(centres_at(theta))
-        if np.max(np.hypot(*(here - last).T)) >= limit or theta == fine[-1]:
-            steps.append(float(theta))
-            last = here
+    grid = sy.rod_positions_over(mech, mech.sliders, ids, stationary, fine)  # every fine angle at once
+    steps, last = [], grid[0]
+    for k in range(1, len(fine)):
+        if np.max(np.hypot(*(grid[k] - last).T)) >= limit or k == len(fine) - 1:
+            steps.append(float(fine[k]))
+            last = grid[k]
     forces = []
     mu = float(material["friction_mu"])
 

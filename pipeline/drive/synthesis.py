@@ -284,3 +284,17 @@ def rod_positions(mech, sliders, rods_order, stationary, theta_deg: float) -> li
         for rod, off in zip(s.rods[1:], s.offsets):
             where[rod] = pin + np.asarray(off)
     return [np.asarray(where[i], dtype=np.float64) for i in rods_order]
+
+
+def rod_positions_over(mech, sliders, rods_order, stationary, theta_deg) -> np.ndarray:
+    """Every rod centre (plan, mm) at each input angle of ``theta_deg``: (angles, rods, 2)
+    in ``rods_order``, one profile evaluation per slider (the same values, angle for
+    angle, as :func:`rod_positions`)."""
+    th = np.asarray(theta_deg, dtype=np.float64)
+    where = {i: np.broadcast_to(np.asarray(p, dtype=np.float64), (len(th), 2)) for i, p in stationary.items()}
+    for s in sliders:
+        pin = np.asarray(s.tight)[None, :] + slider_s_at(mech, s, th)[:, None] * np.asarray(s.u)[None, :]
+        where[s.rods[0]] = pin
+        for rod, off in zip(s.rods[1:], s.offsets):
+            where[rod] = pin + np.asarray(off)[None, :]
+    return np.stack([where[i] for i in rods_order], axis=1)
