@@ -15,6 +15,13 @@ COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the pl
 SCREEN_DEG = 10.0  # the motion is sampled at this input step for the search (the certificate checks at 1°)
 
 
+def screw_reach(stack) -> float:
+    """How far a screw hole through the base plate (a column's, a leg's, a bracket's)
+    keeps its centre from a track's centreline: the track slot's half width, the M3
+    hole's radius and a wall between them (mm)."""
+    return stack.rod_r + stack.clearance / 2 + (pp.M3_CLEAR_MM + stack.hole_comp) / 2 + stack.wall
+
+
 def fixed_parts(mech, stack, stationary, layout):
     """Columns of the mounts (three per mount, spread around its shafts) and the legs (the
     plate's corners): positions clear of every moving part under the plate by the
@@ -44,7 +51,7 @@ def fixed_parts(mech, stack, stationary, layout):
         ok &= np.hypot(*(grid - np.asarray(o)[None, :]).T) >= col_r + ck.SHAFT_R_MM + stack.clearance + 2.0
     slots = unary_union([LineString([tuple(s.tight), tuple(np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u))])
                          for s in mech.sliders])
-    reach = stack.rod_r + stack.clearance / 2 + (pp.M3_CLEAR_MM + stack.hole_comp) / 2 + stack.wall
+    reach = screw_reach(stack)
     ok &= np.array([slots.distance(Point(p)) >= reach for p in grid], dtype=bool)
     free = grid[ok]
     fixed = []

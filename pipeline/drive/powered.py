@@ -54,15 +54,15 @@ def fixed_items(powered) -> list:
 def clash(fixed, mech, stack):
     """What keeps the brackets from their places, or None: a column or leg (or another
     bracket) standing on one, or a bracket's screw hole in a track's slot."""
-    from pipeline.drive import parts as pp
     from pipeline.drive.check import _seg_point
+    from pipeline.drive.mounts import screw_reach
 
     brackets = [(n, np.asarray(p), r) for n, p, r in fixed if n.startswith(FIXED_PREFIX)]
     for k, (name, p, r) in enumerate(fixed):
         for bn, bp, br in brackets:
             if bn != name and float(np.hypot(*(np.asarray(p) - bp))) < r + br + stack.clearance:
                 return f"{name} stands on the motor bracket of {bn}"
-    reach = stack.rod_r + stack.clearance / 2 + (pp.M3_CLEAR_MM + stack.hole_comp) / 2 + stack.wall
+    reach = screw_reach(stack)
     for bn, bp, _ in brackets:
         for q in column_points(bp):
             for s in mech.sliders:

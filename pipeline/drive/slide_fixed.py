@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.drive.mounts import screw_reach
 from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
                                   frame_of,
                                   guide_paths, plate_polygon, plate_rects, slot_regions, sweep_polygon)
@@ -52,13 +53,6 @@ def _tracks(mech):
                         for s in mech.sliders])
 
 
-def _reach(stack) -> float:
-    """How far a column's screw hole keeps from a track's centreline (its slot and a wall)."""
-    from pipeline.drive import parts as pp
-
-    return stack.rod_r + stack.clearance / 2 + (pp.M3_CLEAR_MM + stack.hole_comp) / 2 + stack.wall
-
-
 def _grid(region, step):
     x0, y0, x1, y1 = region.bounds
     return np.array([(x, y) for x in np.arange(x0, x1, step) for y in np.arange(y0, y1, step)])
@@ -79,7 +73,7 @@ def _guides(mech, stack, rects, th, table, fine):
     grid = _grid(plate, GUIDE_GRID_MM)
     gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)
     ok = (gap >= GUIDE_FLANGE_R_MM + stack.clearance) & (shapely.distance(_tracks(mech), shapely.points(grid))
-                                                           >= _reach(stack))
+                                                           >= screw_reach(stack))
     inner = plate.buffer(-(GUIDE_R_MM + stack.clearance / 2 + stack.wall + PINION_MODULE_MM * 1.25))
     keep = slots.buffer(GUIDE_R_MM + stack.clearance / 2 + stack.wall)
     shapely.prepare(inner)
@@ -118,7 +112,7 @@ def _mount_and_legs(mech, stack, stationary, rects, th, table):
     gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)
     points = shapely.points(grid)
     off_sweep = shapely.distance(sweep, points)
-    clear = shapely.distance(_tracks(mech), points) >= _reach(stack)
+    clear = shapely.distance(_tracks(mech), points) >= screw_reach(stack)
     col_r, leg_r = pp.COLUMN_D_MM / 2, pp.LEG_D_MM / 2
     for_col = clear & (gap >= col_r + stack.clearance + 2.0) & (off_sweep >= col_r + stack.clearance + 2.0)
     d = np.hypot(*(grid - shaft[None, :]).T)
