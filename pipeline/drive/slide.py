@@ -59,7 +59,7 @@ GUIDE_GRID_MM = 5.0
 GUIDES = 3
 STAND_PREFIX = "stand under guide"  # fixed parts: a stand from a guide column's foot to the table
 MAX_NODES = 20000  # backtracking budget per candidate
-INPUT_STEP_DEG = 10.0
+INPUT_STEP_DEG = 10.0  # input ranges are whole multiples of this (group finishes land on the 1° grid)
 CLUSTER_GAP_MM = 12.0  # room for a tile joint's dovetail between two clusters of slots
 
 
@@ -204,10 +204,6 @@ def pinion_at(rect, m, side: int, travel: float):
     return (edge + side * pitch_radius()) * e1 + mid * e2
 
 
-def _ramped_sv(s, finish_deg, th):
-    return kin.ramped_s(s.stroke_mm, finish_deg, th)
-
-
 def candidates(sliders, stack):
     """Sliding-cam mechanisms, made as they are asked for (a generator: each costs an arm
     search): every travel in ``TRAVELS_MM`` and both senses of travel, each with the
@@ -248,7 +244,7 @@ def candidates(sliders, stack):
 def _search_profile(mech, s):
     th = np.linspace(0.0, mech.input_deg, int(round(mech.input_deg * mech.pitch_mm * math.pi / 180.0
                                                      / SEARCH_STEP_MM)) + 1)
-    return th, _ramped_sv(s, s.finish_deg, th)
+    return th, kin.ramped_s(s.stroke_mm, s.finish_deg, th)
 
 
 def _arms(mech, stack):
@@ -262,7 +258,7 @@ def _arms(mech, stack):
 
     sl = list(mech.sliders)
     th, _ = _search_profile(mech, sl[0])
-    rods = {s.index: np.asarray(s.tight)[None, :] + _ramped_sv(s, s.finish_deg, th)[:, None] * np.asarray(s.u)[None, :]
+    rods = {s.index: np.asarray(s.tight)[None, :] + kin.ramped_s(s.stroke_mm, s.finish_deg, th)[:, None] * np.asarray(s.u)[None, :]
             for s in sl}
     off = plate_offset(mech, th)
     slots, trees = {}, {}
