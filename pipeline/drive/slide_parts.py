@@ -188,11 +188,14 @@ def assembly_notes(mech, stack, fixed, tiles: int) -> list:
     """How the sliding cam goes together and runs (the sheet's drive section)."""
     travel = float(sl.travel_mm(mech, np.array([mech.input_deg]))[0])
     guides = sum(1 for name, _, _ in fixed if name.startswith("guide"))
+    stands = sum(1 for name, _, _ in fixed if name.startswith(sl.STAND_PREFIX))
+    rests = "their flanges" if not stands else (f"{stands} stands to the table" if stands == guides else
+                                                  f"{stands} stands to the table and {guides - stands} flanges")
     sense = "counter-clockwise" if mech.sense >= 0 else "clockwise"
     armed = [s.index for s in mech.sliders if s.arm_mm]
     bare = [s.index for s in mech.sliders if not s.arm_mm]
     out = [f"the cam plate ({tiles} tile{'s' if tiles != 1 else ''}, glued at the dovetails) hangs under the base "
-           f"plate on {guides} guide columns and rests on their flanges; the motor's {sl.PINION_TEETH}-tooth pinion "
+           f"plate on {guides} guide columns and rests on {rests}; the motor's {sl.PINION_TEETH}-tooth pinion "
            f"(module {sl.PINION_MODULE_MM:g}) meshes the rack on its edge and, turning {mech.input_deg:g}° "
            f"({mech.input_deg / 360.0:.2f} turns) {sense} seen from above, slides it {travel:.1f} mm"]
     if armed:

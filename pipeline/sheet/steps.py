@@ -114,9 +114,52 @@ def tightening_steps(drive, layout) -> list:
     return out
 
 
+def drive_steps(drive) -> list:
+    """Put the tightening fixture together from its parts, bottom up: the base plate and
+    its legs, the stationary (and powered) rods, the sliders, then what moves them (the
+    drive's parts and notes say which). The tilted fixture's steps are its notes, given
+    with the tightening."""
+    if drive.mechanism in ("none", "tilted"):
+        return []
+    names = [p.name for p in drive.parts]
+    tiles = sum(1 for n in names if n.startswith("base-plate"))
+    legs = sum(1 for n in names if n.startswith("leg-"))  # (a sliding cam's guide stands are its own step)
+    first = (f"glue the {tiles} base-plate tiles together at their dovetails; " if tiles > 1 else "") + \
+        f"screw the {legs} legs under the base plate (M3 × 12 from above)."
+    out = [first[0].upper() + first[1:]]
+    seats = {int(n.split()[-1]) for n, _, _ in drive.fixed if n.startswith("powered rod")}
+    still = [r for r, _ in drive.stationary if r not in seats]
+    if still:
+        out.append(f"Press the stationary rods ({', '.join(map(str, still))}) into their holes, square to the plate.")
+    if seats:
+        out.append(f"Press a 606ZZ bearing into each powered rod's seat ({', '.join(map(str, sorted(seats)))}); "
+                   "put the rod through it into its coupler, on the N20 motor held in its bracket under the plate.")
+    arms = sum(1 for n in names if n.startswith("arm-"))
+    out.append(f"Put each of the {len(drive.mech.sliders)} sliders' rods through its carriage, its track slot and "
+               "its collar" + (" or arm" if arms else "") + " under the plate, the carriage at the track's open "
+               "(loose) end.")
+    if drive.mechanism == "passive":
+        out.append("Nothing drives the sliders: check that each runs freely along its track to the end stop.")
+        return out
+    if drive.mechanism == "linkage":
+        cranks = sum(1 for n in names if n.startswith("crank"))
+        out.append(f"Pin each coupler to its crank disc and its slider (e-clips on the pins), the couplers in their "
+                   f"layers from the plate down; the {cranks} crank disc{'s' if cranks > 1 else ''} on "
+                   f"{'their shafts' if cranks > 1 else 'the motor shaft'}, turned to the start as the drive "
+                   "preview shows them.")
+    else:
+        out += [n[0].upper() + n[1:] + "." for n in drive.notes if n not in drive.seat_notes
+                and not n.startswith(("rod ", "rods "))]
+    mounts = [n for n in names if n == "motor-mount" or n.startswith("shaft-mount")]
+    out.append("Bolt the motor to its mount (M3 × 8) and screw the mount's columns under the plate (M3 × 12)"
+               + (", then the other shaft mounts and the timing belt" if len(mounts) > 1 else "") + ".")
+    return out
+
+
 def all_steps(knot, layout, arrangement, drive, material, plates, coupon) -> list:
     """[(heading, [step, ...]), ...] from the print bed to a tied knot."""
     groups = [("Print", printing_steps(plates, coupon)),
+              ("Assemble the tightening fixture", drive_steps(drive)),
               ("Assemble the arrangement" if arrangement.variant != "spool" else "Arrange the string",
                arrangement_steps(arrangement)),
               ("Put the string in" if arrangement.variant != "spool" else "Thread the string",
