@@ -1,0 +1,76 @@
+"""How the costs grow with size (issue #11): chains of K overhand units (tools/chain.py,
+3K crossings) run cold through the stage table to ``drive``, CPU seconds per stage.
+
+Measured, not asserted: the issue asks that costs grow gently, and the 64-crossing Ruyi
+(#15) is out of reach while they grow as the rods stage did (7.7, 13.6, 31.8, 200.9 s
+for K = 1, 2, 4, 8). ``BENCH_CHAIN`` sets the K's (default ``1,2,4,8``: about 2 min in all).
+Each K runs in a fresh process with an empty stage cache, as the cold build bench does.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+STAGES = ("diagram", "rods", "curve", "layout", "arrangement", "drive")
+
+DRIVER = """
+import json, sys, time
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+from pipeline import dag
+from pipeline.loader import load_knot
+from pipeline.runner import Workspace, run_stages
+spec = load_knot(sys.argv[2], sys.argv[3])
+ws = Workspace(sys.argv[4], sys.argv[3], Path(sys.argv[4]) / "build")
+ws.cache = dag.Cache(Path(sys.argv[4]) / "cache", note=None)
+times, last = {}, [time.process_time()]
+def progress(name, run):
+    now = time.process_time()
+    times[run.stage] = now - last[0]
+    last[0] = now
+run_stages(spec, ws, "drive", progress=progress)
+print(json.dumps(times))
+"""
+
+
+def chain_file(k: int, folder: Path) -> str:
+    """Write knots/chain-K.yaml (and defaults.yaml) into ``folder``; return the name."""
+    sys.path.insert(0, str(REPO / "tools"))
+    import chain
+    import knotgen
+
+    (folder / "defaults.yaml").write_bytes((REPO / "knots" / "defaults.yaml").read_bytes())
+    (folder / f"chain-{k}.yaml").write_text(knotgen.knot_yaml(chain.chain_knot(k), f"tools/chain.py {k}"))
+    return f"chain-{k}"
+
+
+def main() -> int:
+    ks = [int(x) for x in os.environ.get("BENCH_CHAIN", "1,2,4,8").split(",") if x.strip()]
+    print("== chains of K overhand units, cold, through drive (CPU s per stage)")
+    print("| K | crossings | " + " | ".join(STAGES) + " | total |")
+    print("|---:|---:|" + "---:|" * (len(STAGES) + 1))
+    for k in ks:
+        with tempfile.TemporaryDirectory(prefix="knotfix-chain-") as tmp:
+            knots = Path(tmp) / "knots"
+            knots.mkdir()
+            name = chain_file(k, knots)
+            run = subprocess.run([sys.executable, "-c", DRIVER, str(REPO), name, str(knots), tmp],
+                                 cwd=REPO, capture_output=True, text=True)
+            if run.returncode != 0:
+                why = (run.stderr.strip().splitlines() or ["?"])[-1]
+                print(f"| {k} | {3 * k} | failed: {why} |")
+                continue
+            times = json.loads(run.stdout.strip().splitlines()[-1])
+            cells = " | ".join(f"{times.get(s, 0.0):.2f}" for s in STAGES)
+            print(f"| {k} | {3 * k} | {cells} | {sum(times.values()):.2f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
