@@ -58,15 +58,15 @@ class StageRun:
 
 class BuildResult:
     """One knot's build: its ``runs`` (StageRun per stage), whether it ``published``,
-    the artifacts asked for in ``values``, every stage's cache key in ``keys`` and the
+    the artifacts asked for in ``values``, every stage's cache key in ``cache_keys`` and the
     root fingerprints of the run that finished in ``roots``."""
 
-    def __init__(self, name: str, out_dir: Path, runs=None, published: bool = False, values=None, keys=None,
+    def __init__(self, name: str, out_dir: Path, runs=None, published: bool = False, values=None, cache_keys=None,
                  roots=None):
         self.name, self.out_dir, self.published = name, out_dir, published
         self.runs = [] if runs is None else runs
         self.values = {} if values is None else values
-        self.keys = {} if keys is None else keys  # stage → cache key
+        self.cache_keys = {} if cache_keys is None else cache_keys  # stage → cache key
         self.roots = {} if roots is None else roots  # root → fingerprint
 
     def __repr__(self) -> str:
@@ -193,7 +193,7 @@ def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progre
         result.values[name] = value_of(name) if name not in dag.ROOTS else values[name]
     if target in values and target not in dag.ROOTS:  # computed here: returned without a cache read
         result.values[target] = values[target]
-    result.keys = dict(keys)
+    result.cache_keys = dict(keys)
     return result
 
 
@@ -226,7 +226,7 @@ def build_knot(name: str, ws: Workspace, *, force=False, progress=stderr_progres
         if result.roots.get("rejected") == dag.root_fingerprint(()) and spec.name == name:
             code, libs = dag.CodeVersions(store=ws.cache.root / "code"), dag.library_versions()
             knotmemo.remember(ws.cache.root, name, ws.knots_dir, sources, _memo_version(code, libs), result.roots)
-        files_key = result.keys["files"]
+        files_key = result.cache_keys["files"]
         if force or not _is_published(ws, spec.name, files_key):
             files = result.values.get("files")
             if files is None:
@@ -266,13 +266,13 @@ def _remembered_build(name: str, ws: Workspace, progress) -> BuildResult | None:
         fingerprints, result = dict(roots), BuildResult(name, ws.out_dir(name), roots=dict(roots))
         for stage in dag.upstream("files"):
             start = time.perf_counter()
-            result.keys[stage.name] = dag.stage_key(stage, fingerprints, code, libs)
-            meta = quiet.meta(stage.name, result.keys[stage.name])
+            result.cache_keys[stage.name] = dag.stage_key(stage, fingerprints, code, libs)
+            meta = quiet.meta(stage.name, result.cache_keys[stage.name])
             if meta is None:
                 return None
             fingerprints[stage.name] = meta["fingerprint"]
             result.runs.append(StageRun(stage.name, time.perf_counter() - start, True))
-        files_key = result.keys["files"]
+        files_key = result.cache_keys["files"]
         if not _is_published(ws, name, files_key):
             try:
                 files = quiet.load("files", files_key)

@@ -582,7 +582,7 @@ def test_keys_do_not_depend_on_the_working_folder(copy_of_built, monkeypatch):
                        (copy_of_built / "build", "../knots")):
         monkeypatch.chdir(cwd)
         spec = load_knot(KNOT, knots)
-        keys.append(run_stages(spec, _ws(copy_of_built), "diagram").keys)
+        keys.append(run_stages(spec, _ws(copy_of_built), "diagram").cache_keys)
     assert keys[0] == keys[1] == keys[2]
 
 
