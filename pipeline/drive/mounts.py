@@ -15,6 +15,13 @@ COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the pl
 SCREEN_DEG = 10.0  # the motion is sampled at this input step for the search (the certificate checks at 1°)
 
 
+def grid_points(region, step: float) -> np.ndarray:
+    """(n, 2) points of a ``step`` mm grid over ``region``'s bounding box (candidate places
+    for columns, legs and guides, filtered by the caller)."""
+    x0, y0, x1, y1 = region.bounds
+    return np.array([(x, y) for x in np.arange(x0, x1, step) for y in np.arange(y0, y1, step)])
+
+
 def screw_reach(stack) -> float:
     """How far a screw hole through the base plate (a column's, a leg's, a bracket's)
     keeps its centre from a track's centreline: the track slot's half width, the M3
@@ -40,8 +47,7 @@ def fixed_parts(mech, stack, stationary, layout):
     th = ck.thetas(mech, SCREEN_DEG)
     table = ck.motion_table(mech, th)
     hull = MultiPoint([tuple(p) for p in positions]).convex_hull.buffer(COLUMN_REACH_MM)
-    x0, y0, x1, y1 = hull.bounds
-    grid = np.array([(x, y) for x in np.arange(x0, x1, COLUMN_GRID_MM) for y in np.arange(y0, y1, COLUMN_GRID_MM)])
+    grid = grid_points(hull, COLUMN_GRID_MM)
     inside = np.array([hull.contains(Point(p)) for p in grid], dtype=bool)
     grid = grid[inside]
     gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.drive.mounts import screw_reach
+from pipeline.drive.mounts import grid_points, screw_reach
 from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
                                   frame_of,
                                   guide_paths, plate_polygon, plate_rects, slot_regions, sweep_polygon)
@@ -53,11 +53,6 @@ def _tracks(mech):
                         for s in mech.sliders])
 
 
-def _grid(region, step):
-    x0, y0, x1, y1 = region.bounds
-    return np.array([(x, y) for x in np.arange(x0, x1, step) for y in np.arange(y0, y1, step)])
-
-
 def _guides(mech, stack, rects, th, table, fine):
     """``GUIDES`` guide columns: grid points inside the plate whose whole path through it
     stays inside and off the slots, clear of the arms and the tracks; the two ends
@@ -70,7 +65,7 @@ def _guides(mech, stack, rects, th, table, fine):
     e1, _ = frame_of(mech.slide)
     plate = plate_polygon(rects, mech.slide)
     slots = unary_union([r for _, r in slot_regions(mech, stack, fine, ck.motion_table(mech, fine))])
-    grid = _grid(plate, GUIDE_GRID_MM)
+    grid = grid_points(plate, GUIDE_GRID_MM)
     gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)
     ok = (gap >= GUIDE_FLANGE_R_MM + stack.clearance) & (shapely.distance(_tracks(mech), shapely.points(grid))
                                                            >= screw_reach(stack))
@@ -108,7 +103,7 @@ def _mount_and_legs(mech, stack, stationary, rects, th, table):
     shaft = np.asarray(mech.shafts[0])
     hull = MultiPoint([tuple(p) for g in getattr(sweep, "geoms", [sweep]) for p in g.exterior.coords]
                       + [tuple(p) for p in stationary.values()]).convex_hull.buffer(60.0)
-    grid = _grid(hull, COLUMN_GRID_MM)
+    grid = grid_points(hull, COLUMN_GRID_MM)
     gap, _ = ck.fixed_clearance(mech, stack, th, table, grid)
     points = shapely.points(grid)
     off_sweep = shapely.distance(sweep, points)
