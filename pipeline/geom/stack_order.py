@@ -1,0 +1,142 @@
+"""Which of two passes sharing a rod lies inside: the loose string's order.
+
+Two passes of the string that wrap one rod over a common angle lie one on the other
+(:mod:`pipeline.geom.stacking`). The inner one is the pass that the string's plan curve
+(the homotopy representative: the trace carried with the rods, of which the loose
+channel is a per-unit scaling) has nearer the rod along the ray through the middle of
+the shared angle: as the string tightens each pass closes on the rod without crossing
+the other there, so the inner pass stays inner. One strand may pass a rod twice at the
+same polar angles (there and back); the ray crossing of each pass is then told apart by
+its turning direction and its place along the string.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+OVERLAP_MIN_RAD = 1e-9  # two passes share an angle when their contacts overlap by more
+
+
+def arc_range(arc) -> tuple[float, float]:
+    """(low, span) of an arc's outward normals, rad: the ccw interval it covers."""
+    lo = arc.start_angle if arc.sweep >= 0 else arc.start_angle + arc.sweep
+    return lo % TWO_PI, min(abs(arc.sweep), TWO_PI)
+
+
+def shared_angle(a, b) -> tuple[float, float]:
+    """(middle, measure) of the angle two arcs on one disc both cover, rad; measure 0
+    when they share none (the middle of the larger piece when they share two)."""
+    (la, sa), (lb, sb) = arc_range(a), arc_range(b)
+    best = (0.0, 0.0)
+    for shift in (-TWO_PI, 0.0, TWO_PI):
+        lo, hi = max(la, lb + shift), min(la + sa, lb + shift + sb)
+        if hi - lo > best[1]:
+            best = (((lo + hi) / 2) % TWO_PI, hi - lo)
+    return best
+
+
+# -- the pass order ------------------------------------------------------------------
+
+def _unwrapped_at_arc(path, piece, centre) -> float:
+    """Polar angle around ``centre`` (unwrapped from the path's start) at the start of
+    arc ``piece``, rad."""
+    c = np.asarray(centre, dtype=float)
+    u = math.atan2(path.pieces[0].start[1] - c[1], path.pieces[0].start[0] - c[0])
+    for n, pc in enumerate(path.pieces[:piece]):
+        if hasattr(pc, "sweep") and math.hypot(pc.centre[0] - c[0], pc.centre[1] - c[1]) < 1e-9:
+            u += pc.sweep
+            continue
+        a, b = (pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)) if hasattr(pc, "sweep") \
+            else (pc.start, pc.end)
+        va, vb = np.asarray(a) - c, np.asarray(b) - c
+        u += math.atan2(va[0] * vb[1] - va[1] * vb[0], va[0] * vb[0] + va[1] * vb[1])
+    return u
+
+
+def _ray_radius(strand, centre, u_target, u_start, sign: float, fraction: float) -> float:
+    """Distance from ``centre`` (mm) at which ``strand`` crosses polar angle ``u_target``
+    (unwrapped like the path, from the same start) turning the pass's way (``sign``
+    +1 ccw, −1 cw), at the crossing nearest ``fraction`` of its length; inf if none.
+
+    One strand may pass a rod several times at the same unwrapped angle (there and
+    back); the turning direction and the place along the string tell the passes apart."""
+    p = np.asarray(strand, dtype=float) - np.asarray(centre, dtype=float)[None, :]
+    u = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+    u += u_start - u[0]
+    r = np.hypot(p[:, 0], p[:, 1])
+    a, b = u[:-1] - u_target, u[1:] - u_target
+    hit = np.flatnonzero(((a < 0) & (b >= 0) if sign > 0 else (a > 0) & (b <= 0)))
+    if not len(hit):
+        return math.inf
+    w = a[hit] / (a[hit] - b[hit])
+    cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+    at = cum[hit] + w * (cum[hit + 1] - cum[hit])
+    j = int(np.argmin(np.abs(at / max(cum[-1], 1e-12) - fraction)))
+    return float(r[hit[j]] + w[j] * (r[hit[j] + 1] - r[hit[j]]))
+
+
+def pass_order(paths, strands) -> dict:
+    """Per rod disc, its passes that share an angle with another, inner first.
+
+    Parameters
+    ----------
+    paths : list of TautPath (one per strand)
+    strands : list of (n, 2) float, mm — the strands' plan curves in the same
+        configuration (homotopy representatives, starting where the paths start).
+
+    Returns
+    -------
+    dict disc index → list of (strand, arc piece) — inner first. For a pair, the pass
+    whose curve crosses the ray through the middle of their shared angle nearer the
+    rod is inner (ties: path order).
+    """
+    by_disc: dict = {}
+    for k, path in enumerate(paths):
+        for c in path.contacts:
+            by_disc.setdefault(c.disc, []).append((k, c.piece))
+    order = {}
+    for disc, passes in sorted(by_disc.items()):
+        if len(passes) < 2:
+            continue
+        arcs = {p: paths[p[0]].pieces[p[1]] for p in passes}
+        centre = arcs[passes[0]].centre
+        below: dict = {p: set() for p in passes}
+        stacked = set()
+        for i, p in enumerate(passes):
+            for q in passes[i + 1:]:
+                mid, measure = shared_angle(arcs[p], arcs[q])
+                if measure <= OVERLAP_MIN_RAD:
+                    continue
+                rp, rq = (_pass_radius(paths, strands, x, arcs[x], centre, mid) for x in (p, q))
+                inner, outer = (p, q) if rp <= rq else (q, p)
+                below[outer].add(inner)
+                stacked |= {p, q}
+        if stacked:
+            order[disc] = _ranked([p for p in passes if p in stacked], below)
+    return order
+
+
+def _pass_radius(paths, strands, p, arc, centre, mid) -> float:
+    k, piece = p
+    lo = arc.start_angle
+    alpha = lo + ((mid - lo) % TWO_PI if arc.sweep >= 0 else -((lo - mid) % TWO_PI))
+    u = _unwrapped_at_arc(paths[k], piece, centre) + (alpha - lo)
+    start = paths[k].pieces[0].start
+    u0 = math.atan2(start[1] - centre[1], start[0] - centre[0])
+    contact = next(c for c in paths[k].contacts if c.piece == piece)
+    s_mid = contact.s_start + arc.radius * abs(alpha - lo)
+    return _ray_radius(strands[k], centre, u, u0, 1.0 if arc.sweep >= 0 else -1.0, s_mid / paths[k].length)
+
+
+def _ranked(passes, below) -> list:
+    """Passes ordered so that each comes after every pass it lies on (ties: given order;
+    a cycle, which crossing rays cannot make for two passes, breaks at the first)."""
+    out, left = [], list(passes)
+    while left:
+        ready = [p for p in left if not (below[p] & set(left))] or left[:1]
+        out.append(ready[0])
+        left.remove(ready[0])
+    return out
