@@ -463,6 +463,8 @@ class Layout:
     deviation_mm : float
         Hausdorff distance between the tight taut string and the trace (working frame).
     constraints : tuple of (from, to, target_mm, achieved_mm, error_pct, how)
+    stacking : str
+        The passes' stacking the constraints were measured with (:mod:`pipeline.geom.stacking`).
     arrangement : str
         The variant the loose layout is for (``four-piece``, ``six-piece`` or ``spool``).
     channel_mm : float
@@ -514,6 +516,7 @@ class Layout:
     pull_length_mm: float
     deviation_mm: float
     constraints: tuple
+    stacking: str
     arrangement: str
     channel_mm: float
     fits_bed: bool

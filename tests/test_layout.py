@@ -16,7 +16,10 @@ from pipeline.layout.constraints import meet_constraints
 from pipeline.geom.strings import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_distance
+from pipeline.geom.stack_order import pass_order
+from pipeline.geom.stacking import stacked_strands
 from pipeline.geom.tautcheck import certified_curves
+from pipeline.geom.topology import check_signed_code
 from pipeline.layout.stage import layout
 
 LAID_OUT = LIBRARY
@@ -146,20 +149,65 @@ def test_candidates_say_why(laid_out):
 def test_constraints_hold_in_the_final_layout(laid_out):
     _, _, _, lay = laid_out
     for _, _, target, achieved, error, _ in lay.constraints:
-        assert abs(achieved - target) <= 0.01 * target
+        assert abs(achieved - target) <= 0.005 * target
+
+
+def _stretches(spec, d, r, lay):
+    """An independent measure of the final layout's constraints: its tight paths with
+    their passes stacked in the loose channel's order, checked for the knot's code."""
+    ids = sorted(rod.id for rod in lay.rods)
+    by_id = {rod.id: rod for rod in lay.rods}
+    loose_order = pass_order(list(lay.loose_paths), [np.asarray(s) for s in lay.loose_strands])
+    order = pass_order(list(lay.tight_paths), [np.asarray(s) for s in lay.tight_strands])
+    stacked = stacked_strands(list(lay.tight_paths), [by_id[i].tight for i in ids], r.disc_radius_mm,
+                              spec.material["string_diameter_mm"], order)
+    check = check_signed_code(list(stacked.curves), d.signed_code())
+    assert check.ok, check.reason
+    out = []
+    for con in (c for c in spec.constraints if isinstance(c, LengthConstraint)):
+        k = next(k for k, st in enumerate(d.strands) if con.from_visit in st.visits and con.to_visit in st.visits)
+        s0, s1 = sorted(check.visit_s[k][d.strands[k].visits.index(v)] for v in (con.from_visit, con.to_visit))
+        out.append((con.length_mm, s1 - s0))
+    return out, order, loose_order
 
 
 @pytest.mark.parametrize("name", [k for k in ("sounding-line", "cloverleaf") if k in LIBRARY])
-def test_distance_constraints_are_met_within_one_percent(name, tmp_path):
-    spec, d, r = _stages(tmp_path, name)
-    tight = {rod.id: np.asarray(rod.centre) for rod in r.rods}
-    stationary = {rod.id for rod in r.rods if rod.stationary}
-    _, _, report = meet_constraints(spec.drawing(), d, r, tight, stationary, [np.asarray(s) for s in r.strands],
-                                    _certify(spec, d, r))
-    wanted = [c for c in spec.constraints if isinstance(c, LengthConstraint)]
-    assert len(report) == len(wanted)
-    for _, _, target, achieved, error, _ in report:
-        assert abs(achieved - target) <= 0.01 * target and abs(error) <= 1.0
+def test_distance_constraints_hold_within_half_a_percent_with_the_passes_stacked(name, tmp_path):
+    """Where two passes share a rod the outer lies on the inner (issue #11); measured that
+    way, in the order the loose channel has them (the one the tight curves give too),
+    every constraint holds within 0.5 %."""
+    spec, v = stage_values(tmp_path, name, "layout", ("diagram", "rods"))
+    d, r, lay = v["diagram"], v["rods"], v["layout"]
+    lengths, order, loose_order = _stretches(spec, d, r, lay)
+    assert len(lengths) == len(lay.constraints) > 0
+    for target, got in lengths:
+        assert abs(got - target) <= 0.005 * target, (target, got)
+
+    def passes(paths, stack):  # (strand, its n-th pass of the rod), inner first
+        return [(k, next(c.pass_index for c in paths[k].contacts if c.piece == piece)) for k, piece in stack]
+
+    for disc, stack in order.items():  # the loose channel lies on the rod in the same order
+        assert passes(lay.tight_paths, stack) == passes(lay.loose_paths, loose_order[disc])
+    if order:
+        assert "inside" in lay.stacking
+
+
+def test_the_stacking_order_matters_on_the_cloverleaf(tmp_path):
+    """The cloverleaf's bows pass their rods twice: with the outer pass on the inner its
+    bows are measured several mm longer than with both on the rod, so the unstacked
+    layout would miss 0.5 %."""
+    spec, v = stage_values(tmp_path, "cloverleaf", "layout", ("diagram", "rods"))
+    lay = v["layout"]
+    assert lay.stacking.count("inside") >= 2
+    unstacked = certified_curves(list(lay.tight_paths), v["diagram"].signed_code(),
+                                 len(v["diagram"].crossings) - len(v["diagram"].strands) + 1, 1.0)
+    d = v["diagram"]
+    off = []
+    for con in (c for c in spec.constraints if isinstance(c, LengthConstraint)):
+        k = next(k for k, st in enumerate(d.strands) if con.from_visit in st.visits and con.to_visit in st.visits)
+        s0, s1 = sorted(unstacked[1].visit_s[k][d.strands[k].visits.index(x)] for x in (con.from_visit, con.to_visit))
+        off.append(abs(s1 - s0 - con.length_mm) / con.length_mm)
+    assert max(off) > 0.005
 
 
 def test_an_unreachable_constraint_is_a_user_error(tmp_path):
@@ -170,7 +218,8 @@ def test_an_unreachable_constraint_is_a_user_error(tmp_path):
     knot = dataclasses.replace(spec.drawing(), constraints=cons)
     tight = {rod.id: np.asarray(rod.centre) for rod in r.rods}
     with pytest.raises(KnotError, match="cannot be met") as err:
-        meet_constraints(knot, d, r, tight, set(), [np.asarray(s) for s in r.strands], _certify(spec, d, r))
+        meet_constraints(knot, d, r, tight, set(), [np.asarray(s) for s in r.strands], _certify(spec, d, r),
+                         spec.material["string_diameter_mm"])
     assert err.value.where.startswith("constraints[")
 
 

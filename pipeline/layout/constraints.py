@@ -3,8 +3,12 @@ corresponding static rods parallel to the direction of the contact normal at
 mid-point of the string contact to meet the distance constraint").
 
 For each ``{from, to, length_mm}`` the length along the taut tight string between
-the two crossing visits must come within :data:`TOLERANCE` of the target. Two
-moves, tried in turn, each a 1-D root find (Brent) on its displacement t (mm):
+the two crossing visits must come within :data:`TOLERANCE` of the target. The length
+is measured with the passes stacked as the string lies: where two passes share a rod
+the outer lies on the inner (:mod:`pipeline.geom.stacking`; the order is the loose
+string's), which moves the crossing at that rod and lengthens the outer pass — 2 to
+12 mm on the cloverleaf's 200 mm bows. Two moves, tried in turn, each a 1-D root find
+(Brent) on its displacement t (mm):
 
 1. the stationary rods touched inside the stretch move by t along their contact
    normals (centre → midpoint of the contact arc; outwards lengthens the stretch),
@@ -29,8 +33,11 @@ from pipeline.errors import KnotError
 from pipeline.geom.deform import ramp_translation
 from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
+from pipeline.geom.stack_order import pass_order
+from pipeline.geom.stacking import StackingError, stacked_strands
+from pipeline.geom.topology import check_signed_code
 
-TOLERANCE = 0.01  # DESIGN: within 1 %
+TOLERANCE = 0.005  # issue #11: within 0.5 % for the passes' real stacking
 SOLVE_TOLERANCE = 0.002  # aim well inside it
 MAX_ROUNDS = 6
 MAX_DISPLACEMENT_MM = 400.0
@@ -40,7 +47,7 @@ RAMP_MARGIN = 0.3  # of a bridge at each end moves rigidly with its unit
 CARRY_STEP_SHARE = 0.25  # of the disc radius: carry_curve's safe step
 
 
-def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify):
+def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify, string_diameter_mm: float):
     """Move stationary rods (or stretch bridges) until every length constraint holds.
 
     Parameters
@@ -48,32 +55,35 @@ def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify):
     tight : dict rod id → (2,) float, mm
     strands : list of (n, 2) float, mm — the homotopy representatives
     certify : callable(strands, centres) → (paths, certified or None)
+    string_diameter_mm : float — how far a stacked pass lies outside the one below
 
     Returns
     -------
-    tight, strands, report : the moved rods and strands, and one
-        ``(from, to, target_mm, achieved_mm, error_pct, how)`` per constraint.
+    tight, strands, report, stacking : the moved rods and strands, one
+        ``(from, to, target_mm, achieved_mm, error_pct, how)`` per constraint, and the
+        stacking they were measured with (which pass lies inside which, per rod).
     """
     cons = [c for c in knot.constraints if isinstance(c, LengthConstraint)]
     if not cons:
-        return tight, strands, []
+        return tight, strands, [], ""
+    measure = _stacked_measure(diagram, certify, rods.disc_radius_mm, string_diameter_mm)
     state = {"tight": dict(tight), "strands": [np.asarray(s) for s in strands]}
     how = {}
     for _ in range(MAX_ROUNDS):
         done = True
         for con in cons:
-            length = _measure(con, diagram, state["tight"], state["strands"], certify)
+            length = measure(con, state["tight"], state["strands"])
             if length is None:
                 raise KnotError("the tight configuration does not keep the knot", where=f"constraints[{con.index}]")
             if abs(length - con.length_mm) <= SOLVE_TOLERANCE * con.length_mm:
                 continue
             done = False
-            how[con.index] = _solve_one(con, diagram, rods, state, stationary, certify, length)
+            how[con.index] = _solve_one(con, diagram, rods, state, stationary, certify, length, measure)
         if done:
             break
     report = []
     for con in cons:
-        length = _measure(con, diagram, state["tight"], state["strands"], certify)
+        length = measure(con, state["tight"], state["strands"])
         if length is None:
             raise KnotError(f"meeting constraint {con.from_visit} → {con.to_visit} loses the knot",
                             where=f"constraints[{con.index}]", fix="check the constraints' lengths")
@@ -85,7 +95,7 @@ def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify):
                                                                    "check their lengths")
         report.append((con.from_visit, con.to_visit, con.length_mm, float(length), float(error),
                        how.get(con.index, "already met")))
-    return state["tight"], state["strands"], report
+    return state["tight"], state["strands"], report, measure.stacking(state["tight"], state["strands"])
 
 
 def _stretch_on(check, diagram, con):
@@ -97,24 +107,72 @@ def _stretch_on(check, diagram, con):
                     where=f"constraints[{con.index}]", fix="a length along the string needs both visits on one strand")
 
 
-def _measure(con, diagram, tight, strands, certify):
-    """Length (mm) along the certified taut curve between the two visits, or None."""
-    try:
-        paths, found = certify(strands, [tight[i] for i in sorted(tight)])
-    except (ValueError, RuntimeError):
-        return None
-    if found is None:
-        return None
-    _, check = found
-    _, s0, s1 = _stretch_on(check, diagram, con)
-    return s1 - s0
+def _stacked_measure(diagram, certify, disc_r, string_d):
+    """``measure(con, tight, strands)`` → the constraint's length (mm) along the taut string
+    with its passes stacked, or None where the configuration does not keep the knot;
+    ``measure.stacking(tight, strands)`` says which passes lie on which.
+
+    The stacked curves are checked for the knot's signed code; where the stacking model
+    does not apply (:class:`pipeline.geom.stacking.StackingError`) or its curves lose the
+    code, the length is the unstacked certificate's and the note says why."""
+    reference = diagram.signed_code()
+    done: dict = {}
+
+    def stacked(tight, strands):
+        ids = sorted(tight)
+        centres = [tight[i] for i in ids]
+        try:
+            paths, found = certify(strands, centres)
+        except (ValueError, RuntimeError):
+            return None
+        if found is None:
+            return None
+        key = tuple(id(p) for p in paths)
+        if key not in done:
+            order = pass_order(paths, strands)
+            note = "passes on their rods unstacked (none share an angle)"
+            check = found[1]
+            if order:
+                try:
+                    result = stacked_strands(paths, centres, disc_r, string_d, order)
+                    got = check_signed_code(list(result.curves), reference)
+                    if got.ok:
+                        check, note = got, _order_text(order, paths, ids)
+                    else:
+                        note = f"passes unstacked: stacked, the string would lose the knot ({got.reason})"
+                except StackingError as e:
+                    note = f"passes unstacked: {e}"
+            done[key] = (paths, check, note)
+        return done[key]
+
+    def measure(con, tight, strands):
+        got = stacked(tight, strands)
+        if got is None:
+            return None
+        _, s0, s1 = _stretch_on(got[1], diagram, con)
+        return s1 - s0
+
+    measure.stacking = lambda tight, strands: (stacked(tight, strands) or (None, None, "no taut string"))[2]
+    return measure
+
+
+def _order_text(order, paths, ids) -> str:
+    """'rod 3: the pass at 320 mm under the one at 731 mm; …' (s along the strand, inner first)."""
+    parts = []
+    for disc, passes in sorted(order.items()):
+        where = []
+        for k, piece in passes:
+            c = next(c for c in paths[k].contacts if c.piece == piece)
+            where.append(f"{(c.s_start + c.s_end) / 2:.0f} mm" + (f" of strand {k}" if len(paths) > 1 else ""))
+        parts.append(f"rod {ids[disc]}: the pass at " + " inside the one at ".join(where))
+    return "; ".join(parts)
 
 
 def _admissible(tight, disc_r) -> bool:
     return min_pair_distance(list(tight.values())) >= 2 * disc_r
 
 
-def _solve_one(con, diagram, rods, state, stationary, certify, length):
+def _solve_one(con, diagram, rods, state, stationary, certify, length, measure):
     tight, strands = state["tight"], state["strands"]
     paths, found = certify(strands, [tight[i] for i in sorted(tight)])
     k, s0, s1 = _stretch_on(found[1], diagram, con)
@@ -132,7 +190,7 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length):
     attempts.append(("bridge stretched", _ramp_move(con, diagram, tight, strands, found[1], k)))
     reasons = []
     for how, move in attempts:
-        result = _root(con, diagram, move, certify, rods.disc_radius_mm, length)
+        result = _root(con, move, measure, rods.disc_radius_mm, length)
         if isinstance(result, tuple):
             state["tight"], state["strands"] = result
             return how
@@ -209,7 +267,7 @@ def _ramp_move(con, diagram, tight, strands, check, k):
     return move
 
 
-def _root(con, diagram, move, certify, disc_r, length):
+def _root(con, move, measure, disc_r, length):
     """Solve length(t) = target by bracketing then Brent; return (tight, strands) or a reason."""
     from pipeline.geom.brent import brentq  # scipy's, step for step, without importing scipy.optimize
 
@@ -230,7 +288,7 @@ def _root(con, diagram, move, certify, disc_r, length):
             if not _admissible(moved, disc_r):
                 values[key] = None
             else:
-                got = _measure(con, diagram, moved, new, certify)
+                got = measure(con, moved, new)
                 values[key] = None if got is None else got - con.length_mm
         return values[key]
 

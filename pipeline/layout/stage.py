@@ -102,8 +102,8 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     if fixture["tight"] == "reduce":
         tight = _reduce_rope_length(diagram, rods, frame, tight, stationary, tight_strands, certify, string_d,
                                     clearance)
-    tight, tight_strands, constraint_report = meet_constraints(
-        knot, diagram, rods, tight, stationary, tight_strands, certify)
+    tight, tight_strands, constraint_report, stacking = meet_constraints(
+        knot, diagram, rods, tight, stationary, tight_strands, certify, string_d)
     _, found = certify(tight_strands, [tight[i] for i in sorted(tight)])
     if found is None:
         raise KnotError("the tight configuration does not keep the knot", where="constraints",
@@ -221,7 +221,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
             loose_length_mm=float(sum(p.length for p in motion.loose_paths)),
             tight_length_mm=float(sum(p.length for p in motion.tight_paths)),
             pull_length_mm=float(sum(p.length for p in motion.loose_paths) - sum(p.length for p in motion.tight_paths)),
-            deviation_mm=float(deviation), constraints=tuple(constraint_report),
+            deviation_mm=float(deviation), constraints=tuple(constraint_report), stacking=stacking,
             arrangement=chosen.variant, channel_mm=float(chosen.channel), fits_bed=bool(chosen.fits),
             vertical_sections=tuple(sections), occlusion=plan.to_dict() if plan is not None else {},
             occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),

@@ -94,7 +94,9 @@ def layout_section(ctx, st) -> list:
     if lay.constraints:
         rows = [("from", "to", "target mm", "achieved mm", "error %", "how")]
         rows += [(a, b, f"{t:g}", f"{x:.2f}", f"{e:.2f}", hw) for a, b, t, x, e, hw in lay.constraints]
-        out += [_para("Constraints", st, "h2"), P.table(rows, [50, 50, 60, 65, 50, w - 275], st)]
+        out += [_para("Constraints", st, "h2"), P.table(rows, [50, 50, 60, 65, 50, w - 275], st),
+                _para("Measured along the taut string with its passes stacked as they lie, the outer on the "
+                      f"inner: {lay.stacking}.", st)]
     out.append(_para("Tightening order", st, "h2"))
     groups = "; ".join(f"group {i + 1}: rods {', '.join(map(str, m))} finish at t = {t:.2f}"
                        for i, (t, m) in enumerate(lay.groups)) or "no moving rods"
