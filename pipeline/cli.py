@@ -215,6 +215,17 @@ def cmd_check(args) -> int:
         state = "taken" if (variant, chan) == (lay.arrangement, lay.channel_mm) else (
             "fits" if fits else "—" if fits is None else "no")
         print(f"    {variant:<10} {chan:4.1f} mm  {state:<6} {note}")
+    if lay.constraints:
+        print("  constraints (along the taut string, its passes stacked as they lie):")
+        for a, b, target, got, err, how in lay.constraints:
+            print(f"    {a} → {b}: {got:.2f} mm of {target:g} mm ({err:+.3f} %), {how}")
+        print(f"    stacking: {lay.stacking}")
+    later = [f"{v} {c:g} mm" if c else f"the {v} plan" for v, c, _, fits, _ in lay.candidates if fits is None]
+    first = "the spool plan" if lay.arrangement == "spool" else f"the {lay.arrangement} fixture"
+    print(f"  check stops after the layout: build designs {first} first"
+          + (f" ({lay.channel_mm:g} mm channel)" if lay.channel_mm else "")
+          + "; should its arrangement or verify turn it down, build tries "
+          + (", then ".join(later) if later else "the most compact of the others") + " next")
     return 0
 
 

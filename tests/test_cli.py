@@ -19,6 +19,11 @@ def test_check_reports_crossings_cells_units():
     done = run_cli("check", KNOTS / "overhand.yaml")
     assert done.returncode == 0, done.stderr
     assert "crossings: 3" in done.stdout and "cells: 3" in done.stdout and "knot units: 1" in done.stdout
+    # it says where it stops and what build does next (issue #10): the overhand's first
+    # candidate fits, so build designs it, with the others in order behind it
+    last = done.stdout.strip().splitlines()[-1]
+    assert last.startswith("  check stops after the layout: build designs the four-piece fixture first"), last
+    assert last.endswith("build tries four-piece 4.5 mm, then the spool plan next"), last
 
 
 def test_check_writes_nothing(tmp_path):
