@@ -28,11 +28,8 @@ import math
 
 import numpy as np
 
-from pipeline.artifacts import Part
+from pipeline.drive.prisms import circle, footed_part, placed_part
 
-COLOURS = {"base-plate": "#c9c9c9", "slider": "#d9822b", "collar": "#d9822b", "coupler": "#2e6b30",
-           "crank": "#1f3b73", "cam-plate": "#1f3b73", "motor-mount": "#7a7a7a", "leg": "#9a9a9a",
-           "carrier": "#d9822b", "knob": "#1f3b73", "spacer": "#b0b0b0", "pinion": "#1f3b73", "guide": "#7a7a7a"}
 TAB = (6.0, 9.0, 5.0)  # dovetail root width, tip width, depth (mm): the arrangement's tiles' tab
 PLATE_MARGIN_MM = 15.0
 M3_CLEAR_MM = 3.4
@@ -46,35 +43,6 @@ BEARING_OD_MM = 16.0  # 625ZZ
 BAR_MM = 24.0  # the bars joining the shafts of one mount
 D_SHAFT_MM = 5.0
 HORN_SCREW_CIRCLE_MM = 16.0
-
-
-def _circle(c, r, segments=64):
-    from shapely.geometry import Polygon
-
-    from pipeline.geom import solid as so
-
-    return Polygon(so.circle(c, r, segments))
-
-
-def _centred(region):
-    """``region`` moved so its bounding box starts at the origin, and the move."""
-    from shapely import affinity
-
-    x0, y0, _, _ = region.bounds
-    return affinity.translate(region, -x0, -y0), (x0, y0)
-
-
-def _placed_part(name, role, region, thickness: float, assembly_z: float) -> Part:
-    """A prism part printed at the origin; its assembly transform moves it back."""
-    from pipeline.geom import solid as so
-
-    local, (dx, dy) = _centred(region)
-    solid = so.prism([local], 0.0, thickness)
-    v, t = so.arrays(solid)
-    move = so.transform_matrix(translate=(dx, dy, assembly_z))
-    return Part(name=name, role=role, colour=COLOURS[role], vertices=v, triangles=t,
-                assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
-                removal_order=0, moves=(), piece=name)
 
 
 # ------------------------------------------------------------------------ the plate
@@ -235,7 +203,7 @@ def base_plate_parts(outline, holes, keep_out, bed, stack, name="base-plate", ro
         if piece.geom_type != "Polygon":
             piece = max(piece.geoms, key=lambda g: g.area)
         tile_name = name if len(tiles) == 1 else f"{name}-{len(parts) + 1}"
-        parts.append(_placed_part(tile_name, role, piece, thickness, z))
+        parts.append(placed_part(tile_name, role, piece, thickness, z))
     out_joints = tuple((kind, round(float(c), 3), tuple(round(w, 3) for w, _ in tabs))
                        for (kind, c, _, _), tabs in tab_sets)
     return parts, out_joints
@@ -256,7 +224,7 @@ def carriage_region(slider, stack, where, bore: float):
     pins = [np.asarray(where)] + [np.asarray(where) + np.asarray(o) for o in slider.offsets]
     outer = MultiPoint([tuple(p) for p in pins]).buffer(stack.carriage_r, quad_segs=16).convex_hull
     for p in pins:
-        outer = outer.difference(_circle(p, bore / 2))
+        outer = outer.difference(circle(p, bore / 2))
     return outer
 
 
@@ -269,16 +237,16 @@ def slider_parts(mech, stack):
     for s in mech.sliders:
         loose = np.asarray(s.tight) + s.stroke_mm * np.asarray(s.u)
         region = carriage_region(s, stack, loose, 2 * stack.rod_r + stack.hole_comp)  # rods press in
-        out.append(_placed_part(f"slider-{s.index}", "slider", region, stack.carriage_h, 0.0))
+        out.append(placed_part(f"slider-{s.index}", "slider", region, stack.carriage_h, 0.0))
         if mech.kind in ("linkage", "cam") and s.arm_mm:  # a sliding cam's arm is a carriage wide
             pin = loose + s.arm_mm * np.asarray(s.u)
             arm = LineString([tuple(loose), tuple(pin)]).buffer(
                 stack.link_w / 2 if mech.kind == "linkage" else stack.carriage_r, quad_segs=16).union(region)
-            arm = arm.difference(_circle(loose, stack.rod_r + stack.hole_comp / 2)).difference(
-                _circle(pin, stack.pin_r + stack.hole_comp / 2))
-            out.append(_placed_part(f"arm-{s.index}", "collar", arm, stack.collar_h, -stack.plate_t - stack.collar_h))
+            arm = arm.difference(circle(loose, stack.rod_r + stack.hole_comp / 2)).difference(
+                circle(pin, stack.pin_r + stack.hole_comp / 2))
+            out.append(placed_part(f"arm-{s.index}", "collar", arm, stack.collar_h, -stack.plate_t - stack.collar_h))
         else:
-            out.append(_placed_part(f"collar-{s.index}", "collar", region, stack.collar_h,
+            out.append(placed_part(f"collar-{s.index}", "collar", region, stack.collar_h,
                                     -stack.plate_t - stack.collar_h))
     return out
 
@@ -288,8 +256,8 @@ def coupler_region(a, b, stack, pin_b: float):
     from shapely.geometry import LineString
 
     body = LineString([tuple(a), tuple(b)]).buffer(stack.link_w / 2, quad_segs=16)
-    body = body.difference(_circle(a, stack.pin_r + stack.clearance / 2 + stack.hole_comp / 2))  # the pin turns
-    return body.difference(_circle(b, pin_b + stack.clearance / 2))
+    body = body.difference(circle(a, stack.pin_r + stack.clearance / 2 + stack.hole_comp / 2))  # the pin turns
+    return body.difference(circle(b, pin_b + stack.clearance / 2))
 
 
 def linkage_parts(mech, stack, shaft_kind: str):
@@ -305,7 +273,7 @@ def linkage_parts(mech, stack, shaft_kind: str):
         pins[s.index] = pin
         loose = np.asarray(s.tight) + (s.stroke_mm + s.arm_mm) * np.asarray(s.u)
         top = stack.level_top(s.layer) if stacked else stack.layer_top(s.layer)
-        out.append(_placed_part(f"coupler-{s.index}", "coupler",
+        out.append(placed_part(f"coupler-{s.index}", "coupler",
                                 coupler_region(pin, loose, stack, stack.pin_r if s.arm_mm else stack.rod_r),
                                 stack.link_t, top - stack.link_t))
     from pipeline.drive.check import crank_discs
@@ -315,12 +283,12 @@ def linkage_parts(mech, stack, shaft_kind: str):
     for k, (shaft, radius) in enumerate(discs):
         if stacked:
             z = stack.level_disc_top(next(s.layer for s in mech.sliders if s.shaft == k)) - stack.disc_t
-        disc = _circle(shaft, radius, 128)
+        disc = circle(shaft, radius, 128)
         for s in mech.sliders:
             if s.shaft == k:
-                disc = disc.difference(_circle(pins[s.index], stack.pin_r + stack.hole_comp / 2))
+                disc = disc.difference(circle(pins[s.index], stack.pin_r + stack.hole_comp / 2))
         disc = disc.difference(_hub(shaft, shaft_kind, stack.hole_comp))
-        out.append(_placed_part("crank" if len(discs) == 1 else f"crank-{k + 1}", "crank", disc, stack.disc_t, z))
+        out.append(placed_part("crank" if len(discs) == 1 else f"crank-{k + 1}", "crank", disc, stack.disc_t, z))
     return out
 
 
@@ -333,11 +301,11 @@ def _hub(centre, shaft_kind: str, comp: float = 0.0):
 
     c = np.asarray(centre)
     if shaft_kind == "servo-horn":
-        holes = [_circle(c + HORN_SCREW_CIRCLE_MM / 2 * np.array([math.cos(a), math.sin(a)]), 1.1 + comp / 2, 24)
+        holes = [circle(c + HORN_SCREW_CIRCLE_MM / 2 * np.array([math.cos(a), math.sin(a)]), 1.1 + comp / 2, 24)
                  for a in np.radians([45.0, 135.0, 225.0, 315.0])]
-        return unary_union([_circle(c, 4.5, 48)] + holes)
+        return unary_union([circle(c, 4.5, 48)] + holes)
     d = D_SHAFT_MM + 0.2 + comp
-    bore = _circle(c, d / 2, 48)
+    bore = circle(c, d / 2, 48)
     flat = box(c[0] - d, c[1] + d / 2 - 0.5 - 0.1, c[0] + d, c[1] + d)
     return bore.difference(flat)
 
@@ -358,7 +326,7 @@ def cam_parts(mech, stack, shaft_kind: str, th, table, bed):
             line = cam_slot(mech, s, th, table[s.index][1]) + np.asarray(shaft)[None, :]
             reach = max(reach, float(np.max(np.hypot(*(line - np.asarray(shaft)[None, :]).T))))
             slots.append(LineString([tuple(p) for p in line]).buffer(stack.rod_r + stack.clearance / 2, quad_segs=16))
-        disc = _circle(shaft, reach + stack.rod_r + stack.clearance + 2 * stack.wall, 192)
+        disc = circle(shaft, reach + stack.rod_r + stack.clearance + 2 * stack.wall, 192)
         holes = slots + [_hub(shaft, shaft_kind, stack.hole_comp)]
         name = "cam-plate" if len(mech.shafts) == 1 else f"cam-plate-{k + 1}"
         tiles, joints = base_plate_parts(disc, holes, unary_union(holes), bed, stack, name=name, role="cam-plate",
@@ -372,33 +340,21 @@ def mount_parts(shafts, columns, z_top: float, stack, name: str, motor: bool):
     """A mount under the cranks: a plate around ``shafts`` (the NEMA 17 pattern at the first
     when ``motor``, else a 625 bearing seat at each) and a column up to the base plate's
     underside at each of ``columns``; printed as one part, columns up."""
-    from shapely import affinity
     from shapely.ops import unary_union
-
-    from pipeline.geom import solid as so
 
     holes = []
     for k, shaft in enumerate(shafts):
         c = np.asarray(shaft)
         if motor and k == 0:
-            holes.append(_circle(c, NEMA17_BOSS_MM / 2 + 0.2, 64))
-            holes += [_circle(c + NEMA17_BOLTS_MM / 2 * np.array([sx, sy]), (M3_CLEAR_MM + stack.hole_comp) / 2, 24)
+            holes.append(circle(c, NEMA17_BOSS_MM / 2 + 0.2, 64))
+            holes += [circle(c + NEMA17_BOLTS_MM / 2 * np.array([sx, sy]), (M3_CLEAR_MM + stack.hole_comp) / 2, 24)
                       for sx in (-1, 1) for sy in (-1, 1)]
         else:
-            holes.append(_circle(c, BEARING_OD_MM / 2 + 0.1 + stack.hole_comp / 2, 64))
+            holes.append(circle(c, BEARING_OD_MM / 2 + 0.1 + stack.hole_comp / 2, 64))
     plate = mount_region(shafts, columns).difference(unary_union(holes))
-    t = stack.disc_t
-    shift = np.array(plate.bounds[:2])
-    base = so.prism([affinity.translate(plate, -shift[0], -shift[1])], 0.0, t)
-    height = -stack.plate_t - z_top
-    cols = [so.prism([affinity.translate(_circle(p, COLUMN_D_MM / 2, 48).difference(_circle(p, 1.25, 24)),
-                                         -shift[0], -shift[1])], t - 0.5, t + height)
-            for p in columns]
-    v, tri = so.arrays(so.union([base] + cols))
-    move = so.transform_matrix(translate=(shift[0], shift[1], z_top - t + 0.0))
-    return Part(name=name, role="motor-mount", colour=COLOURS["motor-mount"], vertices=v, triangles=tri,
-                assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
-                removal_order=0, moves=(), piece=name)
+    cols = [circle(p, COLUMN_D_MM / 2, 48).difference(circle(p, 1.25, 24)) for p in columns]
+    return footed_part(name, "motor-mount", plate, stack.disc_t, cols, -stack.plate_t - z_top,
+                       z_top - stack.disc_t + 0.0)
 
 
 def mount_region(shafts, columns):
@@ -446,6 +402,6 @@ def mount_groups(shafts, clearance: float) -> list:
 def leg_parts(legs, height: float, stack):
     out = []
     for n, p in enumerate(legs, 1):
-        region = _circle(p, LEG_D_MM / 2, 48).difference(_circle(p, 1.25, 24))
-        out.append(_placed_part(f"leg-{n}", "leg", region, height, -stack.plate_t - height))
+        region = circle(p, LEG_D_MM / 2, 48).difference(circle(p, 1.25, 24))
+        out.append(placed_part(f"leg-{n}", "leg", region, height, -stack.plate_t - height))
     return out

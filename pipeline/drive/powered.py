@@ -82,11 +82,12 @@ def plate_holes(powered, stack) -> list:
     """Holes through the base plate: the bearing's seat (pressed) and the bracket's two
     M3 clearance holes, per powered rod."""
     from pipeline.drive import parts as pp
+    from pipeline.drive import prisms
 
     out = []
     for _, p in powered:
-        out.append(pp._circle(p, BEARING_OD_MM / 2 + stack.hole_comp / 2, 96))
-        out += [pp._circle(q, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for q in column_points(p)]
+        out.append(prisms.circle(p, BEARING_OD_MM / 2 + stack.hole_comp / 2, 96))
+        out += [prisms.circle(q, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for q in column_points(p)]
     return out
 
 
@@ -97,33 +98,21 @@ def bracket_top(stack) -> float:
 
 def parts(powered, stack) -> list:
     """One bracket per powered rod, printed disc down, columns up."""
-    from shapely import affinity
-
-    from pipeline.artifacts import Part
-    from pipeline.drive import parts as pp
-    from pipeline.geom import solid as so
+    from pipeline.drive import prisms
 
     out = []
     top = bracket_top(stack)
     height = -stack.plate_t - top
     for r, p in powered:
         c = np.asarray(p)
-        disc = pp._circle(c, BRACKET_R_MM, 96).difference(pp._circle(c, N20_BOSS_MM / 2 + stack.hole_comp / 2, 32))
+        disc = prisms.circle(c, BRACKET_R_MM, 96).difference(prisms.circle(c, N20_BOSS_MM / 2 + stack.hole_comp / 2, 32))
         for s in (-1.0, 1.0):
-            disc = disc.difference(pp._circle(c + np.array([0.0, s * N20_SCREWS_MM / 2]), 0.9 + stack.hole_comp / 2, 16))
-        cols = [pp._circle(q, COLUMN_R_MM, 32).difference(pp._circle(q, 1.25, 16)) for q in column_points(p)]
+            disc = disc.difference(prisms.circle(c + np.array([0.0, s * N20_SCREWS_MM / 2]), 0.9 + stack.hole_comp / 2, 16))
+        cols = [prisms.circle(q, COLUMN_R_MM, 32).difference(prisms.circle(q, 1.25, 16)) for q in column_points(p)]
         for q in column_points(p):  # the screws' pilot holes run through the disc too
-            disc = disc.difference(pp._circle(q, 1.25, 16))
-        shift = np.array(disc.bounds[:2])
-        pieces = [so.prism([affinity.translate(disc, -shift[0], -shift[1])], 0.0, BRACKET_T_MM)]
-        pieces += [so.prism([affinity.translate(col, -shift[0], -shift[1])], BRACKET_T_MM - 0.5, BRACKET_T_MM + height)
-                   for col in cols]
-        v, tri = so.arrays(so.union(pieces))
-        move = so.transform_matrix(translate=(shift[0], shift[1], top - BRACKET_T_MM))
-        name = f"rod-motor-mount-{r}"
-        out.append(Part(name=name, role="motor-mount", colour=pp.COLOURS["motor-mount"], vertices=v, triangles=tri,
-                        assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
-                        removal_order=0, moves=(), piece=name))
+            disc = disc.difference(prisms.circle(q, 1.25, 16))
+        out.append(prisms.footed_part(f"rod-motor-mount-{r}", "motor-mount", disc, BRACKET_T_MM, cols, height,
+                                      top - BRACKET_T_MM))
     return out
 
 

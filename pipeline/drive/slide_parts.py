@@ -23,6 +23,7 @@ import numpy as np
 
 from pipeline.artifacts import Part
 from pipeline.drive import parts as pp
+from pipeline.drive import prisms
 from pipeline.drive import slide as sl
 
 
@@ -136,7 +137,7 @@ def pinion_part(mech, stack, shaft_kind: str) -> Part:
     gear = affinity.rotate(gear, math.degrees(math.atan2(towards[1], towards[0])), origin=(0.0, 0.0))
     centre = np.asarray(mech.shafts[0])
     gear = affinity.translate(gear, centre[0], centre[1]).difference(pp._hub(centre, shaft_kind, stack.hole_comp))
-    return pp._placed_part("pinion", "pinion", gear, stack.link_t, stack.layer_top(0) - stack.link_t)
+    return prisms.placed_part("pinion", "pinion", gear, stack.link_t, stack.layer_top(0) - stack.link_t)
 
 
 def _fine(mech):
@@ -152,9 +153,7 @@ def guide_parts(fixed, stack, table_z: float):
     or, where a stand stands under the guide (``stand under guide k`` in ``fixed``), a
     stand down to the table (``table_z``) that also carries the base plate mid-span;
     each with a pilot hole for the M3 screw from above."""
-    from shapely import affinity
 
-    from pipeline.geom import solid as so
 
     plate_bottom = stack.layer_top(0) - stack.link_t
     height = -stack.plate_t - plate_bottom
@@ -164,23 +163,16 @@ def guide_parts(fixed, stack, table_z: float):
         if not name.startswith("guide"):
             continue
         c, n = np.asarray(p), name.split()[-1]
-        pilot = pp._circle(c, 1.25, 24)
-        column = pp._circle(c, sl.GUIDE_R_MM, 48).difference(pilot)
+        pilot = prisms.circle(c, 1.25, 24)
+        column = prisms.circle(c, sl.GUIDE_R_MM, 48).difference(pilot)
         if n in stands:
-            out.append(pp._placed_part(f"guide-{n}", "guide", column, height, plate_bottom))
-            stand = pp._circle(c, pp.LEG_D_MM / 2, 48).difference(pilot)
-            out.append(pp._placed_part(f"guide-stand-{n}", "leg", stand, plate_bottom - table_z, table_z))
+            out.append(prisms.placed_part(f"guide-{n}", "guide", column, height, plate_bottom))
+            stand = prisms.circle(c, pp.LEG_D_MM / 2, 48).difference(pilot)
+            out.append(prisms.placed_part(f"guide-stand-{n}", "leg", stand, plate_bottom - table_z, table_z))
             continue
-        flange = pp._circle(c, sl.GUIDE_FLANGE_R_MM, 64).difference(pilot)
-        shift = np.array(flange.bounds[:2])
+        flange = prisms.circle(c, sl.GUIDE_FLANGE_R_MM, 64).difference(pilot)
         t = sl.GUIDE_FLANGE_T_MM
-        solid = so.union([so.prism([affinity.translate(flange, -shift[0], -shift[1])], 0.0, t),
-                          so.prism([affinity.translate(column, -shift[0], -shift[1])], t - 0.5, t + height)])
-        v, tri = so.arrays(solid)
-        move = so.transform_matrix(translate=(shift[0], shift[1], plate_bottom - t))
-        out.append(Part(name=f"guide-{n}", role="guide", colour=pp.COLOURS["guide"], vertices=v, triangles=tri,
-                        assembly_transform=tuple(tuple(round(float(x), 9) for x in row) for row in move),
-                        removal_order=0, moves=(), piece=f"guide-{n}"))
+        out.append(prisms.footed_part(f"guide-{n}", "guide", flange, t, [column], height, plate_bottom - t))
     return out
 
 

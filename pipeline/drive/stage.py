@@ -36,7 +36,7 @@ import numpy as np
 
 from pipeline.artifacts import Drive
 from pipeline.drive import check as ck
-from pipeline.drive import mounts, powered, slide
+from pipeline.drive import mounts, powered, prisms, slide
 from pipeline.drive.mounts import SCREEN_DEG
 from pipeline.drive import parts as pp
 from pipeline.drive.forces import follow, passive_certificate, torque
@@ -298,12 +298,12 @@ def _plate_holes(mech, stack, stationary, fixed, seats) -> list:
     and leg, and room for a sliding cam's motor shaft."""
     holes = [r for _, r in pp.slot_regions(mech, stack)]
     spun = {r for r, _ in seats}
-    holes += [pp._circle(p, stack.rod_r + stack.hole_comp / 2, 128) for r, p in stationary.items() if r not in spun]
-    holes += [pp._circle(p, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for name, p, _ in fixed
+    holes += [prisms.circle(p, stack.rod_r + stack.hole_comp / 2, 128) for r, p in stationary.items() if r not in spun]
+    holes += [prisms.circle(p, (pp.M3_CLEAR_MM + stack.hole_comp) / 2, 24) for name, p, _ in fixed
               if not name.startswith((powered.FIXED_PREFIX, slide.STAND_PREFIX))]
     holes += powered.plate_holes(seats, stack)
     if mech.slide:  # the motor's shaft reaches up past the pinion
-        holes += [pp._circle(mech.shafts[0], pp.D_SHAFT_MM / 2 + 1.5, 32)]
+        holes += [prisms.circle(mech.shafts[0], pp.D_SHAFT_MM / 2 + 1.5, 32)]
     return holes
 
 
@@ -385,7 +385,7 @@ def _straight_needed(seat, arrangement) -> float:
 
 def _spacer_parts(seat, stack):
     squares, height, _ = seat
-    return [pp._placed_part(f"spacer-{k + 1}", "spacer", q, height, 0.0) for k, q in enumerate(squares)]
+    return [prisms.placed_part(f"spacer-{k + 1}", "spacer", q, height, 0.0) for k, q in enumerate(squares)]
 
 
 def _seat_notes(seat, arrangement, rod_height):

@@ -204,15 +204,15 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins, arran
     from shapely.geometry import MultiPoint
     from shapely.ops import unary_union
 
-    from pipeline.drive import parts as pp
+    from pipeline.drive import parts as pp, prisms
 
     screw = next(p for n, p, _ in fixed if n == "lead screw")
     guides = [p for n, p, _ in fixed if n.startswith("guide")]
     slots = [r for _, r in pp.slot_regions(mech, stack)]
     comp = stack.hole_comp / 2  # every bought part's hole: pipeline.fits
-    deck_holes = slots + [pp._circle(p, stack.rod_r + comp, 128) for p in stationary.values()]
-    deck_holes += [pp._circle(p, GUIDE_D_MM / 2 + comp, 64) for p in guides]
-    deck_holes += [pp._circle(screw, SCREW_D_MM / 2 + 0.3 + comp, 48)]
+    deck_holes = slots + [prisms.circle(p, stack.rod_r + comp, 128) for p in stationary.values()]
+    deck_holes += [prisms.circle(p, GUIDE_D_MM / 2 + comp, 64) for p in guides]
+    deck_holes += [prisms.circle(screw, SCREW_D_MM / 2 + 0.3 + comp, 48)]
     keep = unary_union(deck_holes)
     axes = rod_axes(mech, stack)
     pts = [a[0, :2] for a in axes.values()] + [a[-1, :2] for a in axes.values()]
@@ -234,7 +234,7 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins, arran
 
         squares = st_.spacers(arrangement, keep, stack.wall, outline.buffer(-1.0))
         seat_h = st_.seat_height(arrangement, 0.0, stack.clearance)
-        parts += [pp._placed_part(f"spacer-{k + 1}", "spacer", q, seat_h, 0.0) for k, q in enumerate(squares)]
+        parts += [prisms.placed_part(f"spacer-{k + 1}", "spacer", q, seat_h, 0.0) for k, q in enumerate(squares)]
         clear = st_.drop_clearance(arrangement, seat_h, 0.0)
         seat_report = {"seat_mm": seat_h, "seat_drop_clearance_mm": clear}
         seat_notes = (f"the six-piece block sits on 4 spacers {seat_h:.1f} mm tall on the deck; take them out first, "
@@ -244,8 +244,8 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins, arran
     sockets = [a[0, :2] for a in axes.values()]
     c_pts = sockets + [np.asarray(p) for p in guides] + [np.asarray(screw)]
     c_out = MultiPoint([tuple(p) for p in c_pts]).convex_hull.buffer(12.0, quad_segs=8)
-    c_holes = [pp._circle(p, stack.rod_r + comp, 128) for p in sockets]
-    c_holes += [pp._circle(p, GUIDE_D_MM / 2 + 0.25 + comp, 64) for p in guides] + [_hexagon(screw, NUT_FLATS_MM)]
+    c_holes = [prisms.circle(p, stack.rod_r + comp, 128) for p in sockets]
+    c_holes += [prisms.circle(p, GUIDE_D_MM / 2 + 0.25 + comp, 64) for p in guides] + [_hexagon(screw, NUT_FLATS_MM)]
     z_carrier = -stack.plate_t - GAP_MM - CARRIER_T_MM
     carrier, c_joints = pp.base_plate_parts(c_out, c_holes, unary_union(c_holes), bed, stack, name="carrier",
                                             role="carrier", thickness=CARRIER_T_MM, z=z_carrier)
@@ -253,12 +253,12 @@ def parts_and_hardware(mech, stack, stationary, fixed, bed, plate_margins, arran
     joints += tuple(("carrier",) + j for j in c_joints)
     low = z_carrier - mech.input_deg  # the carrier's bottom at the end
     knob_z = low - GAP_MM - KNOB_H_MM
-    knob = pp._circle(screw, KNOB_D_MM / 2, 96).difference(_hexagon(screw, NUT_FLATS_MM))
-    parts.append(pp._placed_part("knob", "knob", knob, KNOB_H_MM, knob_z))
+    knob = prisms.circle(screw, KNOB_D_MM / 2, 96).difference(_hexagon(screw, NUT_FLATS_MM))
+    parts.append(prisms.placed_part("knob", "knob", knob, KNOB_H_MM, knob_z))
     table = knob_z - 10.0
     for n, g in enumerate(guides, 1):
-        foot = pp._circle(g, FOOT_D_MM / 2, 64).difference(pp._circle(g, GUIDE_D_MM / 2 + comp, 64))
-        parts.append(pp._placed_part(f"foot-{n}", "leg", foot, FOOT_H_MM, table))
+        foot = prisms.circle(g, FOOT_D_MM / 2, 64).difference(prisms.circle(g, GUIDE_D_MM / 2 + comp, 64))
+        parts.append(prisms.placed_part(f"foot-{n}", "leg", foot, FOOT_H_MM, table))
     # hardware
     guide_len = -stack.plate_t - table + stack.plate_t
     screw_len = -table + 10.0
