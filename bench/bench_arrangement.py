@@ -15,7 +15,7 @@ from pipeline.layout.stage import layout
 from pipeline.loader import load_knot
 from pipeline.rods import rods
 from pipeline.export import encoded_parts
-from pipeline.verify import verify
+from pipeline.verify.stage import verify
 
 KNOTS = Path(__file__).resolve().parent.parent / "knots"
 TARGETS = {"overhand": (1.0, 5.0), "shoelace": (15.0, 30.0)}

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-import pipeline.verify as V
+import pipeline.verify.stage as V
 from pipeline.runner import Workspace, build_knot
 
 OUT = Path(sys.argv[2] if len(sys.argv) > 2 else "/tmp/vfy")

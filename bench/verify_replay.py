@@ -15,7 +15,7 @@ import pstats
 import sys
 import time
 
-import pipeline.verify as V
+import pipeline.verify.stage as V
 
 for a in sys.argv[1:]:
     if a.startswith("--old="):

@@ -91,7 +91,7 @@ STAGES = (
           ("knot", "diagram", "rods", "curve", "layout", "arrangement", "drive", "material", "printer", "fixture",
            "tolerance"),
           "the bytes of every output file but the manifest: STL parts, fit-test coupon, plates, string path, previews"),
-    Stage("verify", "pipeline.verify:verify",
+    Stage("verify", "pipeline.verify.stage:verify",
           ("arrangement", "export", "drive", "diagram", "material", "tolerance", "printer"),
           "on the STL bytes read back: printable, assembled, string in the channel, pieces come apart (DESIGN §5)"),
     Stage("sheet", "pipeline.sheet.stage:sheet",

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-import pipeline.verify as V
+import pipeline.verify.stage as V
 from conftest import KNOTS
 from pipeline.geom import clearance as cl
 from pipeline.geom import solid as so
