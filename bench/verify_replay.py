@@ -4,7 +4,8 @@ check's name and numbers) or the rejection must equal the captured one exactly.
     .venv/bin/python bench/verify_replay.py [knot-prefix ...] [--profile] [--old=<commit>]
 
 ``--old=<commit>`` replays with pipeline/verify.py as it was at that commit (loaded
-from git as a module of its own), for before/after timings under the same load.
+from git as a module of its own), for before/after timings under the same load; only
+commits from before verify became the folder pipeline/verify/ (#10) have that file.
 """
 from __future__ import annotations
 

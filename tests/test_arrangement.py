@@ -123,7 +123,7 @@ def test_string_path_top_view_keeps_the_signed_code(fixture_of):
 
 
 def test_the_middle_slab_holds_only_straight_vertical_runs(fixture_of):
-    from pipeline.verify.stage import _bends_off_the_middle
+    from pipeline.verify.string_in_place import _bends_off_the_middle
 
     _, _, _, arr = fixture_of
     assert _bends_off_the_middle(arr) == 0.0

@@ -52,7 +52,7 @@ def test_three_parts_each_one_closed_volume_on_the_bytes_read_back(parts):
 
 
 def test_verify_printable_checks_pass_on_the_coupon(parts):
-    from pipeline.verify.stage import coupon_checks
+    from pipeline.verify.printable import coupon_checks
 
     files = tuple(sorted((f"parts/{p.name}.stl", so.binary_stl(p.vertices, p.triangles)) for p in parts.values()))
     rows = coupon_checks(Encoded(files=files, coupon=tuple(parts.values())), TOL, {"bed_mm": (250, 210, 210)})

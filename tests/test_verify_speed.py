@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-import pipeline.verify.stage as V
 from conftest import KNOTS
 from pipeline.geom import clearance as cl
 from pipeline.geom import solid as so
+from pipeline.verify import measure as M, separation as S
 
 
 def _old_hull_overlap(solid, point_sets, move=(0.0, 0.0, 0.0)):
@@ -41,8 +41,8 @@ def _old_sampled_collision(moving, other, move, step):
     n = max(1, int(math.ceil(float(np.linalg.norm(move)) / step)))
     worst = 0.0
     for i in range(n + 1):
-        worst = max(worst, V._thickness(so.translate(moving_c, move * (i / n)) ^ other_c))
-        if worst > V.SLIVER_MM:
+        worst = max(worst, M.mean_thickness(so.translate(moving_c, move * (i / n)) ^ other_c))
+        if worst > M.SLIVER_MM:
             break
     return worst
 
@@ -70,29 +70,29 @@ def _capsule_at(gap):
 def test_capsule_apart_from_a_cube_is_certified_clear(gap):
     caps = [_capsule_at(gap)]
     assert cl.hulls_clear(CUBE, *cl.swept_hulls(caps))
-    assert _old_hull_overlap(CUBE, caps) == 0.0 == V._hull_overlap(CUBE, caps)
+    assert _old_hull_overlap(CUBE, caps) == 0.0 == M.hull_overlap(CUBE, caps)
 
 
 def test_touching_and_overlapping_capsules_are_left_to_the_boolean():
     for gap in (0.0, -0.5):
         caps = [_capsule_at(gap)]
         assert not cl.hulls_clear(CUBE, *cl.swept_hulls(caps))
-        assert V._hull_overlap(CUBE, caps) == _old_hull_overlap(CUBE, caps)
-    assert V._hull_overlap(CUBE, [_capsule_at(-0.5)]) > 0.1
+        assert M.hull_overlap(CUBE, caps) == _old_hull_overlap(CUBE, caps)
+    assert M.hull_overlap(CUBE, [_capsule_at(-0.5)]) > 0.1
 
 
 def test_a_box_overlapping_by_a_known_volume_is_measured_by_the_boolean():
     pts = [_box_points(9, 0, 0, 11, 10, 10)]  # 1 × 10 × 10 inside the cube
     assert not cl.hulls_clear(CUBE, *cl.swept_hulls(pts))
-    assert V._hull_overlap(CUBE, pts) == pytest.approx(100.0, abs=1e-6)
-    assert V._hull_overlap(CUBE, pts) == _old_hull_overlap(CUBE, pts)
+    assert M.hull_overlap(CUBE, pts) == pytest.approx(100.0, abs=1e-6)
+    assert M.hull_overlap(CUBE, pts) == _old_hull_overlap(CUBE, pts)
 
 
 def test_a_capsule_wholly_inside_the_cube_is_caught():
     """No surface comes near: only the winding number tells inside from outside."""
     caps = [so.capsule_points((3, 3, 5), (7, 7, 5), R)]
     assert not cl.hulls_clear(CUBE, *cl.swept_hulls(caps))
-    assert V._hull_overlap(CUBE, caps) == _old_hull_overlap(CUBE, caps) > 4.0
+    assert M.hull_overlap(CUBE, caps) == _old_hull_overlap(CUBE, caps) > 4.0
     # and a chain of capsules inside it, one probe for the chain
     chain = [so.capsule_points(a, b, R) for a, b in [((3, 3, 5), (5, 3, 5)), ((5, 3, 5), (5, 6, 5))]]
     assert not cl.hulls_clear(CUBE, *cl.swept_hulls(chain))
@@ -104,13 +104,13 @@ def test_a_sweep_that_reaches_the_cube_is_caught():
     move = (-8.0, 0.0, 0.0)
     assert cl.hulls_clear(CUBE, *cl.swept_hulls(caps))
     assert not cl.hulls_clear(CUBE, *cl.swept_hulls(caps, move))
-    assert V._hull_overlap(CUBE, caps, move) == _old_hull_overlap(CUBE, caps, move) > 1.0
+    assert M.hull_overlap(CUBE, caps, move) == _old_hull_overlap(CUBE, caps, move) > 1.0
 
 
 def test_the_cube_inside_a_big_hull_is_caught():
     pts = [_box_points(-5, -5, -5, 15, 15, 15)]
     assert not cl.hulls_clear(CUBE, *cl.swept_hulls(pts))
-    assert V._hull_overlap(CUBE, pts) == pytest.approx(1000.0, abs=1e-6)
+    assert M.hull_overlap(CUBE, pts) == pytest.approx(1000.0, abs=1e-6)
 
 
 def test_winding_numbers_in_closed_form():
@@ -126,15 +126,15 @@ def test_sliding_along_a_face_is_certified_and_the_samples_agree(move):
     a = so.box(10, 0, 0, 20, 10, 10)
     w = np.asarray(move)
     assert cl.sweep_clear(a, CUBE, w)
-    assert V.sampled_collision(a, CUBE, w, 0.5) == 0.0 == _old_sampled_collision(a, CUBE, w, 0.5)
+    assert S.sampled_collision(a, CUBE, w, 0.5) == 0.0 == _old_sampled_collision(a, CUBE, w, 0.5)
 
 
 def test_sliding_into_a_block_is_not_certified_and_is_caught():
     a = so.box(12, 0, 0, 20, 10, 10)
     w = np.array([-5.0, 0.0, 0.0])
     assert not cl.sweep_clear(a, CUBE, w)
-    hit = V.sampled_collision(a, CUBE, w, 0.5)
-    assert hit == _old_sampled_collision(a, CUBE, w, 0.5) > V.SLIVER_MM
+    hit = S.sampled_collision(a, CUBE, w, 0.5)
+    assert hit == _old_sampled_collision(a, CUBE, w, 0.5) > M.SLIVER_MM
 
 
 def test_a_thin_wall_between_samples_is_not_certified():
@@ -148,7 +148,7 @@ def test_a_diagonal_move_is_left_to_the_samples():
     a = so.box(10, 0, 0, 20, 10, 10)
     w = np.array([0.0, 10.0, 10.0])
     assert not cl.sweep_clear(a, CUBE, w)
-    assert V.sampled_collision(a, CUBE, w, 0.5) == _old_sampled_collision(a, CUBE, w, 0.5)
+    assert S.sampled_collision(a, CUBE, w, 0.5) == _old_sampled_collision(a, CUBE, w, 0.5)
 
 
 def test_front_faces_cover_the_sweep():
@@ -197,20 +197,20 @@ def overhand():
 def test_real_pieces_string_and_rods_agree_with_the_boolean(overhand):
     spec, arr, pieces = overhand
     s = float(spec.material["string_diameter_mm"])
-    caps, rods = V.string_capsules(arr, s), V.rod_bodies(arr)
+    caps, rods = M.string_capsules(arr, s), M.rod_bodies(arr)
     certified = 0
     for name, piece in sorted(pieces.items()):
-        near = V._near(caps, piece.bounding_box())
+        near = M.bodies_near(caps, piece.bounding_box())
         for bodies in (near, rods):
             old = _old_hull_overlap(piece, bodies)
-            assert V._hull_overlap(piece, bodies) == old
+            assert M.hull_overlap(piece, bodies) == old
             certified += bool(bodies) and cl.hulls_clear(piece, *cl.swept_hulls(bodies))
         # a piece moved down by half a channel meets the string: not certified, measured
         low = so.translate(piece, (0.0, 0.0, -arr.channel_mm / 2))
-        near = V._near(caps, low.bounding_box())
-        if near and _old_hull_overlap(low, near) > V.VOLUME_EPS_MM3:
+        near = M.bodies_near(caps, low.bounding_box())
+        if near and _old_hull_overlap(low, near) > M.VOLUME_EPS_MM3:
             assert not cl.hulls_clear(low, *cl.swept_hulls(near))
-            assert V._hull_overlap(low, near) == _old_hull_overlap(low, near)
+            assert M.hull_overlap(low, near) == _old_hull_overlap(low, near)
     assert certified  # the short cut is taken on the real fixture
 
 
@@ -227,11 +227,11 @@ def test_real_removals_agree_with_the_sampled_sweeps(overhand):
         for mv in part.moves:
             mv = np.asarray(mv, dtype=np.float64)
             for other in sorted(remaining):
-                assert V.sampled_collision(moving, remaining[other], mv, step) == \
+                assert S.sampled_collision(moving, remaining[other], mv, step) == \
                     _old_sampled_collision(moving, remaining[other], mv, step)
-                new = V.sampled_collision(moving, remaining[other], -mv, step)
+                new = S.sampled_collision(moving, remaining[other], -mv, step)
                 assert new == _old_sampled_collision(moving, remaining[other], -mv, step)
-                reversed_hits += new > V.SLIVER_MM
+                reversed_hits += new > M.SLIVER_MM
             moving = so.translate(moving, mv)
     assert reversed_hits  # the reversed moves are caught
 
@@ -241,4 +241,4 @@ def test_a_small_volume_of_the_solid_inside_a_hull_is_caught():
     two = so.union([CUBE, so.box(30, 4.5, 4.5, 30.5, 5, 5)])
     caps = [so.capsule_points((29, 4.75, 4.75), (32, 4.75, 4.75), 1.0)]
     assert not cl.hulls_clear(two, *cl.swept_hulls(caps))
-    assert V._hull_overlap(two, caps) == _old_hull_overlap(two, caps) > 0.1
+    assert M.hull_overlap(two, caps) == _old_hull_overlap(two, caps) > 0.1

@@ -18,7 +18,7 @@ from pipeline.geom import fins
 from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
 from pipeline.geom.grid import GRID_MM
-from pipeline.verify.stage import _horizontal_stretches
+from pipeline.verify.string_in_place import _horizontal_stretches
 
 WALL = 1.2
 

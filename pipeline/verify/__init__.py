@@ -1,1 +1,4 @@
-"""The ``verify`` stage: the checks of DESIGN §5 on the bytes as written (see :mod:`pipeline.verify.stage`)."""
+"""The ``verify`` stage (:mod:`pipeline.verify.stage`): the checks of DESIGN §5 on the
+bytes as written, one module per group — ``printable``, ``assembled``,
+``string_in_place``, ``separation`` and the ``spool`` variant's — with what they share
+in ``measure``."""

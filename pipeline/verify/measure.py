@@ -1,0 +1,126 @@
+"""What verify's groups of checks share: the tolerances residue is told from defects by,
+a solid's mean thickness, the string and the rods as convex bodies (point sets, mm)
+with their overlap with a solid, and :class:`Checks`, which keeps the check rows.
+
+A check row is ``(name, value, limit, unit)``: value and limit rounded to 1e-6 in the
+row's unit (mm, mm³, mm², rad, or a count).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+VOLUME_EPS_MM3 = 1e-3
+# Parts come back from float32 print-pose vertices (STL), so faces in contact overlap or
+# part by ~1e-5 mm over their whole area, and coplanar faces triangulated two ways leave
+# slivers. Such residue is measured by its mean thickness 2V/A (volume over half its
+# surface), which a real defect — a missing hole, a piece in a channel — far exceeds.
+SLIVER_MM = 0.005
+
+
+def rounded(x):
+    """``x`` as a float rounded to 1e-6: a check row's value or limit."""
+    return round(float(x), 6)
+
+
+class Checks:
+    """The check rows recorded so far (``rows``: list of (name, value, limit, unit)) and
+    the rejection a failed one raises (``fail(what)``, which must raise)."""
+
+    def __init__(self, fail):
+        self.rows = []
+        self.fail = fail
+
+    def record(self, name, value, limit, unit, ok):
+        """Keep the row ``(name, value, limit, unit)`` (rounded) and fail unless ``ok``."""
+        self.rows.append((name, rounded(value), rounded(limit), unit))
+        if not ok:
+            self.fail(f"{name} = {value:.4g} {unit} (limit {limit:.4g} {unit})")
+
+
+def mean_thickness(solid) -> float:
+    """Mean thickness 2V/A of a solid (mm); 0 when empty or below 1e-3 mm³."""
+    if solid.is_empty():
+        return 0.0
+    v = float(solid.volume())
+    if v < VOLUME_EPS_MM3:
+        return 0.0
+    return 2.0 * v / max(float(solid.surface_area()), 1e-12)
+
+
+def string_capsules(arr, string_d: float, tol: float = 0.05) -> list:
+    """Point sets of capsules (radius string_d / 2) covering the string path, simplified
+    within ``tol`` mm (Douglas–Peucker) so straight stretches take one capsule."""
+    from pipeline.geom import solid as so
+
+    out = []
+    for _, path in arr.string_path:
+        p = _simplify(np.asarray(path, dtype=np.float64), tol)
+        for a, b in zip(p[:-1], p[1:]):
+            out.append(so.capsule_points(a, b, string_d / 2 + tol))
+    return out
+
+
+def rod_bodies(arr) -> list:
+    """Point sets of the rods' cylinders (``arr.rod_radius_mm``, from ``arr.rod_z_mm[0]``
+    to ``[1]``), one per rod, assembly frame, mm."""
+    from pipeline.geom import solid as so
+
+    z0, z1 = arr.rod_z_mm
+    return [so.cylinder_points(p, arr.rod_radius_mm, z0, z1) for _, p in arr.rods]
+
+
+def _simplify(p, tol):
+    keep = np.zeros(len(p), dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, len(p) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = p[i], p[j]
+        d = b - a
+        ll = float(d @ d)
+        seg = p[i + 1:j] - a
+        if ll > 0:
+            u = np.clip(seg @ d / ll, 0.0, 1.0)
+            dist = np.linalg.norm(seg - u[:, None] * d, axis=1)
+        else:
+            dist = np.linalg.norm(seg, axis=1)
+        k = int(np.argmax(dist))
+        if dist[k] > tol:
+            m = i + 1 + k
+            keep[m] = True
+            stack += [(i, m), (m, j)]
+    return p[keep]
+
+
+def bodies_near(point_sets, box, move=(0.0, 0.0, 0.0)) -> list:
+    """The convex bodies (point sets) whose sweep by ``move`` can meet ``box`` (x0, y0, z0,
+    x1, y1, z1): the others are disjoint from anything inside it, so leaving them out of a
+    boolean changes no overlap (and the tube a piece is tested against stays small)."""
+    b = np.asarray(box, dtype=np.float64)
+    mv = np.asarray(move, dtype=np.float64)
+    out = []
+    for pts in point_sets:
+        p = np.asarray(pts, dtype=np.float64)
+        lo = np.minimum(p.min(axis=0), p.min(axis=0) + mv)
+        hi = np.maximum(p.max(axis=0), p.max(axis=0) + mv)
+        if np.all(lo <= b[3:]) and np.all(hi >= b[:3]):
+            out.append(pts)
+    return out
+
+
+def hull_overlap(solid, point_sets, move=(0.0, 0.0, 0.0), union=None) -> float:
+    """``overlap_volume(solid, swept_union(point_sets, move))`` (mm³; ``union``: that
+    union if already made), with the boolean skipped where the solid is certainly
+    disjoint from every hull (:func:`pipeline.geom.clearance.hulls_clear`), whose
+    overlap is then exactly 0.0."""
+    from pipeline.geom import clearance
+    from pipeline.geom import solid as so
+
+    if not point_sets:
+        return 0.0
+    if clearance.hulls_clear(solid, *clearance.swept_hulls(point_sets, move)):
+        return 0.0
+    return so.overlap_volume(solid, union if union is not None else so.swept_union(point_sets, move))
