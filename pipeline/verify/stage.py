@@ -22,7 +22,7 @@ and the removal moves — so it certifies what is written, not how it was made:
   their moves never makes a piece meet the string, a rod or a piece still in place.
 
 The spool variant has its own checks (:mod:`pipeline.verify.spool`), a drive its
-re-check on the bytes (:mod:`pipeline.drive.readback`), and the 3MF plates theirs
+re-check on the bytes (:mod:`pipeline.verify.drive`), and the 3MF plates theirs
 (:func:`pipeline.plates.check_plates`).
 
 Speed (issue #11) without changing an answer: a boolean is skipped only where an exact
@@ -63,7 +63,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
     tolerance : Tolerance
     printer : dict
     drive : Drive, optional
-        Its mechanism and parts (:func:`pipeline.drive.readback.verify_drive`).
+        Its mechanism and parts (:func:`pipeline.verify.drive.verify_drive`).
     plates : bool
         Also check the 3MF plates (:func:`pipeline.plates.check_plates`).
 
@@ -87,7 +87,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
 
         rows = ()
         if drive is not None and drive.mechanism != "none":
-            from pipeline.drive.readback import verify_drive
+            from pipeline.verify.drive import verify_drive
 
             rows = tuple(verify_drive(drive, export, printer, tolerance))
         done = verify(arrangement, export, diagram, material, tolerance, printer, plates=False)

@@ -1,6 +1,18 @@
 """Verify's checks of the drive (DESIGN §5 "The drive works"), on the bytes as written:
 the kinematic certificate re-run from the mechanism's numbers, the rope never
-lengthening along the recorded schedule, and every drive part's STL read back."""
+lengthening along the recorded schedule, and every drive part's STL read back.
+
+Takes the :class:`~pipeline.artifacts.Drive` (``mech``, ``stack``, ``stationary``,
+``fixed``, ``schedule``: (θ degrees, rope length mm) rows, ``parts``, ``report``), the
+export's bytes, the printer (``bed_mm``) and the tolerance; gives check rows
+(:mod:`pipeline.verify.measure`).
+
+The certificate itself is the drive stage's own (:func:`pipeline.drive.check.kinematic_report`,
+:func:`pipeline.drive.tilted.report`): the stage chooses a mechanism by it, verify runs it
+again on what is written. It is the drive's whole motion model (``check``,
+``kinematics``, ``synthesis``, ``slide``, ``slide_check``), so verify imports it from
+``pipeline.drive`` (allowlisted in pyproject.toml ``[tool.knotfix.stage_imports]``).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +20,7 @@ import numpy as np
 
 from pipeline.drive.check import END_MM, kinematic_report
 from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG
+from pipeline.verify.measure import Checks
 
 
 def verify_drive(drive, export, printer, tolerance) -> list:
@@ -19,15 +32,12 @@ def verify_drive(drive, export, printer, tolerance) -> list:
     from pipeline.errors import KnotError
     from pipeline.geom import meshcheck as mc
 
-    rows = []
+    def fail(what):
+        raise KnotError(f"the {drive.mechanism} drive fails verify: {what}", where="fixture.drive",
+                        fix="try another fixture.drive, or report this knot")
 
-    def need(name, value, limit, unit, ok):
-        rows.append((name, round(float(value), 6), round(float(limit), 6), unit))
-        if not ok:
-            raise KnotError(f"the {drive.mechanism} drive fails verify: {name} = {value:.4g} {unit} "
-                            f"(limit {limit:.4g} {unit})", where="fixture.drive",
-                            fix="try another fixture.drive, or report this knot")
-
+    checks = Checks(fail)
+    need = checks.record
     bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
     if drive.mechanism == "tilted":
         from pipeline.drive.tilted import MAX_LEAN_DEG, report as tilted_report
@@ -38,8 +48,7 @@ def verify_drive(drive, export, printer, tolerance) -> list:
         report = kinematic_report(drive.mech, drive.stack, dict(drive.stationary), fixed=drive.fixed, bed=bed[:2])
         limit = PRESSURE_LIMIT_DEG
     if report["failures"]:
-        raise KnotError(f"the {drive.mechanism} drive fails verify: {report['failures'][0]}", where="fixture.drive",
-                        fix="try another fixture.drive, or report this knot")
+        fail(report["failures"][0])
     need("drive: largest end error", report["end_error_mm"], END_MM, "mm", report["end_error_mm"] <= END_MM)
     need("drive: worst pressure angle (tilted: steepest lean)", report["pressure_deg"], limit, "°",
          report["pressure_deg"] <= limit + 1e-9)
@@ -66,4 +75,4 @@ def verify_drive(drive, export, printer, tolerance) -> list:
         need(f"{part.name}: lowest point", lo[2], 0.0, "mm", abs(lo[2]) < 1e-4)
         over = max(a - b for a, b in zip(size, bed))
         need(f"{part.name}: footprint over the bed", over, 0.0, "mm", over <= 1e-6)
-    return rows
+    return checks.rows
