@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.fits import PLATE, ROD_HOLE_SEGMENTS, TAB
+
 FITTING = {"depth": 12.0, "width": 16.0, "height": 16.0, "barb_od": 6.2, "barb_len": 8.0, "air_bore": 3.0}
-PLATE = {"thickness": 6.0, "groove_w": 3.0, "groove_d": 3.0, "socket_d": 4.1, "socket_len": 10.0}
 FACE_NORMALS = {"x=0": (-1.0, 0.0), "y=0": (0.0, -1.0)}
 
 
@@ -76,7 +77,6 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
     from shapely.geometry import LineString
     from shapely.ops import unary_union
 
-    from pipeline.arrangement import ROD_HOLE_SEGMENTS, TAB
     from pipeline.geom import solid as so
 
     p, H = PLATE, dim["H"]

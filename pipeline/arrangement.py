@@ -45,6 +45,7 @@ import numpy as np
 from pipeline.geom.grid import GRID_MM
 
 from pipeline import fits
+from pipeline.fits import RIB, ROD_HOLE_SEGMENTS, TAB
 from pipeline.artifacts import Arrangement, Part
 from pipeline.errors import CandidateRejected
 from pipeline.geom.fins import cut_fault, fin_flags
@@ -54,7 +55,6 @@ COLOURS = {"inlet-fitting": "#9a9a9a", "air-manifold-top": "#b0b0b0", "air-manif
            "top": "#4f7cac", "middle-front": "#e0a030", "middle-back": "#c8553d", "bottom": "#5a9e6f",
            "top-front": "#4f7cac", "top-back": "#7fa7d0", "bottom-front": "#5a9e6f", "bottom-back": "#8cc09b"}
 BOLT_DIAMETER_MM = 3.4  # M3 clearance (printed + printer.hole_compensation_mm: pipeline.fits)
-RIB = (3.0, 12.0, 1.5)  # width (x), length (y), height (z) of an alignment rib, mm
 STRIP_MM = 12.0  # width of each x-margin holding bolts and ribs
 DELTA = 0.5  # voids overshoot the faces they open through, mm
 RIG_LENGTH_MM, RIG_TURNS, RIG_MODULE_MM = 1500.0, 12, 470.0  # thesis §4.1 test rig
@@ -972,11 +972,7 @@ def _parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
     return parts, notes, tuple((float(x), tuple(float(y) for y in ys)) for x, ys in cuts)
 
 
-TAB = (6.0, 9.0, 5.0)  # dovetail: root width, tip width, depth (mm)
 AIR_BORE_SEGMENTS = 16  # an extra air inlet's bore is a 16-gon
-# Rod holes are spaced from the rod circle (the layout plans with rod + clearance), so their
-# polygon is fine: a 128-gon reaches 0.03 % past its circle, 1 µm on a 3.3 mm hole.
-ROD_HOLE_SEGMENTS = 128
 
 
 def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):

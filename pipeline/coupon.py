@@ -44,7 +44,7 @@ import math
 import numpy as np
 
 from pipeline.artifacts import Part
-from pipeline.arrangement import RIB, ROD_HOLE_SEGMENTS, TAB
+from pipeline.fits import RIB, ROD_HOLE_SEGMENTS, TAB
 from pipeline.geom.grid import GRID_MM, snap, snap_float
 
 STEPS_MM = (-0.1, 0.0, 0.1, 0.2)  # rod-hole clearance over tolerance.clearance_mm, tightest first

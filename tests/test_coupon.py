@@ -67,7 +67,7 @@ def _ring(v, centre, z, r_lo, r_hi):
 
 
 def test_each_rod_hole_is_the_arrangements_hole_at_its_stated_clearance(parts, dims):
-    from pipeline.arrangement import ROD_HOLE_SEGMENTS as N
+    from pipeline.fits import ROD_HOLE_SEGMENTS as N
 
     v, _ = _read(parts["fit-coupon"])
     t = dims["plate"]
@@ -120,7 +120,7 @@ def test_the_slider_runs_in_the_slot_with_the_drives_clearance(parts, dims):
 
 
 def test_key_rib_and_dovetail_fit_as_the_arrangement_cuts_them(parts, dims):
-    from pipeline.arrangement import RIB
+    from pipeline.fits import RIB
 
     body, _ = _read(parts["fit-coupon"])
     kx0, ky0, kx1, ky1, depth = dims["key_slot"]

@@ -58,7 +58,7 @@ def _plan(frame, arr, stroke, font) -> None:
     for cut, colour, width, key in cuts:
         steps = [p for x0, x1, y in cut for p in ((max(x0, 0.0), y), (min(x1, X), y))]
         frame.polyline(steps, colour, stroke * width, dash=f"{font * 0.5:.3f} {font * 0.3:.3f}", key=key)
-    from pipeline.arrangement import TAB
+    from pipeline.fits import TAB
 
     root, tip, depth = TAB
     for x, ys in arr.tiles:  # tile joints: a glued dovetail joint across the whole block

@@ -134,7 +134,7 @@ def arrangement_hardware(arrangement, layout, material) -> list:
         out.append(("spool (bobbin)", 1, f"⌀{plan.spool_diameter_mm:g} mm or thinner, to carry the string "
                     "through the threading plan"))
         return out
-    from pipeline.air import PLATE
+    from pipeline.fits import PLATE
 
     plates = len({p.piece for p in a.parts if p.role == "air-manifold"})
     stack = float(a.block_mm[2]) + plates * PLATE["thickness"]
