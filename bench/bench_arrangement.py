@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from pipeline.arrangement import arrangement
+from pipeline.arrangement.stage import arrangement
 from pipeline.diagram import diagram
 from pipeline.layout.stage import layout
 from pipeline.loader import load_knot

@@ -81,7 +81,7 @@ STAGES = (
     Stage("layout", "pipeline.layout.stage:layout",
           ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer", "rejected"),
           "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4)"),
-    Stage("arrangement", "pipeline.arrangement:arrangement",
+    Stage("arrangement", "pipeline.arrangement.stage:arrangement",
           ("diagram", "layout", "knot", "material", "fixture", "tolerance", "printer"),
           "3D string path and the four or six arrangement pieces, or the spool plan (§4.1, §4.2, §4.3.1)"),
     Stage("drive", "pipeline.drive.stage:drive",

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import stage_values
-from pipeline.arrangement import arrangement
+from pipeline.arrangement.stage import arrangement
 from pipeline.errors import CandidateRejected
 from pipeline.geom import channel as ch
 from pipeline.geom import meshcheck as mc
@@ -318,17 +318,17 @@ def test_sideways_move_before_clearing_the_string_is_caught(shoelace):
 def test_a_cut_that_misses_a_vertical_hole_is_caught(overhand, monkeypatch):
     """Shift the middle cut off the first vertical hole: that half then holds the whole
     hole round the string, and sliding it away drags the string."""
-    import pipeline.arrangement as A
+    import pipeline.arrangement.stage as A
 
     spec, d, lay, _ = overhand
-    real = A._staircase
+    real = A.staircase
 
     def shifted(elems, X):
         cut = real(elems, X)
         x0, x1, y = cut[1]
         return [cut[0], (x0, x1, y + lay.channel_mm)] + list(cut[2:])
 
-    monkeypatch.setattr(A, "_staircase", shifted)
+    monkeypatch.setattr(A, "staircase", shifted)
     bad = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
     with pytest.raises(CandidateRejected, match="sweeps the string|thin|volumes"):
         _verify(spec, d, bad)
@@ -355,7 +355,7 @@ def test_a_piece_in_the_channel_is_caught(overhand):
 def test_auto_moves_on_when_a_candidate_is_turned_down(workspace, monkeypatch):
     """An arrangement the later stages reject sends auto to its next candidate, each
     under its own cache keys, and the layout records why."""
-    import pipeline.arrangement as A
+    import pipeline.arrangement.stage as A
     from pipeline.runner import run_stages
 
     real = A._fixture

@@ -176,7 +176,7 @@ def test_swept_hulls_are_the_union_swept_union_makes():
 
 @pytest.fixture(scope="module")
 def overhand():
-    from pipeline.arrangement import arrangement
+    from pipeline.arrangement.stage import arrangement
     from pipeline.diagram import diagram
     from pipeline.layout.stage import layout
     from pipeline.loader import load_knot

@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, Point, box
 
-from pipeline import arrangement as A
-from pipeline.air import _spur
+from pipeline.arrangement.air import _spur
+from pipeline.arrangement.exits import EXIT_MIN_DEG, exits, meets_face_at
+from pipeline.arrangement.grooves import bend_cores
+from pipeline.arrangement.solids import hole_reliefs, relief_reach
+from pipeline.arrangement.stairs import STAIR_TOOTH_MM, cut_polygon, stair_between
 from pipeline.export import MIN_STEP_MM, _thinned
 from pipeline.geom import fins
 from pipeline.geom import meshcheck as mc
@@ -27,12 +30,12 @@ def _wall_of_piece(d: float, r: float, with_relief: bool) -> float:
     """The thinnest wall of the piece holding a hole's centre, where the cut steps at d
     from that centre: the flat y = 0 through the centre, then the step x = d up to y = 10."""
     cut = [(-20.0, d, 0.0), (d, 20.0, 10.0)]
-    front = A.cut_polygon(cut, 30.0)  # y < f(x)
+    front = cut_polygon(cut, 30.0)  # y < f(x)
     block = so.box(-15, -15, 0, 15, 25, 4)
     hole = so.prism([so.circle((0.0, 0.0), r)], -1, 5)
     piece = (block - so.prism([front], -1, 5)) - hole
     if with_relief:
-        reliefs = A._hole_reliefs(cut, [((0.0, 0.0), r)], WALL)
+        reliefs = hole_reliefs(cut, [((0.0, 0.0), r)], WALL)
         assert reliefs, "a step at d close to r must get a relief"
         piece = piece - so.prism(reliefs, -1, 5)
     v, t = so.canonical_mesh(piece)
@@ -47,8 +50,8 @@ def test_a_step_near_a_holes_edge_leaves_a_feather_edge_that_the_relief_removes(
 
 def test_no_relief_where_the_cut_meets_the_hole_steeply():
     # through the centre (90°) and at d = r / 2 (60°): the wedge is wide already
-    assert not A._hole_reliefs([(-20.0, 0.0, 0.0), (0.0, 20.0, 10.0)], [((0.0, 0.0), 2.25)], WALL)
-    assert not A._hole_reliefs([(-20.0, 1.0, 0.0), (1.0, 20.0, 10.0)], [((0.0, 0.0), 2.25)], WALL)
+    assert not hole_reliefs([(-20.0, 0.0, 0.0), (0.0, 20.0, 10.0)], [((0.0, 0.0), 2.25)], WALL)
+    assert not hole_reliefs([(-20.0, 1.0, 0.0), (1.0, 20.0, 10.0)], [((0.0, 0.0), 2.25)], WALL)
 
 
 @pytest.mark.parametrize("d, r", [(1.2, 2.0), (1.9, 2.0), (3.0, 3.4)])
@@ -56,7 +59,7 @@ def test_the_relief_corner_closed_form(d, r):
     # the material at the relief's corner E meets the cut at ≥ 60°: the tangent from E
     # to the circle leaves the cut line at atan(d/u) + asin(r/|OE|) ≤ 120°
     h = math.sqrt(r * r - d * d)
-    u = A._relief_reach(d, r, h, 10.0, 60.0)
+    u = relief_reach(d, r, h, 10.0, 60.0)
     assert 180 - math.degrees(math.atan2(d, u) + math.asin(r / math.hypot(d, u))) >= 60 - 1e-9
     # and not much further than needed (one 0.05 mm step)
     u0 = u - 0.05
@@ -81,10 +84,10 @@ def test_the_angle_a_channel_meets_its_face(deg):
     a = np.radians(deg)
     end = np.array([X, 20.0])
     path = [end - 10 * np.array([math.sin(a), math.cos(a)]), end]  # onto x = X at deg to the face
-    assert A._meets_face_at(path, X, Y) == pytest.approx(deg, abs=1e-9)
+    assert meets_face_at(path, X, Y) == pytest.approx(deg, abs=1e-9)
     end = np.array([30.0, 0.0])
     path = [end + 10 * np.array([math.cos(a), math.sin(a)]), end]  # onto y = 0
-    assert A._meets_face_at(path, X, Y) == pytest.approx(deg, abs=1e-9)
+    assert meets_face_at(path, X, Y) == pytest.approx(deg, abs=1e-9)
 
 
 def test_an_exit_at_a_glancing_angle_is_turned_square():
@@ -95,10 +98,10 @@ def test_an_exit_at_a_glancing_angle_is_turned_square():
     strand = np.column_stack([20 + 100 * t, 40 - 100 * t * math.tan(math.radians(10))])
     route = type("R", (), {"runs": [], "sections": []})()
     dim = {"c": 4.5, "wall": WALL, "R": 6.0}
-    (head, tail), = A._exits(route, [strand], np.zeros(2), X, Y, dim, [], 3.3)
+    (head, tail), = exits(route, [strand], np.zeros(2), X, Y, dim, [], 3.3)
     for path, start in ((tail, strand[-1]), (head[::-1], strand[0])):
         full = np.vstack([[start], path])
-        assert A._meets_face_at(full, X, Y) >= A.EXIT_MIN_DEG - 1e-9
+        assert meets_face_at(full, X, Y) >= EXIT_MIN_DEG - 1e-9
 
 
 def test_cuts_do_not_cross_a_bend_where_it_rises_steeply():
@@ -106,7 +109,7 @@ def test_cuts_do_not_cross_a_bend_where_it_rises_steeply():
     plan = np.column_stack([np.linspace(0, 40, 81), np.full(81, 10.0)])
     sec = type("S", (), {"strand": 0, "q": np.array([20.0, 10.0])})()
     route = type("R", (), {"sections": [sec], "plan": [plan]})()
-    cores = A._bend_cores(route, {"c": c, "R": R, "wall": WALL})
+    cores = bend_cores(route, {"c": c, "R": R, "wall": WALL})
     across_hole = [(20.0, 0.0), (20.0, 20.0)]
     across_flat_part = [(20.0 - R - 1.0 - c / 2 - WALL, 0.0), (20.0 - R - 1.0 - c / 2 - WALL, 20.0)]
     assert fins.cut_fault(across_hole, [], cores, WALL) == pytest.approx(c + 2 * WALL, abs=0.05)
@@ -159,7 +162,7 @@ def _fault_of(steps, a, b, regions, cores):
 def test_the_stair_steps_beside_a_groove_not_along_it():
     groove = LineString([(20.0, 0.0), (20.0, 100.0)]).buffer(2.25)
     a, b = (12.0, 20.0), (38.0, 70.0)
-    steps = A._stair_between(a, b, 20.0, [groove], None, WALL, (9.0, 91.0))
+    steps = stair_between(a, b, 20.0, [groove], None, WALL, (9.0, 91.0))
     assert len(steps) == 1
     x = steps[0][0]
     # along the groove's middle is fine (its walls stand c/2 off); beside it, a wall off
@@ -172,14 +175,14 @@ def test_the_stair_takes_two_steps_when_every_single_step_crosses_a_steep_bend()
     cores = box(15.25, 40.25, 45.0, 49.75).union(box(5.0, 55.25, 34.75, 59.75))  # off the 0.5 raster
     for x in np.arange(10.0, 40.01, 0.5):  # any single step crosses one of the two
         assert fins.cut_fault([(x, 20.0), (x, 70.0)], [], cores, WALL) > 0
-    steps = A._stair_between(a, b, 25.0, [], cores, WALL, (9.0, 91.0))
+    steps = stair_between(a, b, 25.0, [], cores, WALL, (9.0, 91.0))
     assert len(steps) == 2
     (x1, ym), (x2, y_end) = steps
     assert x1 <= 15.0 and x2 >= 35.0 and 50.0 <= ym <= 55.0 and y_end == 70.0
-    assert x2 - x1 >= A.STAIR_TOOTH_MM
+    assert x2 - x1 >= STAIR_TOOTH_MM
     assert _fault_of(steps, a, b, [], cores) == 0.0
 
 
 def test_a_flat_between_rods_at_one_height_stays_flat():
     a, b = (10.0, 30.0), (40.0, 30.0)
-    assert A._stair_between(a, b, 25.0, [], None, WALL, (9.0, 91.0)) == []
+    assert stair_between(a, b, 25.0, [], None, WALL, (9.0, 91.0)) == []

@@ -10,7 +10,7 @@ import numpy as np
 
 def cut_fault(segment, regions, cores, wall) -> float:
     """Length (mm) of a cut segment that leaves a thin fin (:func:`fin_length`) or
-    crosses ``cores``, the steep parts of bends (``pipeline.arrangement._bend_cores``)."""
+    crosses ``cores``, the steep parts of bends (``pipeline.arrangement.grooves.bend_cores``)."""
     from shapely.geometry import LineString
 
     fin = fin_length(segment, regions, wall)

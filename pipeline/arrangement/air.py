@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.arrangement.block import DELTA
 from pipeline.fits import PLATE, ROD_HOLE_SEGMENTS, TAB
 
+AIR_BORE_SEGMENTS = 16  # an extra air inlet's bore is a 16-gon
 FITTING = {"depth": 12.0, "width": 16.0, "height": 16.0, "barb_od": 6.2, "barb_len": 8.0, "air_bore": 3.0}
 FACE_NORMALS = {"x=0": (-1.0, 0.0), "y=0": (0.0, -1.0)}
 
@@ -32,6 +34,68 @@ def face_normal(face: str, X: float, Y: float):
     if face in FACE_NORMALS:
         return np.array(FACE_NORMALS[face])
     return np.array([1.0, 0.0]) if face.startswith("x=") else np.array([0.0, 1.0])
+
+
+def inlets_and_bores(route, dim, material, fixture, X, Y, cut=None, layers=("top", "bottom")):
+    """Open ends (inlet and outlet on the block's faces) and extra air inlets.
+
+    Air inlets (thesis Fig 4.2) are holes narrower than the string and the slider, from
+    the block's top face down into a top-layer run (or from the bottom face up into a
+    bottom run), one every ``fixture.air_inlet_spacing_mm`` of channel; ``air_inlets:
+    auto`` adds them to strands longer than twice that spacing. They keep R + c from a
+    run's bends and, when ``cut`` (a six-piece staircase) is given, a wall off the cut;
+    only runs on ``layers`` get them (a six-piece fixture's rods fill the space below).
+    """
+    from shapely import LineString, Point
+
+    from pipeline.geom import solid as so
+
+    c, s, R, wall = dim["c"], dim["s"], dim["R"], dim["wall"]
+    d_air = min(2.0, 0.6 * min(s, dim["slider_d"]))
+    spacing = float(fixture["air_inlet_spacing_mm"])
+    mode = fixture["air_inlets"]
+    cut_line = None
+    if cut is not None:
+        cut_line = LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))])
+    out, solids = [], {"top": [], "bottom": []}
+    for k, path in enumerate(route.path3d):
+        p = np.asarray(path)
+        for end, point, inner in (("inlet", p[0], p[1]), ("outlet", p[-1], p[-2])):
+            face = ("x=0" if point[0] <= 0.5 else f"x={X:.1f}" if point[0] >= X - 0.5 else
+                    "y=0" if point[1] <= 0.5 else f"y={Y:.1f}")
+            out_dir = (point - inner)[:2] / max(float(np.hypot(*(point - inner)[:2])), 1e-12)
+            out.append({"strand": k, "kind": end, "point": [float(v) for v in point], "face": face,
+                        "direction": [float(v) for v in out_dir]})
+        length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+        if mode == "off" or (mode == "auto" and length <= 2 * spacing):
+            continue
+        spots, along = [], 0.0  # (arc along the strand's channel, xy, layer)
+        for r in (r for r in route.runs if r.strand == k):
+            pts = np.asarray(r.points)
+            if r.layer not in layers:
+                along += float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()) + 2 * R
+                continue
+            cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+            for q, sq in zip(pts, cum):
+                if R + c <= sq <= cum[-1] - R - c and \
+                        (cut_line is None or cut_line.distance(Point(q)) >= d_air / 2 + wall + 0.5):
+                    spots.append((along + float(sq), q, r.layer))
+            along += float(cum[-1]) + 2 * R
+        last = -np.inf
+        for w in np.arange(spacing, length - spacing / 2, spacing):
+            # the first spot at or past this target, and half a spacing past the last one
+            pick = next((sp for sp in spots if sp[0] >= max(w, last + spacing / 2)), None)
+            if pick is None:
+                break
+            last, xy, layer = pick
+            if layer == "top":
+                solids["top"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], dim["zt"],
+                                              dim["H"] + DELTA))
+            else:
+                solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], -DELTA, dim["zb"]))
+            out.append({"strand": k, "kind": "air", "point": [float(xy[0]), float(xy[1])], "layer": layer,
+                        "diameter_mm": d_air})
+    return out, solids
 
 
 def inlet_fittings(inlets, dim, X, Y):
