@@ -1,4 +1,4 @@
-"""The spool threading plan (pipeline.spool_plan) and its preview: certificates on real
+"""The spool threading plan (pipeline.arrangement.spool) and its preview: certificates on real
 layouts (double coin, shoelace, and the two-strand square knot), the re-grasp rule, the
 spool-clearance check in closed form, determinism."""
 
@@ -19,7 +19,7 @@ from pipeline.errors import KnotError
 from pipeline.geom.planar import bounded_faces
 from pipeline.geom.polyline import cumulative_length, direction_at, point_at, polyline_distance
 from pipeline.previews.spool import spool_svg
-from pipeline.spool_plan import OUTSIDE, STEP_KINDS, SpoolPlan, spool_plan
+from pipeline.arrangement.spool import OUTSIDE, STEP_KINDS, SpoolPlan, spool_plan
 
 # The layouts are planned for the spool variant with the default 20 mm spool (their cells,
 # rod or not, let it through: IncreaseCellSizes), so the default spool passes everywhere.
@@ -169,7 +169,7 @@ def test_cells_are_numbered_like_the_diagram(planned):
 
 def test_spool_disc_clearance_is_certified(planned):
     """At each cell's spool centre a disc of spool radius + clearance misses the string
-    surface and every rod (polygonised circles overstate it by < 0.3 µm, spool_plan.QUAD_SEGMENTS)."""
+    surface and every rod (polygonised circles overstate it by < 0.3 µm, pipeline.arrangement.spool_geometry.QUAD_SEGMENTS)."""
     spec, _, lay, plan = planned
     spool_r, string_r = plan.spool_diameter_mm / 2, plan.string_diameter_mm / 2
     for cell in plan.cells:

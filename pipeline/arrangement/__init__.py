@@ -11,5 +11,7 @@ pieces of the arrangement fixture (thesis §4.1, §4.2), or the spool's threadin
 * :mod:`~pipeline.arrangement.air` — air inlets, inlet fittings and manifold plates;
 * :mod:`~pipeline.arrangement.tiles` — tiles with dovetails for a block longer than the bed;
 * :mod:`~pipeline.arrangement.parts` — parts in print pose, removal moves and notes;
-* :mod:`~pipeline.arrangement.stats` — the channel's length and turns against the test rig.
+* :mod:`~pipeline.arrangement.stats` — the channel's length and turns against the test rig;
+* :mod:`~pipeline.arrangement.spool` — the spool's threading plan (no fixture printed), with
+  the loose curve's crossings, rod passes and cells in :mod:`~pipeline.arrangement.spool_geometry`.
 """

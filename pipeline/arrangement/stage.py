@@ -76,7 +76,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
         When the fixture cannot be built for this candidate (``auto`` tries the next).
     """
     if layout.arrangement == "spool":
-        from pipeline.spool_plan import spool_plan
+        from pipeline.arrangement.spool import spool_plan
 
         plan = spool_plan(diagram, layout, material, fixture, tolerance)
         return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},

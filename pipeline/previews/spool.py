@@ -114,7 +114,7 @@ def spool_svg(plan, layout, title: str) -> bytes:
     Parameters
     ----------
     plan : SpoolPlan
-        From :func:`pipeline.spool_plan.spool_plan` for this layout.
+        From :func:`pipeline.arrangement.spool.spool_plan` for this layout.
     layout : Layout
         Its loose strands (the route, mm) and rods' loose positions.
     title : str
