@@ -7,7 +7,7 @@ fixture, its air accessories or the tightening drive):
   its corner at the origin) holding, from the bottom edge up:
 
   - **rod holes**, ``len(STEPS_MM)`` of them, left to right from the tightest: hole k
-    (1-based) is cut as the arrangement cuts its rod holes (:mod:`pipeline.arrangement`:
+    (1-based) is cut as the arrangement cuts its rod holes (:mod:`pipeline.arrangement.solids`:
     a ``ROD_HOLE_SEGMENTS``-gon circumscribing the circle of radius rod radius +
     clearance) with clearance ``tolerance.clearance_mm + STEPS_MM[k − 1]``, and **k dots**
     are engraved below it (two columns). So hole 1 is the tightest and the hole with

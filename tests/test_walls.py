@@ -5,6 +5,7 @@ written centreline has no micrometre steps, and the plan check skips vertical se
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 from shapely.geometry import LineString, Point, box
 
 from pipeline.arrangement.air import _spur
+from pipeline.arrangement.block import Block
 from pipeline.arrangement.exits import EXIT_MIN_DEG, exits, meets_face_at
 from pipeline.arrangement.grooves import bend_cores
 from pipeline.arrangement.solids import hole_reliefs, relief_reach
@@ -24,6 +26,11 @@ from pipeline.geom.grid import GRID_MM
 from pipeline.verify.string_in_place import _horizontal_stretches
 
 WALL = 1.2
+
+
+def _block(c: float, R: float) -> Block:
+    """A block with the channel c, bend radius R and wall the exits and bend cores read (the rest 0)."""
+    return Block(**{**{f.name: 0.0 for f in dataclasses.fields(Block)}, "c": c, "wall": WALL, "R": R})
 
 
 def _wall_of_piece(d: float, r: float, with_relief: bool) -> float:
@@ -97,7 +104,7 @@ def test_an_exit_at_a_glancing_angle_is_turned_square():
     t = np.linspace(0, 1, 200)
     strand = np.column_stack([20 + 100 * t, 40 - 100 * t * math.tan(math.radians(10))])
     route = type("R", (), {"runs": [], "sections": []})()
-    dim = {"c": 4.5, "wall": WALL, "R": 6.0}
+    dim = _block(4.5, 6.0)
     (head, tail), = exits(route, [strand], np.zeros(2), X, Y, dim, [], 3.3)
     for path, start in ((tail, strand[-1]), (head[::-1], strand[0])):
         full = np.vstack([[start], path])
@@ -109,7 +116,7 @@ def test_cuts_do_not_cross_a_bend_where_it_rises_steeply():
     plan = np.column_stack([np.linspace(0, 40, 81), np.full(81, 10.0)])
     sec = type("S", (), {"strand": 0, "q": np.array([20.0, 10.0])})()
     route = type("R", (), {"sections": [sec], "plan": [plan]})()
-    cores = bend_cores(route, {"c": c, "R": R, "wall": WALL})
+    cores = bend_cores(route, _block(c, R))
     across_hole = [(20.0, 0.0), (20.0, 20.0)]
     across_flat_part = [(20.0 - R - 1.0 - c / 2 - WALL, 0.0), (20.0 - R - 1.0 - c / 2 - WALL, 20.0)]
     assert fins.cut_fault(across_hole, [], cores, WALL) == pytest.approx(c + 2 * WALL, abs=0.05)

@@ -1,6 +1,8 @@
 """Stage ``arrangement`` (:mod:`pipeline.arrangement.stage`): the 3D string path and the
 pieces of the arrangement fixture (thesis §4.1, §4.2), or the spool's threading plan
-(§4.3.1), each part in a module of this folder:
+(§4.3.1), each part in a module of this folder. Their functions take the block's
+dimensions as ``dim`` (a :class:`~pipeline.arrangement.block.Block`) and its plan size as
+``X``, ``Y`` (mm, block frame: x along the layout's cut axis, the block's corner at 0).
 
 * :mod:`~pipeline.arrangement.stage` — the stage function and its steps in order;
 * :mod:`~pipeline.arrangement.block` — the block's heights, bend radius and slider;

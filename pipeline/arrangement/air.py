@@ -50,8 +50,8 @@ def inlets_and_bores(route, dim, material, fixture, X, Y, cut=None, layers=("top
 
     from pipeline.geom import solid as so
 
-    c, s, R, wall = dim["c"], dim["s"], dim["R"], dim["wall"]
-    d_air = min(2.0, 0.6 * min(s, dim["slider_d"]))
+    c, s, R, wall = dim.c, dim.s, dim.R, dim.wall
+    d_air = min(2.0, 0.6 * min(s, dim.slider_d))
     spacing = float(fixture["air_inlet_spacing_mm"])
     mode = fixture["air_inlets"]
     cut_line = None
@@ -89,10 +89,10 @@ def inlets_and_bores(route, dim, material, fixture, X, Y, cut=None, layers=("top
                 break
             last, xy, layer = pick
             if layer == "top":
-                solids["top"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], dim["zt"],
-                                              dim["H"] + DELTA))
+                solids["top"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], dim.zt,
+                                              dim.H + DELTA))
             else:
-                solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], -DELTA, dim["zb"]))
+                solids["bottom"].append(so.prism([so.circle(xy, d_air / 2, AIR_BORE_SEGMENTS)], -DELTA, dim.zb))
             out.append({"strand": k, "kind": "air", "point": [float(xy[0]), float(xy[1])], "layer": layer,
                         "diameter_mm": d_air})
     return out, solids
@@ -102,7 +102,7 @@ def inlet_fittings(inlets, dim, X, Y):
     """(name, solid, moves) per strand inlet; see the module docstring."""
     from pipeline.geom import solid as so
 
-    f, s = FITTING, dim["s"]
+    f, s = FITTING, dim.s
     out = []
     for inlet in (i for i in inlets if i["kind"] == "inlet"):
         n = face_normal(inlet["face"], X, Y)
@@ -143,13 +143,13 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
 
     from pipeline.geom import solid as so
 
-    p, H = PLATE, dim["H"]
+    p, H = PLATE, dim.H
     out = []
     for layer in ("top", "bottom"):
         points = [np.asarray(i["point"][:2]) for i in inlets if i["kind"] == "air" and i.get("layer") == layer]
         if not points:
             continue
-        keep = p["groove_w"] / 2 + dim["wall"]
+        keep = p["groove_w"] / 2 + dim.wall
         obstacles = [(np.asarray(q), rod_hole + keep) for _, q in rods]
         obstacles += [(np.array([x, y]), d / 2 + keep) for x, y, d in bolts]
         y_h = _header_y(points, Y, tiles, bolts, obstacles)

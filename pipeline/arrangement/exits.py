@@ -22,7 +22,7 @@ def exits(route, strands, lo, X, Y, dim, rods, rod_hole):
     from shapely.geometry import LineString, Point
     from shapely.ops import substring
 
-    c, wall, R = dim["c"], dim["wall"], dim["R"]
+    c, wall, R = dim.c, dim.wall, dim.R
     need = c + wall + 0.5
     runs = [(r.strand, np.asarray(r.points) - lo) for r in route.runs]
     holes = [Point(np.asarray(s.q) - lo) for s in route.sections]

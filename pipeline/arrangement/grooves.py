@@ -13,7 +13,7 @@ def groove_regions(route, dim, rods, rod_hole):
 
     from pipeline.geom.polyline import cumulative_length, sub_polyline
 
-    c, R = dim["c"], dim["R"]
+    c, R = dim.c, dim.R
     out = {}
     for layer in ("top", "bottom"):
         shapes = [LineString(r.points).buffer(c / 2) for r in route.runs if r.layer == layer]
@@ -38,7 +38,7 @@ def bend_cores(route, dim):
 
     from pipeline.geom.polyline import cumulative_length, sub_polyline
 
-    c, R, wall = dim["c"], dim["R"], dim["wall"]
+    c, R, wall = dim.c, dim.R, dim.wall
     shapes = []
     for sec in route.sections:
         plan = np.asarray(route.plan[sec.strand])

@@ -20,7 +20,7 @@ def removal_moves(pieces, dim, X, Y, cut, six, cut_outer=None) -> dict:
     df, db = max(ys) + 1.0, Y - min(ys) + 1.0
     yo = [y for _, _, y in (cut_outer or cut)]
     dfo, dbo = max(yo) + 1.0, Y - min(yo) + 1.0
-    lift, drop = dim["lift"], dim["drop"]
+    lift, drop = dim.lift, dim.drop
     if six:
         plan = [("top-front", [(0, 0, lift), (0, -dfo, 0)]), ("top-back", [(0, 0, lift), (0, dbo, 0)]),
                 ("middle-front", [(0, -df, 0)]), ("middle-back", [(0, db, 0)]),
@@ -57,7 +57,7 @@ def printed_parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
                      f"dovetails at x = " + ", ".join(f"{x:.1f}" for x, _ in cuts) + " mm (glue them)")
     for name, solid in solids.items():
         tiled = cuts and not name.startswith("inlet-fitting")
-        tiles = tile_solids(solid, cuts, X, Y, dim["H"]) if tiled else [solid]
+        tiles = tile_solids(solid, cuts, X, Y, dim.H) if tiled else [solid]
         for k, tile in enumerate(tiles):
             flip = flips[name]
             # print pose: the top pieces upside down (their flat top face on the bed);

@@ -30,7 +30,7 @@ def block_solids(route, dim, rods, rod_hole, printer, cut, cut_outer, X, Y, six,
     from pipeline import fits
     from pipeline.geom import solid as so
 
-    H = dim["H"]
+    H = dim.H
     voids, through = _voids(route, dim, rods, rod_hole, cut, X, Y)
     front, front_outer = cut_polygon(cut, Y), cut_polygon(cut_outer, Y)
     bolt_d = BOLT_DIAMETER_MM + fits.compensation(printer)
@@ -61,8 +61,8 @@ def _voids(route, dim, rods, rod_hole, cut, X, Y):
     from pipeline.geom import channel as ch
     from pipeline.geom import solid as so
 
-    c, R, f, H = dim["c"], dim["R"], dim["f"], dim["H"]
-    h1, h2, zb, zt = dim["h1"], dim["h2"], dim["zb"], dim["zt"]
+    c, R, f, H = dim.c, dim.R, dim.f, dim.H
+    h1, h2, zb, zt = dim.h1, dim.h2, dim.zb, dim.zt
     voids = {"top": [], "bottom": [], "middle": []}
     for run in route.runs:
         # round caps: where a run meets its bend the cap tucks under the bend's rising
@@ -83,7 +83,7 @@ def _voids(route, dim, rods, rod_hole, cut, X, Y):
                                        layer_z=zb if layer == "bottom" else zt, overshoot=DELTA):
                 voids[layer].append(so.hull(slab))
         voids["middle"].append(so.prism([so.circle(s.q, c / 2)], h1 - DELTA, h2 + DELTA))
-    reliefs = hole_reliefs(cut, [(s.q, c / 2) for s in route.sections], dim["wall"])
+    reliefs = hole_reliefs(cut, [(s.q, c / 2) for s in route.sections], dim.wall)
     if reliefs:
         voids["middle"].append(so.prism(reliefs, h1 - DELTA, h2 + DELTA))
     through = [so.prism([so.circle(p, rod_hole, ROD_HOLE_SEGMENTS)], -DELTA, H + DELTA) for _, p in rods]
@@ -98,9 +98,9 @@ def _bolts_and_keys(route, dim, bolt_d, cut, cut_outer, X, Y):
 
     from pipeline.geom import solid as so
 
-    c, clr, h1, h2 = dim["c"], dim["clr"], dim["h1"], dim["h2"]
+    c, clr, h1, h2 = dim.c, dim.clr, dim.h1, dim.h2
     # margins: bolts and keys in the two x-strips, clear of channels and of the cut
-    taken = [LineString(r.points).buffer(c / 2 + dim["wall"]) for r in route.runs]
+    taken = [LineString(r.points).buffer(c / 2 + dim.wall) for r in route.runs]
     bolts, keys, key_solids = [], [], {"rib_bottom": [], "slot_middle": [], "rib_middle": [], "slot_top": []}
     rw, rl, rh = RIB
     for xs in (STRIP_MM / 2 + 1.0, X - STRIP_MM / 2 - 1.0):
@@ -109,32 +109,32 @@ def _bolts_and_keys(route, dim, bolt_d, cut, cut_outer, X, Y):
         # clear of the channels and (a rib's half length further) of both cuts
         for ys in (np.arange(5.0, Y / 3, 0.5), np.arange(Y - 5.0, 2 * Y / 3, -0.5)):
             for yb in ys:
-                spot = Point(xs, yb).buffer(bolt_d / 2 + dim["wall"])
-                if min(abs(yb - fy), abs(yb - fo)) > rl / 2 + bolt_d / 2 + dim["wall"] + 1.0 and \
+                spot = Point(xs, yb).buffer(bolt_d / 2 + dim.wall)
+                if min(abs(yb - fy), abs(yb - fo)) > rl / 2 + bolt_d / 2 + dim.wall + 1.0 and \
                         not any(spot.intersects(t) for t in taken):
                     bolts.append((float(xs), float(yb), bolt_d))
                     break
         rib = Polygon([(xs - rw / 2, fy - rl / 2), (xs + rw / 2, fy - rl / 2), (xs + rw / 2, fy + rl / 2),
                        (xs - rw / 2, fy + rl / 2)])
-        if 0 < fy - rl / 2 and fy + rl / 2 < Y and not any(rib.buffer(clr + dim["wall"]).intersects(t) for t in taken):
+        if 0 < fy - rl / 2 and fy + rl / 2 < Y and not any(rib.buffer(clr + dim.wall).intersects(t) for t in taken):
             key_solids["rib_bottom"].append(so.prism([rib], h1 - DELTA, h1 + rh))
             key_solids["slot_middle"].append(so.prism([rib.buffer(clr, join_style="mitre")], h1 - DELTA,
                                                       h1 + rh + clr))
             keys.append({"rib_on": "bottom", "slot_in": "middle", "centre": [float(xs), float(fy)],
                          "size_mm": [rw, rl, rh], "along": "y"})
         for side, yc in (("front", (fy + 0.0) / 2), ("back", (fy + Y) / 2)):
-            lm = min(8.0, abs(fy - (0.0 if side == "front" else Y)) - 4 * dim["wall"])
+            lm = min(8.0, abs(fy - (0.0 if side == "front" else Y)) - 4 * dim.wall)
             if lm < 4.0:
                 continue
             rib2 = Polygon([(xs - rw / 2, yc - lm / 2), (xs + rw / 2, yc - lm / 2), (xs + rw / 2, yc + lm / 2),
                             (xs - rw / 2, yc + lm / 2)])
-            if any(rib2.buffer(clr + dim["wall"]).intersects(Point(b[0], b[1]).buffer(b[2] / 2)) for b in bolts):
+            if any(rib2.buffer(clr + dim.wall).intersects(Point(b[0], b[1]).buffer(b[2] / 2)) for b in bolts):
                 continue
-            if any(rib2.buffer(clr + dim["wall"]).intersects(t) for t in taken):
+            if any(rib2.buffer(clr + dim.wall).intersects(t) for t in taken):
                 continue
             # its slot must lie wholly in the top half above that middle half
-            if (side == "front" and yc + lm / 2 + clr + dim["wall"] > fo) or \
-                    (side == "back" and yc - lm / 2 - clr - dim["wall"] < fo):
+            if (side == "front" and yc + lm / 2 + clr + dim.wall > fo) or \
+                    (side == "back" and yc - lm / 2 - clr - dim.wall < fo):
                 continue
             key_solids["rib_middle"].append(so.prism([rib2], h2 - DELTA, h2 + rh))
             key_solids["slot_top"].append(so.prism([rib2.buffer(clr, join_style="mitre")], h2 - DELTA, h2 + rh + clr))
@@ -224,7 +224,7 @@ def declared_voids(m, dim, X, Y):
     """The voids the pieces leave by design, each clipped to the slab it is cut from."""
     from pipeline.geom import solid as so
 
-    h1, h2, H = dim["h1"], dim["h2"], dim["H"]
+    h1, h2, H = dim.h1, dim.h2, dim.H
     sb, sm, st = so.box(0, 0, 0, X, Y, h1), so.box(0, 0, h1, X, Y, h2), so.box(0, 0, h2, X, Y, H)
     items = [("channel, bottom layer", m["voids"]["bottom"] ^ sb), ("vertical holes", m["voids"]["middle"] ^ sm),
              ("channel, top layer", m["voids"]["top"] ^ st), ("rod and bolt holes", m["through"] ^ so.box(0, 0, 0, X, Y, H)),
@@ -243,7 +243,7 @@ def piece_solids(m, dim, X, Y, six):
     """The fixture's pieces in assembly pose: name → manifold."""
     from pipeline.geom import solid as so
 
-    h1, h2, H = dim["h1"], dim["h2"], dim["H"]
+    h1, h2, H = dim.h1, dim.h2, dim.H
     bottom = (so.box(0, 0, 0, X, Y, h1) + m["rib_bottom"]) - m["voids"]["bottom"] - m["through"] - m["inlet_bottom"]
     middle = ((so.box(0, 0, h1, X, Y, h2) - m["slot_middle"]) + m["rib_middle"]) - m["voids"]["middle"] - m["through"]
     top = so.box(0, 0, h2, X, Y, H) - m["voids"]["top"] - m["through"] - m["inlet_top"] - m["slot_top"]

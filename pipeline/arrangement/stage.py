@@ -43,7 +43,7 @@ import math
 import numpy as np
 
 from pipeline import fits
-from pipeline.arrangement.block import STRIP_MM, dimensions
+from pipeline.arrangement.block import STRIP_MM, Block
 from pipeline.arrangement.exits import exits
 from pipeline.arrangement.parts import printed_parts, removal_notes
 from pipeline.arrangement.solids import block_solids, declared_voids
@@ -108,29 +108,29 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     """The four- or six-piece fixture (module docstring) in five steps: the route and the
     block's plan (1–3, :func:`_route`), the cuts (4, :func:`_cuts`), the solids and parts
     (5). Raises ValueError when it cannot be built."""
-    dim = dimensions(layout, material, fixture, tolerance)
+    dim = Block.for_layout(layout, material, fixture, tolerance)
     six = layout.arrangement == "six-piece"
     axis = float(layout.occlusion.get("axis_deg", 0.0))
     rod_r = float(fixture["rod_diameter_mm"]) / 2
-    rod_hole = fits.hole_radius(2 * rod_r, 2 * dim["clr"], printer)  # rods slide through: clearance all round
+    rod_hole = fits.hole_radius(2 * rod_r, 2 * dim.clr, printer)  # rods slide through: clearance all round
     final, lo, X, Y, rods = _route(diagram, layout, dim, axis, rod_hole, six)
     cut, cut_outer = _cuts(final, dim, rods, rod_hole, X, Y, six)
 
     # 5. solids
     m_solids = block_solids(final, dim, rods, rod_hole, printer, cut, cut_outer, X, Y, six, fixture, material)
-    free_below = dim["drop"] + 1.0
+    free_below = dim.drop + 1.0
     rod_z = (-free_below, -free_below + float(fixture["rod_height_mm"]))
     parts, notes_r, tiles = printed_parts(m_solids, dim, X, Y, six, printer, final, rods, rod_hole, rod_z[1])
     stats = channel_stats(final, dim, m_solids)
-    heights = {k: round(dim[k], 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
-    if six and rod_z[1] < dim["H"] + dim["lift"]:
+    heights = {k: round(getattr(dim, k), 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
+    if six and rod_z[1] < dim.H + dim.lift:
         raise ValueError(f"the rods ({fixture['rod_height_mm']:g} mm) end below the top halves' lift "
-                         f"({dim['H'] + dim['lift'] + free_below:.1f} mm above the base needed)")
+                         f"({dim.H + dim.lift + free_below:.1f} mm above the base needed)")
     return Arrangement(
-        variant=layout.arrangement, channel_mm=dim["c"],
+        variant=layout.arrangement, channel_mm=dim.c,
         frame={"axis_deg": axis, "offset": [float(lo[0]), float(lo[1])]},
-        block_mm=(X, Y, float(dim["H"])), heights=heights, bend_radius_mm=float(dim["R"]),
-        slider={"diameter_mm": dim["slider_d"], "length_mm": dim["slider_l"], "min_bend_radius_mm": dim["r_slider"]},
+        block_mm=(X, Y, float(dim.H)), heights=heights, bend_radius_mm=float(dim.R),
+        slider={"diameter_mm": dim.slider_d, "length_mm": dim.slider_l, "min_bend_radius_mm": dim.r_slider},
         string_path=tuple((diagram.strands[k].id, frozen(p)) for k, p in enumerate(final.path3d)),
         plan_runs=tuple((r.strand, r.layer, frozen(r.points)) for r in final.runs),
         sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,
@@ -138,7 +138,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
         rod_z_mm=rod_z, bolts=m_solids["bolts"], keys=m_solids["keys"], inlets=m_solids["inlets"],
         parts=tuple(parts), tiles=tiles, voids=declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
-        rods_straight_above_mm=float(dim["lift"]) if six else 0.0,
+        rods_straight_above_mm=float(dim.lift) if six else 0.0,
         removal_notes=tuple(removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))
 
 
@@ -157,7 +157,7 @@ def _route(diagram, layout, dim, axis, rod_hole, six):
     from pipeline.geom.grid import snap
     from pipeline.geom.topology import check_signed_code
 
-    c, R, wall = dim["c"], dim["R"], dim["wall"]
+    c, R, wall = dim.c, dim.R, dim.wall
     # Geometry enters the fixture on the grid (pipeline.geom.grid): the layout's solvers
     # leave last-bit noise of up to ~1e-10 mm, which must not reach buffers, booleans or
     # the counts of samples along the channel.
@@ -183,7 +183,7 @@ def _route(diagram, layout, dim, axis, rod_hole, six):
     def route(shift, extend=None):
         return ch.build_route([s - shift for s in strands], visits, code.visit_s,
                               [(k, key, p - shift, a, b) for k, key, p, a, b in secs], channel_mm=c,
-                              bend_radius_mm=R, z_bottom=dim["zb"], z_top=dim["zt"], extend=extend)
+                              bend_radius_mm=R, z_bottom=dim.zb, z_top=dim.zt, extend=extend)
 
     # 1. the block's plan rectangle: channels, holes and rods plus margins
     first = route(np.zeros(2))
@@ -211,9 +211,9 @@ def _cuts(route, dim, rods, rod_hole, X, Y, six):
     """Step 4: the cut y = f(x) through every vertical element, and the six-piece top and
     bottom halves' cut through the rods only (``cut`` again for four pieces):
     (cut, cut_outer), each [(x0, x1, y), ...] in mm (:mod:`pipeline.arrangement.stairs`)."""
-    c, wall, clr = dim["c"], dim["wall"], dim["clr"]
+    c, wall, clr = dim.c, dim.wall, dim.clr
     # (half-widths as the layout's occlusion plan spaced them; see layout/candidates.py)
-    inside = (dim["s"] / 2 + clr + c / 2) / 2  # a step through a section's hole: string-side clear
+    inside = (dim.s / 2 + clr + c / 2) / 2  # a step through a section's hole: string-side clear
     elems = [(s.q[0], s.q[1], (c + wall + clr) / 2, s.key, inside) for s in route.sections]
     elems += [(float(p[0]), float(p[1]), rod_hole + wall, f"rod {i}", None) for i, p in rods]
     cut = staircase(elems, X)

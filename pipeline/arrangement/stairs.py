@@ -60,7 +60,7 @@ def steps_clear_of_grooves(cut, elems, route, dim, rods, rod_hole, X, Y):
 
     regions = list(groove_regions(route, dim, rods, rod_hole).values())
     cores = bend_cores(route, dim)
-    wall = dim["wall"]
+    wall = dim.wall
     elems = sorted(elems, key=lambda e: (e[0], e[1]))
     if not elems:
         return list(cut)

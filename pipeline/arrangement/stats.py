@@ -23,5 +23,5 @@ def channel_stats(route, dim, m):
             "turns_per_470_mm": round(turns * RIG_MODULE_MM / total, 3) if total else 0.0,
             "rig": {"travel_mm": RIG_LENGTH_MM, "turns_per_470_mm": RIG_TURNS},
             "min_plan_radius_mm": round(min_r, 3) if math.isfinite(min_r) else None,
-            "bend_radius_mm": round(dim["R"], 3), "slider_min_radius_mm": round(dim["r_slider"], 3),
+            "bend_radius_mm": round(dim.R, 3), "slider_min_radius_mm": round(dim.r_slider, 3),
             "air_inlets": sum(1 for i in m["inlets"] if i["kind"] == "air")}

@@ -35,7 +35,7 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     long_side_x = Y <= short
     usable = along - TAB[2] - 2.0
     n = int(math.ceil(X / usable))
-    wall = dim["wall"]
+    wall = dim.wall
     blocked, voids, cores = _obstacles(m, dim, route, rods, rod_hole)
     root, tip, depth = TAB
     cuts = []
@@ -75,7 +75,7 @@ def _obstacles(m, dim, route, rods, rod_hole):
 
     from pipeline.geom import solid as so
 
-    c, wall = dim["c"], dim["wall"]
+    c, wall = dim.c, dim.wall
     keep_out = [LineString(r.points).buffer(c / 2 + wall) for r in route.runs]
     keep_out += [Point(s.q).buffer(c / 2 + wall) for s in route.sections]
     keep_out += [Point(p).buffer(rod_hole + wall) for _, p in rods]
@@ -96,7 +96,7 @@ def _obstacles(m, dim, route, rods, rod_hole):
                           for cut in (m["cut"], m["cut_outer"])])
     slots = [Polygon([(k["centre"][0] - w / 2, k["centre"][1] - ln / 2), (k["centre"][0] + w / 2, k["centre"][1] - ln / 2),
                       (k["centre"][0] + w / 2, k["centre"][1] + ln / 2), (k["centre"][0] - w / 2, k["centre"][1] + ln / 2)])
-             for k in m["keys"] for w, ln in [(k["size_mm"][0] + 2 * dim["clr"], k["size_mm"][1] + 2 * dim["clr"])]]
+             for k in m["keys"] for w, ln in [(k["size_mm"][0] + 2 * dim.clr, k["size_mm"][1] + 2 * dim.clr)]]
     # an air bore rises through the solid ceiling (floor) over its groove, where in plan it
     # hides inside the groove: so the bores are a region of their own too (16-gons)
     air = {layer: [Point(i["point"][:2]).buffer(so.circle_reach(i["diameter_mm"] / 2, AIR_BORE_SEGMENTS))
