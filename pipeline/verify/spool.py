@@ -2,7 +2,7 @@
 the threading plan has steps, and the written ``string-path.json`` (read back from its
 bytes) ties the knot.
 
-Takes the arrangement (``spool``: the plan, :mod:`pipeline.spool_plan`), the export's
+Takes the arrangement (``spool``: the plan, :mod:`pipeline.arrangement.spool`), the export's
 bytes, the diagram and the material (``string_diameter_mm``); gives the
 :class:`~pipeline.artifacts.Verification`.
 """
