@@ -465,7 +465,7 @@ class Layout:
     constraints : tuple of (from, to, target_mm, achieved_mm, error_pct, how)
     stacking : str
         The passes' stacking the constraints were measured with (:mod:`pipeline.geom.stacking`).
-    arrangement : str
+    variant : str
         The variant the loose layout is for (``four-piece``, ``six-piece`` or ``spool``).
     channel_mm : float
         Its channel size (0 for the spool plan).
@@ -517,7 +517,7 @@ class Layout:
     deviation_mm: float
     constraints: tuple
     stacking: str
-    arrangement: str
+    variant: str
     channel_mm: float
     fits_bed: bool
     vertical_sections: tuple
@@ -620,8 +620,8 @@ class Arrangement:
         Rods as straight cylinders for the separation check (z0 the base plane).
     bolts : tuple of (x, y, diameter)
         Clamp bolts through the stack (hardware; taken out first).
-    keys : tuple of dict
-        Alignment keys: the piece carrying the rib, the piece with the slot, box corners.
+    alignment_keys : tuple of dict
+        The alignment ribs: the piece carrying the rib, the piece with the slot, box corners.
     inlets : tuple of dict
         Channel ends on the block faces (strand, end, point, face) and extra air inlets.
     parts : tuple of Part
@@ -659,7 +659,7 @@ class Arrangement:
     rod_radius_mm: float
     rod_z_mm: tuple
     bolts: tuple
-    keys: tuple
+    alignment_keys: tuple
     inlets: tuple
     parts: tuple
     tiles: tuple

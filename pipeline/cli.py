@@ -208,11 +208,11 @@ def cmd_check(args) -> int:
     print(f"  fixture: arrangement {fx.get('arrangement')}, tightening {fx.get('tightening')}")
     print(f"  rods: {len(r.placed)} placed, {len(r.rods)} kept, scale {r.scale:.3f} (cells need {r.min_scale:.3f})")
     bed = " × ".join(f"{x:g}" for x in spec.printer["bed_mm"][:2])
-    print(f"  layout: {lay.arrangement}" + (f", {lay.channel_mm:g} mm channel" if lay.channel_mm else "")
+    print(f"  layout: {lay.variant}" + (f", {lay.channel_mm:g} mm channel" if lay.channel_mm else "")
           + f", {lay.occlusion_elements} vertical elements forcing ≥ {lay.forced_block_length_mm:.0f} mm along the "
             f"cut axis; {'fits' if lay.fits_bed else 'does not fit'} the {bed} mm bed")
     for variant, chan, _, fits, note in lay.candidates:
-        state = "taken" if (variant, chan) == (lay.arrangement, lay.channel_mm) else (
+        state = "taken" if (variant, chan) == (lay.variant, lay.channel_mm) else (
             "fits" if fits else "—" if fits is None else "no")
         print(f"    {variant:<10} {chan:4.1f} mm  {state:<6} {note}")
     if lay.constraints:
@@ -221,7 +221,7 @@ def cmd_check(args) -> int:
             print(f"    {a} → {b}: {got:.2f} mm of {target:g} mm ({err:+.3f} %), {how}")
         print(f"    stacking: {lay.stacking}")
     later = [f"{v} {c:g} mm" if c else f"the {v} plan" for v, c, _, fits, _ in lay.candidates if fits is None]
-    first = "the spool plan" if lay.arrangement == "spool" else f"the {lay.arrangement} fixture"
+    first = "the spool plan" if lay.variant == "spool" else f"the {lay.variant} fixture"
     print(f"  check stops after the layout: build designs {first} first"
           + (f" ({lay.channel_mm:g} mm channel)" if lay.channel_mm else "")
           + "; should its arrangement or verify turn it down, build tries "

@@ -151,7 +151,7 @@ def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, 
         "rope_length_mm": {"traced": [round(x, 3) for x in rods.traced_length_mm],
                            "taut": [round(x, 3) for x in curve.rope_length_mm]},
         "layout": {
-            "arrangement": layout.arrangement, "channel_mm": layout.channel_mm, "fits_bed": layout.fits_bed,
+            "arrangement": layout.variant, "channel_mm": layout.channel_mm, "fits_bed": layout.fits_bed,
             "loose_scale": round(layout.loose_scale, 4), "loose_length_mm": round(layout.loose_length_mm, 3),
             "tight_length_mm": round(layout.tight_length_mm, 3), "pull_length_mm": round(layout.pull_length_mm, 3),
             "deviation_mm": round(layout.deviation_mm, 3), "vertical_elements": layout.occlusion_elements,

@@ -362,7 +362,7 @@ def test_auto_moves_on_when_a_candidate_is_turned_down(workspace, monkeypatch):
     calls = []
 
     def first_fails(diagram, layout, *args):
-        calls.append((layout.arrangement, layout.channel_mm))
+        calls.append((layout.variant, layout.channel_mm))
         if len(calls) == 1:
             raise ValueError("rejected for the test")
         return real(diagram, layout, *args)

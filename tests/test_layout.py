@@ -63,7 +63,7 @@ def test_both_configurations_keep_the_knot(laid_out):
 
 def test_rods_clear_the_arranged_string(laid_out):
     spec, _, r, lay = laid_out
-    gap = (r.rod_radius_mm + lay.channel_mm / 2 + spec.tolerance.min_wall_mm if lay.arrangement == "six-piece"
+    gap = (r.rod_radius_mm + lay.channel_mm / 2 + spec.tolerance.min_wall_mm if lay.variant == "six-piece"
            else r.disc_radius_mm)
     for rod in lay.rods:
         assert min(polyline_distance(s, rod.loose) for s in lay.loose_strands) >= gap - 1e-6
@@ -142,7 +142,7 @@ def test_vertical_sections_have_disjoint_intervals(laid_out):
 def test_candidates_say_why(laid_out):
     _, _, _, lay = laid_out
     assert lay.candidates and all(c[4] for c in lay.candidates)
-    taken = [c for c in lay.candidates if c[0] == lay.arrangement and c[1] == lay.channel_mm]
+    taken = [c for c in lay.candidates if c[0] == lay.variant and c[1] == lay.channel_mm]
     assert taken and bool(taken[0][3]) == lay.fits_bed
 
 

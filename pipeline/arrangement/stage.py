@@ -75,21 +75,21 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
     CandidateRejected
         When the fixture cannot be built for this candidate (``auto`` tries the next).
     """
-    if layout.arrangement == "spool":
+    if layout.variant == "spool":
         from pipeline.arrangement.spool import spool_plan
 
         plan = spool_plan(diagram, layout, material, fixture, tolerance)
         return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
                            bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
                            rods=(), rod_radius_mm=float(fixture["rod_diameter_mm"]) / 2, rod_z_mm=(0.0, 0.0),
-                           bolts=(), keys=(), inlets=(), parts=(), tiles=(), voids=(), free_below_mm=0.0,
+                           bolts=(), alignment_keys=(), inlets=(), parts=(), tiles=(), voids=(), free_below_mm=0.0,
                            rods_straight_above_mm=0.0,
                            removal_notes=(), stats={}, spool=plan, notes=())
     try:
         return _fixture(diagram, layout, material, fixture, tolerance, printer)
     except ValueError as exc:
-        raise CandidateRejected(f"the {layout.arrangement} fixture ({layout.channel_mm:g} mm channel) cannot be "
-                                f"built: {exc}", where="fixture.arrangement", variant=layout.arrangement,
+        raise CandidateRejected(f"the {layout.variant} fixture ({layout.channel_mm:g} mm channel) cannot be "
+                                f"built: {exc}", where="fixture.arrangement", variant=layout.variant,
                                 channel_mm=layout.channel_mm,
                                 fix="use fixture.arrangement: auto or spool, or a different channel_mm") from None
 
@@ -109,7 +109,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     block's plan (1–3, :func:`_route`), the cuts (4, :func:`_cuts`), the solids and parts
     (5). Raises ValueError when it cannot be built."""
     dim = Block.for_layout(layout, material, fixture, tolerance)
-    six = layout.arrangement == "six-piece"
+    six = layout.variant == "six-piece"
     axis = float(layout.occlusion.get("axis_deg", 0.0))
     rod_r = float(fixture["rod_diameter_mm"]) / 2
     rod_hole = fits.hole_radius(2 * rod_r, 2 * dim.clr, printer)  # rods slide through: clearance all round
@@ -127,7 +127,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         raise ValueError(f"the rods ({fixture['rod_height_mm']:g} mm) end below the top halves' lift "
                          f"({dim.H + dim.lift + free_below:.1f} mm above the base needed)")
     return Arrangement(
-        variant=layout.arrangement, channel_mm=dim.c,
+        variant=layout.variant, channel_mm=dim.c,
         frame={"axis_deg": axis, "offset": [float(lo[0]), float(lo[1])]},
         block_mm=(X, Y, float(dim.H)), heights=heights, bend_radius_mm=float(dim.R),
         slider={"diameter_mm": dim.slider_d, "length_mm": dim.slider_l, "min_bend_radius_mm": dim.r_slider},
@@ -136,7 +136,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
         sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,
                         "to": s.to_layer} for s in final.sections),
         cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
-        rod_z_mm=rod_z, bolts=m_solids["bolts"], keys=m_solids["keys"], inlets=m_solids["inlets"],
+        rod_z_mm=rod_z, bolts=m_solids["bolts"], alignment_keys=m_solids["keys"], inlets=m_solids["inlets"],
         parts=tuple(parts), tiles=tiles, voids=declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
         rods_straight_above_mm=float(dim.lift) if six else 0.0,
         removal_notes=tuple(removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))

@@ -69,7 +69,7 @@ def _plan(frame, arr, stroke, font) -> None:
                            "#555555", stroke, closed=True, fill="#dddddd", key="dovetail")
     for x, y, d in arr.bolts:
         frame.circle((x, y), d / 2, stroke="#555555", width=stroke, fill="#dddddd", key="bolt")
-    for key in arr.keys:
+    for key in arr.alignment_keys:
         (cx, cy), (w, ln, _) = key["centre"], key["size_mm"]
         frame.polyline([(cx - w / 2, cy - ln / 2), (cx + w / 2, cy - ln / 2), (cx + w / 2, cy + ln / 2),
                         (cx - w / 2, cy + ln / 2)], "#8e6c3a", stroke, closed=True, fill="#e8d5b0", key="key")

@@ -67,7 +67,7 @@ def layout_svg(layout, title: str) -> bytes:
         extras.append(f"{len(layout.vertical_sections)} vertical sections (squares)")
     if layout.occlusion:
         extras.append(f"cut axis at {layout.occlusion['axis_deg']:.0f}° (dashed)")
-    caption = (f"{title} — layout ({layout.arrangement}): loose ×{layout.loose_scale:.2f}, {len(layout.rods)} rods "
+    caption = (f"{title} — layout ({layout.variant}): loose ×{layout.loose_scale:.2f}, {len(layout.rods)} rods "
                f"({moving} move, {len(layout.rods) - moving} stationary), {len(layout.tracks)} tracks, rope "
                f"{layout.loose_length_mm:.0f} → {layout.tight_length_mm:.0f} mm, pull {layout.pull_length_mm:.0f} mm"
                + ("; " + ", ".join(extras) if extras else ""))
@@ -138,7 +138,7 @@ def occlusion_svg(layout, title: str) -> bytes:
         frame.define("channel", "loose channel centreline", ("line", "#cccccc", 0.5, None))
         for s in layout.loose_strands:
             frame.polyline(s, "#cccccc", size / 220.0 * 3, key="channel")
-        return frame.render(f"{title}: occlusion", f"{title} — {layout.arrangement}: no vertical elements",
+        return frame.render(f"{title}: occlusion", f"{title} — {layout.variant}: no vertical elements",
                             size / 55.0)
     theta = np.radians(occ["axis_deg"])
     u = np.array([np.cos(theta), np.sin(theta)])
@@ -177,7 +177,7 @@ def occlusion_svg(layout, title: str) -> bytes:
     rods = sum(p["key"].startswith("rod") for p in placements)
     kinds = ", ".join(w for w, m in ((f"{len(placements) - rods} sections blue", len(placements) - rods),
                                      (f"{rods} rods red", rods)) if m)
-    caption = (f"{title} — occlusion removal ({layout.arrangement}): {len(placements)} vertical elements on a "
+    caption = (f"{title} — occlusion removal ({layout.variant}): {len(placements)} vertical elements on a "
                f"{occ['axis_deg']:.0f}° axis ({kinds}), stretch {occ['stretch']:.2f}, slack "
                f"{occ['slack_mm'] or 0:.2f} mm, block ≥ {occ['block_length_mm']:.0f} mm; the cut dashed")
     return frame.render(f"{title}: occlusion", caption, font)
