@@ -107,13 +107,13 @@ class KnotSpec:
     photo: str | None
     strands: tuple
     constraints: tuple
-    material: dict
-    fixture: dict
-    printer: dict
+    material: Any  # params.Material
+    fixture: Any  # params.Fixture
+    printer: Any  # params.Printer
     tolerance: Any  # params.Tolerance
     extends: str | None = None
     marks: dict = field(default_factory=dict, compare=False, metadata={"json": False})
-    printing: dict = field(default_factory=dict, metadata={"json": False})  # split off like the groups above
+    printing: Any = field(default=None, metadata={"json": False})  # params.Printing, split off like the groups above
 
     PARAM_GROUPS = ("material", "fixture", "printer", "tolerance", "printing")
 

@@ -205,9 +205,9 @@ def cmd_check(args) -> int:
     print(f"  bridges: {len(d.bridges)}" + "".join(
         f"\n    {d.cpaths[i].start} → {d.cpaths[i].end}  {d.cpaths[i].length_mm:.1f} mm" for i in d.bridges))
     fx = spec.fixture
-    print(f"  fixture: arrangement {fx.get('arrangement')}, tightening {fx.get('tightening')}")
+    print(f"  fixture: arrangement {fx.arrangement}, tightening {fx.tightening}")
     print(f"  rods: {len(r.placed)} placed, {len(r.rods)} kept, scale {r.scale:.3f} (cells need {r.min_scale:.3f})")
-    bed = " × ".join(f"{x:g}" for x in spec.printer["bed_mm"][:2])
+    bed = " × ".join(f"{x:g}" for x in spec.printer.bed_mm[:2])
     print(f"  layout: {lay.variant}" + (f", {lay.channel_mm:g} mm channel" if lay.channel_mm else "")
           + f", {lay.occlusion_elements} vertical elements forcing ≥ {lay.forced_block_length_mm:.0f} mm along the "
             f"cut axis; {'fits' if lay.fits_bed else 'does not fit'} the {bed} mm bed")
@@ -241,8 +241,8 @@ def cmd_list(args) -> int:
             print(f"{path.stem:<22} {'-':>9}  {'-':>7}  invalid: {exc.what}")
             continue
         k = sum(len(s.gauss) for s in spec.strands) // 2
-        print(f"{spec.name:<22} {k:>9}  {len(spec.strands):>7}  {spec.fixture['arrangement']:<12} "
-              f"{spec.fixture['tightening']:<10} {spec.title}")
+        print(f"{spec.name:<22} {k:>9}  {len(spec.strands):>7}  {spec.fixture.arrangement:<12} "
+              f"{spec.fixture.tightening:<10} {spec.title}")
     return 0
 
 

@@ -64,7 +64,7 @@ def coupon_dimensions(fixture: dict, tolerance, channel_mm=None, printer=None) -
 
     Parameters
     ----------
-    fixture : dict
+    fixture : Fixture (pipeline.params)
         ``rod_diameter_mm``, ``slider_carriage_mm``, ``slider_height_mm`` and, when
         ``channel_mm`` is None, ``channel_mm``.
     tolerance : Tolerance
@@ -86,9 +86,9 @@ def coupon_dimensions(fixture: dict, tolerance, channel_mm=None, printer=None) -
     ValueError
         When the tightest hole would have no size (a clearance below −rod radius).
     """
-    rod_r = float(fixture["rod_diameter_mm"]) / 2
+    rod_r = float(fixture.rod_diameter_mm) / 2
     clr, wall = float(tolerance.clearance_mm), float(tolerance.min_wall_mm)
-    c = float(fixture["channel_mm"] if channel_mm is None else channel_mm)
+    c = float(fixture.channel_mm if channel_mm is None else channel_mm)
     gap = 2 * wall  # between features and from the edges
     rw, rl, rh = RIB
     root, tip, depth = TAB
@@ -108,7 +108,7 @@ def coupon_dimensions(fixture: dict, tolerance, channel_mm=None, printer=None) -
     dots = [(x + (i % 2 - 0.5) * DOT_PITCH_MM, gap + marks - DOT_MM / 2 - (i // 2) * DOT_PITCH_MM)
             for k, (_, _, (x, _)) in enumerate(holes) for i in range(k + 1)]
     half = rod_r + clr / 2
-    carriage_r = float(fixture["slider_carriage_mm"]) / 2
+    carriage_r = float(fixture.slider_carriage_mm) / 2
     slot_y = hole_y + reach + gap + half
     slot = ((gap + half, slot_y), (gap + SLOT_LENGTH_MM - half, slot_y), half)
     top = slot_y + max(half, carriage_r) + gap  # the carriage clears the channel's wall
@@ -128,7 +128,7 @@ def coupon_dimensions(fixture: dict, tolerance, channel_mm=None, printer=None) -
           "channel": channel, "key_slot": key_slot, "socket_y": band_y / 2, "tile": (TILE_MM, rl + 2 * wall)}
     out = {k: _on_grid(v) if k not in ("holes", "slot") else v for k, v in on.items()}
     out["slot"] = (tuple(snap(slot[0])), tuple(snap(slot[1])), half)
-    out.update({"pin_r": rod_r, "carriage_r": carriage_r, "carriage_h": float(fixture["slider_height_mm"]),
+    out.update({"pin_r": rod_r, "carriage_r": carriage_r, "carriage_h": float(fixture.slider_height_mm),
                 "rib": (rw, rl, rh), "clearance": clr, "rod_r": rod_r, "wall": wall,
                 "compensation": fits.compensation(printer)})
     return out

@@ -27,7 +27,7 @@ def curve(rods, diagram, material) -> Curve:
     ----------
     rods : RodSet
     diagram : Diagram
-    material : dict
+    material : Material (pipeline.params)
         ``string_diameter_mm`` (a cell smaller than d² has collapsed).
 
     Returns
@@ -42,7 +42,7 @@ def curve(rods, diagram, material) -> Curve:
     """
     centres = [rod.centre for rod in rods.rods]
     paths = taut_strings(rods.strands, centres, rods.disc_radius_mm)
-    found = cell_test(diagram, material["string_diameter_mm"])(paths)
+    found = cell_test(diagram, material.string_diameter_mm)(paths)
     if found is None:
         raise KnotError("the taut string among the rods does not keep the knot's crossings and cells",
                         where="strands", fix="trace the knot with rounder cells, or report this drawing as a bug")

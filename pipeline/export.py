@@ -33,13 +33,13 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive, material, pri
         the spool variant gives ``previews/spool.svg`` instead.
     drive : Drive
         Its parts become ``parts/<name>.stl`` too, with ``previews/drive.svg``.
-    material : dict
+    material : Material (pipeline.params)
         ``string_diameter_mm``: the spool plan's string path lies on the plate
         (:mod:`pipeline.spool_path`).
-    printer : dict
+    printer : Printer (pipeline.params)
         ``bed_mm``: every printed part is packed onto plates of it, one 3MF per plate
         (:mod:`pipeline.plates`).
-    fixture : dict
+    fixture : Fixture (pipeline.params)
     tolerance : Tolerance
         The fits the fit-test coupon (:mod:`pipeline.coupon`) tries. A knot that prints
         anything — arrangement pieces, air accessories or only the drive (a spool plan's)
@@ -81,7 +81,7 @@ def export(knot, diagram, rods, curve, layout, arrangement, drive, material, pri
         coupon = coupon_files(out, printed, fixture, tolerance, arrangement.channel_mm, printer)
 
         plates, placements = plate_files(knot.name, knot.title, f"knotfix {__version__}", printed,
-                                         {n: out[f"parts/{n}.stl"] for n in printed}, printer["bed_mm"])
+                                         {n: out[f"parts/{n}.stl"] for n in printed}, printer.bed_mm)
         out.update(plates)
         on = tuple(sorted((p.part, plate_file(knot.name, p.plate, len(plates))) for p in placements))
     else:

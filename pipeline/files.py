@@ -24,7 +24,7 @@ def files(knot, material, diagram, rods, curve, layout, arrangement, drive, expo
     Parameters
     ----------
     knot : KnotSpec
-    material : dict
+    material : Material (pipeline.params)
         ``string_diameter_mm`` goes to the manifest's top level.
     diagram : Diagram
     rods : RodSet
@@ -141,7 +141,7 @@ def manifest_bytes(knot, material, diagram, rods, curve, layout, outputs: dict, 
         "title": knot.title,
         "generator": f"knotfix {__version__}",
         "units": "mm",
-        "string_diameter_mm": material["string_diameter_mm"],
+        "string_diameter_mm": material.string_diameter_mm,
         "crossings": len(diagram.crossings),
         "cells": len(diagram.cells),
         "rods": {"scale": round(rods.scale, 6), "placed": len(rods.placed), "kept": len(rods.rods),

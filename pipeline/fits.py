@@ -39,7 +39,7 @@ def compensation(printer) -> float:
     """``printer.hole_compensation_mm`` (mm); 0 with no printer (a drawing, a test's part)."""
     if printer is None:
         return 0.0
-    return float(printer["hole_compensation_mm"])
+    return float(printer.hole_compensation_mm)
 
 
 def hole_radius(nominal_d_mm: float, allowance_mm: float, printer) -> float:

@@ -17,8 +17,8 @@ import yaml
 
 from pipeline.artifacts import KnotSpec, LengthConstraint, StationaryConstraint, StrandSpec, Visit
 from pipeline.errors import KnotError
-from pipeline.params import Tolerance
-from pipeline.schema import (DEFAULT_NOZZLE_MM, DEFAULTS_SCHEMA, KNOT_SCHEMA, NAME_RE, REQUIRED_PARAMS, VISIT_RE,
+from pipeline.params import Fixture, Material, Printer, Printing, Tolerance
+from pipeline.schema import (DEFAULTS_SCHEMA, KNOT_SCHEMA, NAME_RE, REQUIRED_PARAMS, VISIT_RE,
                              check_relations, path_text)
 
 DEFAULTS_FILE = "defaults.yaml"
@@ -562,9 +562,7 @@ def _spec_from(d: dict, shown: str, path: Path, knots_dir: Path, marks: dict, so
     return KnotSpec(
         name=d["name"], title=d["title"], derivation=d["derivation"], file=shown,
         mm_per_px=source["mm_per_px"], photo=photo, strands=strands, constraints=tuple(constraints),
-        material=dict(d.get("material", {})), fixture=dict(d.get("fixture", {})),
-        printer={"bed_mm": tuple(d.get("printer", {}).get("bed_mm", (250.0, 210.0, 210.0))),
-                 "nozzle_mm": d.get("printer", {}).get("nozzle_mm", DEFAULT_NOZZLE_MM),
-                 "hole_compensation_mm": float(d.get("printer", {}).get("hole_compensation_mm", 0.0))},
-        tolerance=tolerance, extends=d.get("extends"), marks=marks, printing=dict(d.get("printing", {})),
+        material=Material.from_mapping(d.get("material", {})), fixture=Fixture.from_mapping(d.get("fixture", {})),
+        printer=Printer.from_mapping(d.get("printer", {})),
+        tolerance=tolerance, extends=d.get("extends"), marks=marks, printing=Printing.from_mapping(d.get("printing", {})),
     )

@@ -246,7 +246,7 @@ def check_plates(export, printer) -> list:
     plates = [(rel, data) for rel, data in export.files if rel.endswith(".3mf")]
     if not stls:
         return []
-    bx, by = float(printer["bed_mm"][0]), float(printer["bed_mm"][1])
+    bx, by = float(printer.bed_mm[0]), float(printer.bed_mm[1])
     seen, rows, worst_edge = {}, [], math.inf
     for rel, data in plates:
         boxes = []

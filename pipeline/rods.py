@@ -60,7 +60,7 @@ def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
     diagram : Diagram
     knot : KnotSpec
         Its constraints say which rods are stationary.
-    material, fixture, printer : dict
+    material, fixture, printer : Material, Fixture, Printer (pipeline.params)
         ``string_diameter_mm``; ``rod_diameter_mm``; ``bed_mm``.
     tolerance : Tolerance
 
@@ -73,8 +73,8 @@ def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
     KnotError
         When no scale within the print bed gives every cell its rod.
     """
-    rod_r = fixture["rod_diameter_mm"] / 2.0
-    string_d = material["string_diameter_mm"]
+    rod_r = fixture.rod_diameter_mm / 2.0
+    string_d = material.string_diameter_mm
     disc_r = rod_r + string_d / 2.0 + tolerance.clearance_mm
     if not diagram.cells:
         raise KnotError("the drawing has no closed cell to hold a rod", where="strands",
@@ -112,7 +112,7 @@ def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
 
 
 def _check_bed(extent, scale, disc_r, printer, min_scale):
-    bed = sorted(printer["bed_mm"][:2])
+    bed = sorted(printer.bed_mm[:2])
     size = sorted((extent * scale + 2 * disc_r).tolist())
     if size[0] > bed[0] or size[1] > bed[1]:
         raise KnotError(f"at scale {scale:.2f} (every cell needs {min_scale:.2f} to hold a rod) the knot is "

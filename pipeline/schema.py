@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, field
 
 from pipeline.errors import KnotError
-from pipeline.params import Tolerance
+from pipeline.params import Printer, Tolerance
 
 NAME_RE = re.compile(r"^[a-z0-9][a-z0-9-]*$")
 STRAND_ID_RE = re.compile(r"^[a-z0-9]+$")
@@ -216,7 +216,6 @@ _TOLERANCE_RANGES = {
 TOLERANCE = Map({name: _TOLERANCE_RANGES.get(name) or Num(0.0, 90.0 if name.endswith("_deg") else 50.0,
                                                           "degrees" if name.endswith("_deg") else "mm")
                  for name in Tolerance.field_names()})
-DEFAULT_NOZZLE_MM = 0.4
 
 KNOT_SCHEMA = Map(
     {
@@ -296,7 +295,7 @@ def check_relations(d: dict, given=frozenset()) -> None:
     parents set; the error points at the one of them the user should change.
     """
     tol = d.get("tolerance", {})
-    nozzle = d.get("printer", {}).get("nozzle_mm", DEFAULT_NOZZLE_MM)
+    nozzle = d.get("printer", {}).get("nozzle_mm", Printer.nozzle_mm)
     wall = tol.get("min_wall_mm", Tolerance.min_wall_mm)
     if wall < nozzle:
         where = _pick(given, "tolerance.min_wall_mm", "printer.nozzle_mm")

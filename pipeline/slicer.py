@@ -44,13 +44,13 @@ def print_settings(printing: dict) -> dict:
     5 top and 4 bottom solid layers, PLA of 1.75 mm at 1.24 g/cm³, so PrusaSlicer reports
     grams at all), the same settings the sheet's estimates assume; no supports (the parts
     are designed to print without)."""
-    layer = f"{float(printing['layer_height_mm']):g}"
-    return {"layer-height": layer, "first-layer-height": layer, "perimeters": str(int(printing["perimeters"])),
-            "fill-density": f"{float(printing['infill_percent']):g}%",
-            "top-solid-layers": str(int(printing["top_layers"])),
-            "bottom-solid-layers": str(int(printing["bottom_layers"])), "filament-type": str(printing["filament"]),
-            "filament-diameter": f"{float(printing['filament_diameter_mm']):g}",
-            "filament-density": f"{float(printing['density_g_cm3']):g}"}
+    layer = f"{float(printing.layer_height_mm):g}"
+    return {"layer-height": layer, "first-layer-height": layer, "perimeters": str(int(printing.perimeters)),
+            "fill-density": f"{float(printing.infill_percent):g}%",
+            "top-solid-layers": str(int(printing.top_layers)),
+            "bottom-solid-layers": str(int(printing.bottom_layers)), "filament-type": str(printing.filament),
+            "filament-diameter": f"{float(printing.filament_diameter_mm):g}",
+            "filament-density": f"{float(printing.density_g_cm3):g}"}
 # The config keys (as the G-code's config block names them) stated in the report.
 STATED = {"layer_height": ("layer_height_mm", float), "first_layer_height": ("first_layer_height_mm", float),
           "perimeters": ("perimeters", int), "fill_density": ("infill", str), "fill_pattern": ("infill_pattern", str),
@@ -72,8 +72,8 @@ def bed_shape(bed_mm) -> str:
 def slicer_command(slicer: str, plate: Path, gcode: Path, printer: dict, printing: dict) -> list:
     """The ``prusa-slicer`` argument list that slices ``plate`` into ``gcode`` with
     :func:`print_settings`, the knot's bed and nozzle, supports off, our arrangement kept."""
-    args = [slicer, "--export-gcode", "--dont-arrange", "--bed-shape", bed_shape(printer["bed_mm"]),
-            "--nozzle-diameter", f"{float(printer['nozzle_mm']):g}"]
+    args = [slicer, "--export-gcode", "--dont-arrange", "--bed-shape", bed_shape(printer.bed_mm),
+            "--nozzle-diameter", f"{float(printer.nozzle_mm):g}"]
     for key, value in print_settings(printing).items():
         args += [f"--{key}", value]
     return args + [str(plate), "--output", str(gcode)]

@@ -34,7 +34,7 @@ def spool_string_path(layout, diagram, material) -> tuple:
     from pipeline.geom.polyline import cumulative_length
     from pipeline.geom.topology import check_signed_code
 
-    d = float(material["string_diameter_mm"])
+    d = float(material.string_diameter_mm)
     z = layer_heights(d)
     plans = [np.asarray(p, dtype=np.float64) for p in layout.loose_strands]
     got = check_signed_code(plans, diagram.signed_code())

@@ -110,7 +110,7 @@ def stage_values(root: Path, name: str, target: str, keep=(), fixture=None):
     ws = shared_workspace(root, None if name in LIBRARY else [*LIBRARY, name])  # extends: needs its parent
     spec = load_knot(name, ws.knots_dir)
     if fixture:
-        spec = dataclasses.replace(spec, fixture={**spec.fixture, **fixture})
+        spec = dataclasses.replace(spec, fixture=dataclasses.replace(spec.fixture, **fixture))
     return spec, run_stages(spec, ws, target, keep=tuple(keep) + (target,)).values
 
 

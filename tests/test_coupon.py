@@ -17,9 +17,9 @@ from pipeline.artifacts import Encoded
 from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
 from pipeline.geom.grid import GRID_MM
-from pipeline.params import Tolerance
+from pipeline.params import Fixture, Printer, Tolerance
 
-FIXTURE = {"rod_diameter_mm": 6.0, "slider_carriage_mm": 9.0, "slider_height_mm": 8.0, "channel_mm": 7.5}
+FIXTURE = Fixture(rod_diameter_mm=6.0, slider_carriage_mm=9.0, slider_height_mm=8.0, channel_mm=7.5)
 TOL = Tolerance()
 EPS = 4 * GRID_MM  # the grid's reach on a snapped corner, twice over
 
@@ -55,7 +55,7 @@ def test_verify_printable_checks_pass_on_the_coupon(parts):
     from pipeline.verify.printable import coupon_checks
 
     files = tuple(sorted((f"parts/{p.name}.stl", so.binary_stl(p.vertices, p.triangles)) for p in parts.values()))
-    rows = coupon_checks(Encoded(files=files, coupon=tuple(parts.values())), TOL, {"bed_mm": (250, 210, 210)})
+    rows = coupon_checks(Encoded(files=files, coupon=tuple(parts.values())), TOL, Printer(bed_mm=(250, 210, 210)))
     walls = {name: value for name, value, _, _ in rows if name.endswith("thinnest wall")}
     assert len(walls) == 3 and min(walls.values()) >= TOL.min_wall_mm - 0.005
 
@@ -73,7 +73,7 @@ def test_each_rod_hole_is_the_arrangements_hole_at_its_stated_clearance(parts, d
     t = dims["plate"]
     assert [round(c - TOL.clearance_mm, 9) for c, _, _ in dims["holes"]] == list(cp.STEPS_MM)
     for clearance, r, xy in dims["holes"]:
-        assert r == pytest.approx(FIXTURE["rod_diameter_mm"] / 2 + clearance)
+        assert r == pytest.approx(FIXTURE.rod_diameter_mm / 2 + clearance)
         for z in (0.0, t):
             d = _ring(v, xy, z, r - 0.05, r + 0.05)
             assert len(d) >= N  # every corner of the 128-gon on both faces (and points on its sides)
@@ -82,7 +82,7 @@ def test_each_rod_hole_is_the_arrangements_hole_at_its_stated_clearance(parts, d
             corner = r / math.cos(math.pi / N) + GRID_MM
             assert abs(float(d.max()) - corner) <= EPS and float(d.min()) >= corner * math.cos(math.pi / N) - EPS
             apothem = float(d.max()) * math.cos(math.pi / N)
-            assert apothem >= r - EPS and 2 * apothem - FIXTURE["rod_diameter_mm"] == pytest.approx(2 * clearance,
+            assert apothem >= r - EPS and 2 * apothem - FIXTURE.rod_diameter_mm == pytest.approx(2 * clearance,
                                                                                                      abs=3 * EPS)
 
 
@@ -101,12 +101,12 @@ def test_the_slider_runs_in_the_slot_with_the_drives_clearance(parts, dims):
     top = body[(np.abs(body[:, 2] - dims["plate"]) < 1e-6) & (body[:, 0] >= ax - 1e-6) & (body[:, 0] <= bx + 1e-6)
                & (np.abs(body[:, 1] - ay) < half + 0.01)]
     width = float(top[:, 1].max() - top[:, 1].min())
-    assert width == pytest.approx(FIXTURE["rod_diameter_mm"] + TOL.clearance_mm, abs=EPS)  # track_slot's rule
+    assert width == pytest.approx(FIXTURE.rod_diameter_mm + TOL.clearance_mm, abs=EPS)  # track_slot's rule
     slider, _ = _read(parts["fit-coupon-slider"])
     o = cp._slider_axis(dims)
     pin = slider[slider[:, 2] > dims["carriage_h"] + 1e-6]
     reach = np.hypot(pin[:, 0] - o, pin[:, 1] - o)
-    rod_r = FIXTURE["rod_diameter_mm"] / 2
+    rod_r = FIXTURE.rod_diameter_mm / 2
     assert reach.max() <= rod_r + 1e-9 and reach.min() >= rod_r * math.cos(math.pi / cp.PIN_SEGMENTS) - EPS
     assert width - 2 * reach.max() >= TOL.clearance_mm - EPS  # never tighter than stated
     assert width - 2 * reach.max() <= TOL.clearance_mm + 2 * EPS
@@ -148,15 +148,15 @@ def test_a_small_print_footprint_and_the_channel_only_where_the_knot_prints_one(
     area = sum(float((h - lo_)[0] * (h - lo_)[1]) for lo_, h in boxes.values())
     assert area <= 80.0 * 60.0
     x0, y0, x1, y1, c, floor = dims["channel"]
-    assert (x1 - x0, c) == (cp.CHANNEL_LENGTH_MM, FIXTURE["channel_mm"]) and float(hi[2]) == pytest.approx(floor + c)
+    assert (x1 - x0, c) == (cp.CHANNEL_LENGTH_MM, FIXTURE.channel_mm) and float(hi[2]) == pytest.approx(floor + c)
     spool = cp.coupon_parts(FIXTURE, TOL, channel_mm=0.0)[0]  # a spool plan prints no channel
     assert float(spool.vertices[:, 2].max()) == pytest.approx(dims["plate"])
 
 
 def _hashes_script():
     return ("import hashlib\nfrom pipeline import coupon as cp\nfrom pipeline.geom import solid as so\n"
-            "from pipeline.params import Tolerance\n"
-            f"for p in cp.coupon_parts({FIXTURE!r}, Tolerance()):\n"
+            "from pipeline.params import Fixture, Tolerance\n"
+            f"for p in cp.coupon_parts(Fixture(**{FIXTURE.to_dict()!r}), Tolerance()):\n"
             "    print(p.name, hashlib.sha256(so.binary_stl(p.vertices, p.triangles)).hexdigest())\n")
 
 

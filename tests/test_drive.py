@@ -13,10 +13,10 @@ from conftest import assert_drive_motion, built_manifest
 from pipeline.drive import check as ck
 from pipeline.drive import kinematics as kin
 from pipeline.drive import synthesis as sy
-from pipeline.params import Tolerance
+from pipeline.params import Fixture, Material, Tolerance
 
-FIXTURE = {"rod_diameter_mm": 6.0, "slider_carriage_mm": 9.0, "slider_height_mm": 8.0, "base_thickness_mm": 6.0,
-           "crank_pin_diameter_mm": 4.0}
+FIXTURE = Fixture(rod_diameter_mm=6.0, slider_carriage_mm=9.0, slider_height_mm=8.0, base_thickness_mm=6.0,
+                  crank_pin_diameter_mm=4.0)
 STACK = ck.stack_of(FIXTURE, Tolerance())
 
 
@@ -234,7 +234,7 @@ def _tilted(sliders):
 
     arrangement = SimpleNamespace(variant="spool", free_below_mm=0.0, block_mm=(0.0, 0.0, 0.0),
                                   rods_straight_above_mm=0.0)
-    mech, why = tilted.design(sliders, STACK, arrangement, {"string_diameter_mm": 3.5})
+    mech, why = tilted.design(sliders, STACK, arrangement, Material(string_diameter_mm=3.5))
     assert mech is not None, why
     return mech
 

@@ -7,17 +7,17 @@ import numpy as np
 import pytest
 
 from pipeline import fits
-from pipeline.params import Tolerance
+from pipeline.params import Fixture, Printer, Tolerance
 
-FIXTURE = {"rod_diameter_mm": 6.0, "channel_mm": 7.5, "slider_carriage_mm": 9.0, "slider_height_mm": 8.0}
+FIXTURE = Fixture(rod_diameter_mm=6.0, channel_mm=7.5, slider_carriage_mm=9.0, slider_height_mm=8.0)
 
 
 def test_the_rule_adds_the_compensation_to_the_fit():
-    printer = {"hole_compensation_mm": 0.2}
+    printer = Printer(hole_compensation_mm=0.2)
     assert fits.hole_radius(6.0, 0.6, printer) == pytest.approx(3.4)   # rod sliding through: 6 + 2 × 0.3 + 0.2
     assert fits.hole_radius(4.0, 0.0, printer) == pytest.approx(2.1)   # a press-fit pin
     assert fits.hole_radius(6.0, 0.6, None) == pytest.approx(3.3)      # no printer: no compensation
-    assert fits.compensation(None) == 0.0 and fits.compensation({"hole_compensation_mm": 0.1}) == 0.1
+    assert fits.compensation(None) == 0.0 and fits.compensation(Printer(hole_compensation_mm=0.1)) == 0.1
 
 
 def _inner_radius(data, centre):
@@ -36,7 +36,7 @@ def _inner_radius(data, centre):
 def test_coupon_holes_grow_by_half_the_compensation_in_radius(comp):
     from pipeline.coupon import coupon_dimensions, coupon_parts
 
-    printer = {"hole_compensation_mm": comp}
+    printer = Printer(hole_compensation_mm=comp)
     d = coupon_dimensions(FIXTURE, Tolerance(), printer=printer)
     body = next(p for p in coupon_parts(FIXTURE, Tolerance(), printer=printer) if p.name == "fit-coupon")
     from pipeline.geom.solid import binary_stl

@@ -228,7 +228,7 @@ def test_reduce_rope_length_moves_rods_and_keeps_the_knot(tmp_path):
     and the knot is kept."""
     spec, d, r = _stages(tmp_path, "overhand")
     traced = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    fixture = {**spec.fixture, "tight": "reduce"}
+    fixture = dataclasses.replace(spec.fixture, tight="reduce")
     reduced = layout(d, r, spec.drawing(), spec.material, fixture, spec.tolerance, spec.printer)
     assert reduced.tight_mode == "reduce"
     moved = [math.dist(a.tight, b.tight) for a, b in zip(traced.rods, reduced.rods)]

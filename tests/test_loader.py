@@ -368,3 +368,29 @@ def test_replaced_list_drops_parent_lines(lib):
     child = "name: child\nextends: parent\nstrands:\n  - {id: a, points: [[1, 2]], gauss: '1+ 1-'}\n"
     err = load_error(lib, "child", child)
     assert err.where == "strands[0].points" and Path(err.file).name == "child.yaml" and err.line == 4, err.render()
+
+
+def test_defaults_file_and_parameter_classes_agree():
+    """params.py's groups are the one source of defaults: knots/defaults.yaml sets each
+    group's every field (optional ones aside) to the class default, and the schema's keys
+    are the classes' fields (issue #10)."""
+    import dataclasses
+
+    import yaml
+
+    from pipeline.params import GROUPS
+    from pipeline.schema import KNOT_SCHEMA
+
+    defaults = yaml.safe_load((REPO / "knots" / "defaults.yaml").read_text())
+    for group, cls in GROUPS.items():
+        assert set(KNOT_SCHEMA.keys[group].keys) == set(cls.field_names()), group
+        for f in dataclasses.fields(cls):
+            given = defaults[group].get(f.name)
+            if f.default is None:
+                assert given is None, f"{group}.{f.name} is optional: defaults.yaml leaves it out"
+                continue
+            want = list(f.default) if isinstance(f.default, tuple) else f.default
+            assert given == want, f"{group}.{f.name}: defaults.yaml {given!r}, params.py {f.default!r}"
+    spec = load_knot("overhand")
+    assert isinstance(spec.fixture, GROUPS["fixture"]) and spec.fixture.channel_mm == spec.fixture["channel_mm"]
+    assert spec.fixture.get("bend_radius_mm", "unset") == "unset" and "bend_radius_mm" not in spec.fixture

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -14,6 +15,7 @@ from pipeline.geom.strings import taut_strings
 from pipeline.diagram import diagram
 from pipeline.geom.tautcheck import certified_curves
 from pipeline.loader import load_knot
+from pipeline.params import Printer
 from pipeline.rods import rods
 
 
@@ -129,11 +131,11 @@ def test_length_constraints_make_rods_stationary(tmp_path):
 def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_the_bed():
     spec = load_knot("overhand", KNOTS)
     d = diagram(spec.drawing(), spec.tolerance)
-    thin = rods(d, spec.drawing(), spec.material, {**spec.fixture, "rod_diameter_mm": 2.0}, spec.tolerance,
+    thin = rods(d, spec.drawing(), spec.material, dataclasses.replace(spec.fixture, rod_diameter_mm=2.0), spec.tolerance,
                 spec.printer)
     assert thin.scale == pytest.approx(1.001)
     from pipeline.errors import KnotError
 
     with pytest.raises(KnotError, match="larger than the"):
-        rods(d, spec.drawing(), spec.material, {**spec.fixture, "rod_diameter_mm": 30.0}, spec.tolerance,
-             {"bed_mm": (100.0, 100.0, 100.0)})
+        rods(d, spec.drawing(), spec.material, dataclasses.replace(spec.fixture, rod_diameter_mm=30.0), spec.tolerance,
+             Printer(bed_mm=(100.0, 100.0, 100.0)))

@@ -11,11 +11,11 @@ import subprocess
 
 import pytest
 
+from pipeline.params import Printing
 from pipeline.sheet import bom
 
-PRINTING = {"filament": "PLA", "layer_height_mm": 0.2, "perimeters": 3, "infill_percent": 20.0,
-            "filament_diameter_mm": 1.75, "density_g_cm3": 1.24, "speed_mm_s": 28.0,
-            "top_layers": 5, "bottom_layers": 4}
+PRINTING = Printing(filament="PLA", layer_height_mm=0.2, perimeters=3, infill_percent=20.0,
+                    filament_diameter_mm=1.75, density_g_cm3=1.24, speed_mm_s=28.0, top_layers=5, bottom_layers=4)
 
 
 def _stl(solid):

@@ -3,12 +3,14 @@ command it runs, the missing-slicer message, and one real slice of the smallest 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 
 import pytest
 
 from pipeline import slicer as sl
+from pipeline.params import Printer
 
 # The end of a PrusaSlicer 2.5 G-code file, as it writes it (figures, then the config block).
 SAMPLE = """\
@@ -53,9 +55,9 @@ def test_durations_and_a_slice_without_an_estimate():
 def test_the_command_takes_the_knots_bed_and_nozzle_and_keeps_our_arrangement(tmp_path):
     from pipeline.loader import load_knot
 
-    printing = dict(load_knot("overhand").printing, layer_height_mm=0.15, infill_percent=35.0)
+    printing = dataclasses.replace(load_knot("overhand").printing, layer_height_mm=0.15, infill_percent=35.0)
     cmd = sl.slicer_command("prusa-slicer", tmp_path / "k.3mf", tmp_path / "k.gcode",
-                            {"bed_mm": (300, 200.5, 200), "nozzle_mm": 0.6}, printing)
+                            Printer(bed_mm=(300, 200.5, 200), nozzle_mm=0.6), printing)
     assert cmd[cmd.index("--bed-shape") + 1] == "0x0,300x0,300x200.5,0x200.5"
     assert cmd[cmd.index("--nozzle-diameter") + 1] == "0.6"
     assert "--dont-arrange" in cmd and cmd[cmd.index("--layer-height") + 1] == "0.15"  # the knot's printing group

@@ -17,10 +17,10 @@ from pipeline.drive import slide as sl
 from pipeline.drive import slide_check as sc
 from pipeline.drive import slide_parts as sp
 from pipeline.drive import synthesis as sy
-from pipeline.params import Tolerance
+from pipeline.params import Fixture, Tolerance
 
-FIXTURE = {"rod_diameter_mm": 6.0, "slider_carriage_mm": 9.0, "slider_height_mm": 8.0, "base_thickness_mm": 6.0,
-           "crank_pin_diameter_mm": 4.0}
+FIXTURE = Fixture(rod_diameter_mm=6.0, slider_carriage_mm=9.0, slider_height_mm=8.0, base_thickness_mm=6.0,
+                  crank_pin_diameter_mm=4.0)
 STACK = ck.stack_of(FIXTURE, Tolerance())
 
 

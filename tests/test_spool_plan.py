@@ -28,7 +28,7 @@ KNOT_NAMES = sorted(SPOOLS)
 
 
 def _with_spool(spec, diameter):
-    return {**spec.fixture, "spool_diameter_mm": diameter}
+    return dataclasses.replace(spec.fixture, spool_diameter_mm=diameter)
 
 
 @pytest.fixture(scope="module")

@@ -52,8 +52,8 @@ def inlets_and_bores(route, dim, material, fixture, X, Y, cut=None, layers=("top
 
     c, s, R, wall = dim.c, dim.s, dim.R, dim.wall
     d_air = min(2.0, 0.6 * min(s, dim.slider_d))
-    spacing = float(fixture["air_inlet_spacing_mm"])
-    mode = fixture["air_inlets"]
+    spacing = float(fixture.air_inlet_spacing_mm)
+    mode = fixture.air_inlets
     cut_line = None
     if cut is not None:
         cut_line = LineString([p for x0, x1, y in cut for p in ((x0, y), (x1, y))])

@@ -68,7 +68,7 @@ class Block:
         from pipeline.geom.channel import slider_min_radius
 
         c = float(layout.channel_mm)
-        s = float(material["string_diameter_mm"])
+        s = float(material.string_diameter_mm)
         wall = tolerance.min_wall_mm
         d = float(fixture.get("slider_diameter_mm", (c + s) / 2))
         length = float(fixture.get("slider_length_mm", d))  # default: a ball (or a cylinder as long as wide)

@@ -194,9 +194,9 @@ def spool_plan(diagram, layout, material, fixture, tolerance) -> SpoolPlan:
     layout : Layout
         ``loose_strands`` ((n, 2) float, mm: the route), ``rods`` (``loose`` positions, mm)
         and ``loose_paths`` (the taut string there: which rods, which side, wrap).
-    material : dict
+    material : Material (pipeline.params)
         ``string_diameter_mm``.
-    fixture : dict
+    fixture : Fixture (pipeline.params)
         ``rod_diameter_mm``, ``spool_diameter_mm`` (default 20 mm).
     tolerance : Tolerance
         ``clearance_mm``: the least gap between the spool and the string or a rod.
@@ -212,12 +212,12 @@ def spool_plan(diagram, layout, material, fixture, tolerance) -> SpoolPlan:
         (``where="fixture.spool_diameter_mm"``), or the spool diameter is not a
         positive size.
     """
-    spool_d = float(fixture["spool_diameter_mm"])
+    spool_d = float(fixture.spool_diameter_mm)
     if not (math.isfinite(spool_d) and spool_d > 0):
         raise KnotError(f"spool diameter {spool_d!r} mm is not a positive size", where="fixture.spool_diameter_mm",
                         fix="give the spool's outer diameter in mm, e.g. 20")
-    rod_r = float(fixture["rod_diameter_mm"]) / 2
-    string_d = float(material["string_diameter_mm"])
+    rod_r = float(fixture.rod_diameter_mm) / 2
+    string_d = float(material.string_diameter_mm)
     strands = [np.asarray(s, dtype=np.float64) for s in layout.loose_strands]
     reference = diagram.signed_code()
     loose_s, positions = loose_crossings(strands, reference)

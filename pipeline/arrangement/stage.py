@@ -63,7 +63,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
     layout : Layout
         Its loose strands, rods, vertical sections and occlusion axis.
     knot : KnotSpec
-    material, fixture, printer : dict
+    material, fixture, printer : Material, Fixture, Printer (pipeline.params)
     tolerance : Tolerance
 
     Returns
@@ -81,7 +81,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
         plan = spool_plan(diagram, layout, material, fixture, tolerance)
         return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
                            bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
-                           rods=(), rod_radius_mm=float(fixture["rod_diameter_mm"]) / 2, rod_z_mm=(0.0, 0.0),
+                           rods=(), rod_radius_mm=float(fixture.rod_diameter_mm) / 2, rod_z_mm=(0.0, 0.0),
                            bolts=(), alignment_keys=(), inlets=(), parts=(), tiles=(), voids=(), free_below_mm=0.0,
                            rods_straight_above_mm=0.0,
                            removal_notes=(), stats={}, spool=plan, notes=())
@@ -111,7 +111,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     dim = Block.for_layout(layout, material, fixture, tolerance)
     six = layout.variant == "six-piece"
     axis = float(layout.occlusion.get("axis_deg", 0.0))
-    rod_r = float(fixture["rod_diameter_mm"]) / 2
+    rod_r = float(fixture.rod_diameter_mm) / 2
     rod_hole = fits.hole_radius(2 * rod_r, 2 * dim.clr, printer)  # rods slide through: clearance all round
     final, lo, X, Y, rods = _route(diagram, layout, dim, axis, rod_hole, six)
     cut, cut_outer = _cuts(final, dim, rods, rod_hole, X, Y, six)
@@ -119,12 +119,12 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     # 5. solids
     m_solids = block_solids(final, dim, rods, rod_hole, printer, cut, cut_outer, X, Y, six, fixture, material)
     free_below = dim.drop + 1.0
-    rod_z = (-free_below, -free_below + float(fixture["rod_height_mm"]))
+    rod_z = (-free_below, -free_below + float(fixture.rod_height_mm))
     parts, notes_r, tiles = printed_parts(m_solids, dim, X, Y, six, printer, final, rods, rod_hole, rod_z[1])
     stats = channel_stats(final, dim, m_solids)
     heights = {k: round(getattr(dim, k), 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     if six and rod_z[1] < dim.H + dim.lift:
-        raise ValueError(f"the rods ({fixture['rod_height_mm']:g} mm) end below the top halves' lift "
+        raise ValueError(f"the rods ({fixture.rod_height_mm:g} mm) end below the top halves' lift "
                          f"({dim.H + dim.lift + free_below:.1f} mm above the base needed)")
     return Arrangement(
         variant=layout.variant, channel_mm=dim.c,

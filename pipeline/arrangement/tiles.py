@@ -26,7 +26,7 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     """
     from shapely.geometry import Polygon
 
-    short, long_ = sorted(float(b) for b in printer["bed_mm"][:2])
+    short, long_ = sorted(float(b) for b in printer.bed_mm[:2])
     if max(X, Y) <= long_ and min(X, Y) <= short:
         return [], X >= Y
     if Y > long_:

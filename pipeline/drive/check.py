@@ -82,11 +82,11 @@ class Stack:
 
 
 def stack_of(fixture, tolerance, printer=None) -> Stack:
-    rod_d = float(fixture["rod_diameter_mm"])
-    return Stack(rod_r=rod_d / 2, carriage_r=float(fixture["slider_carriage_mm"]) / 2,
-                 carriage_h=float(fixture["slider_height_mm"]), plate_t=float(fixture["base_thickness_mm"]),
+    rod_d = float(fixture.rod_diameter_mm)
+    return Stack(rod_r=rod_d / 2, carriage_r=float(fixture.slider_carriage_mm) / 2,
+                 carriage_h=float(fixture.slider_height_mm), plate_t=float(fixture.base_thickness_mm),
                  collar_h=4.0, link_t=5.0, link_w=rod_d + 4 * tolerance.min_wall_mm + 2 * tolerance.clearance_mm,
-                 pin_r=float(fixture["crank_pin_diameter_mm"]) / 2, arm_mm=ARM_MM, gap=1.0, disc_t=6.0,
+                 pin_r=float(fixture.crank_pin_diameter_mm) / 2, arm_mm=ARM_MM, gap=1.0, disc_t=6.0,
                  clearance=tolerance.clearance_mm, wall=tolerance.min_wall_mm, hole_comp=fits.compensation(printer))
 
 

@@ -80,12 +80,12 @@ def _follow(mech, layout, rods, diagram, material):
             steps.append(float(fine[k]))
             last = grid[k]
     forces = []
-    mu = float(material["friction_mu"])
+    mu = float(material.friction_mu)
 
     def on_step(theta, paths, centres):
         forces.append((float(theta), string_forces(paths, ids, mu)))
 
-    test = cell_test(diagram, material["string_diameter_mm"])
+    test = cell_test(diagram, material.string_diameter_mm)
     schedule, _ = follow_motion(list(layout.loose_paths), centres_at, 0.0, steps, ids, rods.disc_radius_mm, test,
                                 what="input angle", on_step=on_step)
     return tuple(schedule), tuple(forces)
@@ -126,7 +126,7 @@ def _slider_force(s, f):
 
 
 def _weight_n(s, stack, fixture) -> float:
-    length = float(fixture["rod_height_mm"]) + stack.carriage_h + stack.plate_t + stack.collar_h + 10.0
+    length = float(fixture.rod_height_mm) + stack.carriage_h + stack.plate_t + stack.collar_h + 10.0
     grams = ROD_DENSITY_G_MM3 * math.pi * stack.rod_r ** 2 * length * len(s.rods) + 2.0
     return grams * 9.81e-3
 
@@ -134,8 +134,8 @@ def _weight_n(s, stack, fixture) -> float:
 def passive_certificate(mech, forces, fixture, stack):
     """(ok, note): every slider's pull along its track beats friction by the margin at
     every step before it arrives (module docstring)."""
-    tension = float(fixture["end_tension_n"])
-    mu_s = float(fixture["slider_friction_mu"])
+    tension = float(fixture.end_tension_n)
+    mu_s = float(fixture.slider_friction_mu)
     worst = (math.inf, None, None)
     for theta, f in forces:
         for s in mech.sliders:
@@ -160,8 +160,8 @@ def passive_certificate(mech, forces, fixture, stack):
 def torque(mech, forces, stack, fixture):
     """(largest input torque N·m with the margin, at θ deg): the string's pull and the
     sliders' friction through each slider's speed ds/dθ (virtual work)."""
-    tension = float(fixture["end_tension_n"])
-    mu_s = float(fixture["slider_friction_mu"])
+    tension = float(fixture.end_tension_n)
+    mu_s = float(fixture.slider_friction_mu)
     best = (0.0, 0.0)
     for theta, f in forces:
         total = 0.0

@@ -51,10 +51,10 @@ def hardware(mech, rod_len, stack, fixture, torque_nm, schedule, fixed, mount_bo
         tq = torque_nm
         speed = mech.input_deg / 360.0 / RUN_SECONDS * 60.0
         ratio = max(1, math.ceil(tq / NEMA17_TORQUE_NM))
-        motor = "NEMA 17 stepper, 48 mm, 5 mm D-shaft" if fixture["drive_shaft"] == "d-shaft-5" else \
+        motor = "NEMA 17 stepper, 48 mm, 5 mm D-shaft" if fixture.drive_shaft == "d-shaft-5" else \
             "hobby servo (metal gears), 25T horn"
         spec = f"{motor}; needs {tq:.3f} N·m (×{TORQUE_MARGIN:g} margin) over {mech.input_deg:g}° at {speed:.2f} rpm"
-        if ratio > 1 and fixture["drive_shaft"] == "d-shaft-5":
+        if ratio > 1 and fixture.drive_shaft == "d-shaft-5":
             spec += f"; with a {ratio}:1 planetary gearbox"
         out.append(("motor", 1, spec))
         out.append(("M3 × 8 screw", 4, "motor to its mount"))
@@ -72,7 +72,7 @@ def hardware(mech, rod_len, stack, fixture, torque_nm, schedule, fixed, mount_bo
                 out.append(("steel shaft", n, f"⌀5 mm × {key:g} mm, with a flat for the crank and the pulley"))
             out.append(("GT2 timing belt, closed loop", 1, f"length {_belt_mm(mech.shafts):.0f} mm or the next size up"))
     out.append(("M3 × 12 screw", sum(1 for n, _, _ in fixed if n.startswith("leg")) or 4, "legs to plate"))
-    tension = float(fixture["end_tension_n"])
+    tension = float(fixture.end_tension_n)
     out.append(("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g ({tension:g} N) on each "
                 f"string end; pull length {schedule[0][1] - schedule[-1][1]:.1f} mm in all"))
     return out

@@ -66,15 +66,15 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
         ``slider_height_mm``, ``crank_pin_diameter_mm``, ``end_tension_n``,
         ``slider_friction_mu``, ``rod_height_mm``; ``printer.bed_mm``.
     """
-    if fixture["tightening"] == "none" or not layout.tracks:
+    if fixture.tightening == "none" or not layout.tracks:
         return Drive.none("no moving rods: the string's ends are pulled (no tightening hardware)")
     stack = ck.stack_of(fixture, tolerance, printer)
     sliders = sy.sliders_of(layout)
     stationary = {r.id: tuple(r.tight) for r in layout.rods if all(r.id not in s.rods for s in sliders)}
-    bed = sorted(float(b) for b in printer["bed_mm"][:2])
-    wanted = fixture["drive"]
+    bed = sorted(float(b) for b in printer.bed_mm[:2])
+    wanted = fixture.drive
     kinds = ("passive", "linkage", "cam") if wanted == "auto" else (wanted,)
-    if fixture["tightening"] == "tilted":
+    if fixture.tightening == "tilted":
         kinds = ("tilted",)
     reasons, memo = [], {}
     for kind in kinds:
@@ -264,7 +264,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         legs = [tuple(c + (centre - c) / np.hypot(*(centre - c)) * 25.0) for c in corners]
     parts += pp.leg_parts(legs, -stack.plate_t - mounts.table_z(mech, stack, mount_top), stack)
 
-    height = float(fixture["rod_height_mm"])
+    height = float(fixture.rod_height_mm)
     rod_len = _rod_lengths(mech, stack, stationary, seats, height)
     need = float(arrangement.rods_straight_above_mm or 0.0)
     if arrangement.variant == "six-piece" and need > height:
@@ -279,7 +279,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         for s in mech.sliders:
             row.append(round(float(sy.slider_s_at(mech, s, np.array([theta]))[0]), 4))
         kin_rows.append(tuple(row))
-    seat_notes = _seat_notes(seat, arrangement, float(fixture["rod_height_mm"])) if seat is not None else []
+    seat_notes = _seat_notes(seat, arrangement, float(fixture.rod_height_mm)) if seat is not None else []
     if seat is not None:
         parts += _spacer_parts(seat, stack)
         for r in rod_len:  # the rods stand straight up to the seat, the block and the top halves' lift
@@ -338,17 +338,17 @@ def _mechanism_parts(mech, stack, fixture, fixed, bed, plate_joints):
     parts, notes, joints = [], [], tuple(("base-plate",) + j for j in plate_joints)
     mount_top = mounts.mount_top(mech, stack)
     if mech.kind == "linkage":
-        parts += pp.linkage_parts(mech, stack, fixture["drive_shaft"])
+        parts += pp.linkage_parts(mech, stack, fixture.drive_shaft)
     elif mech.slide:
         from pipeline.drive import slide_parts as sp
 
         cams, cam_joints = sp.plate_parts(mech, stack, fixed, th, table, bed)
-        parts += cams + [sp.pinion_part(mech, stack, fixture["drive_shaft"])] + \
+        parts += cams + [sp.pinion_part(mech, stack, fixture.drive_shaft)] + \
             sp.guide_parts(fixed, stack, mounts.table_z(mech, stack, mount_top))
         joints += tuple(cam_joints)
         notes += sp.assembly_notes(mech, stack, fixed, len(cams))
     elif mech.kind == "cam":
-        cams, cam_joints = pp.cam_parts(mech, stack, fixture["drive_shaft"], th, table, bed)
+        cams, cam_joints = pp.cam_parts(mech, stack, fixture.drive_shaft, th, table, bed)
         parts += cams
         joints += tuple(cam_joints)
     return parts, joints, mount_top, notes
@@ -361,7 +361,7 @@ def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stat
     parts, joints, outline, hardware, rod_len, notes, seat_notes, seat = tilted.parts_and_hardware(
         mech, stack, stationary, fixed, bed, PLATE_MARGINS_MM, arrangement)
     report = dict(report, **seat)
-    tension = float(fixture["end_tension_n"])
+    tension = float(fixture.end_tension_n)
     pull = schedule[0][1] - schedule[-1][1]
     hardware = tuple(hardware) + (("weight (or constant-force spring)", 2, f"{tension / 9.81 * 1000:.0f} g "
                                    f"({tension:g} N) on each string end; pull length {pull:.1f} mm in all"),)

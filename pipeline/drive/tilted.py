@@ -85,7 +85,7 @@ def design(sliders, stack, arrangement, material):
         straight = seat_height(arrangement, 0.0, stack.clearance) + float(arrangement.block_mm[2]) \
             + float(arrangement.rods_straight_above_mm)
     else:
-        straight = float(material["string_diameter_mm"]) * 2
+        straight = float(material.string_diameter_mm) * 2
     longest = max(s.stroke_mm for s in sliders)
     lean = longest / math.tan(math.radians(MAX_LEAN_DEG))
     mech = sy.Mechanism("tilted", (), straight + lean, 0, tuple(sliders), straight_mm=straight, lean_mm=lean)

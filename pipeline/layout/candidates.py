@@ -79,17 +79,17 @@ def vertical_elements(diagram, loose_strands, loose, stationary, rods, channel, 
 
 def variant_of(fixture) -> str:
     """The arrangement variant the layout plans for: six-piece closes around rods."""
-    arrangement = fixture["arrangement"]
+    arrangement = fixture.arrangement
     if arrangement in ("four-piece", "six-piece", "spool"):
         return arrangement
-    return "four-piece" if fixture["tightening"] == "none" else "six-piece"
+    return "four-piece" if fixture.tightening == "none" else "six-piece"
 
 
 def arrangement_candidates(fixture, string_d) -> list:
     """(variant, channel mm) pairs to try, in order (DESIGN §2 ``auto``): the default
     channel, a smaller one, then the spool plan (``auto`` only)."""
-    arrangement = fixture["arrangement"]
-    default = float(fixture["channel_mm"])
+    arrangement = fixture.arrangement
+    default = float(fixture.channel_mm)
     if arrangement == "spool":
         return [("spool", 0.0)]
     pieces = variant_of(fixture)

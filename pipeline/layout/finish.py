@@ -60,12 +60,12 @@ def finish(s: Setting, chosen, tight, tight_strands, candidates) -> Layout:
     layout_rods = tuple(
         LayoutRod(id=i, stationary=i in s.tight.stationary, loose=tuple(map(float, loose[i])),
                   tight=tuple(map(float, tight[i])), group=motion.group_of.get(i, -1),
-                  finish_t=motion.finish_of.get(i, 0.0), height_mm=float(s.fixture["rod_height_mm"]),
+                  finish_t=motion.finish_of.get(i, 0.0), height_mm=float(s.fixture.rod_height_mm),
                   tilt_deg=0.0)
         for i in sorted(tight))
     plan = chosen.plan
     return Layout(
-        tight_mode=s.fixture["tight"], loose_scale=float(chosen.lam),
+        tight_mode=s.fixture.tight, loose_scale=float(chosen.lam),
         unit_centres=tuple(tuple(map(float, u.centre)) for u in s.units),
         tight_strands=tuple(frozen(x) for x in tight_strands), loose_strands=tuple(frozen(x) for x in loose_strands),
         rods=layout_rods, loose_paths=motion.loose_paths, tight_paths=tuple(motion.tight_paths),

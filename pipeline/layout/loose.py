@@ -70,7 +70,7 @@ class LooseSetup:
             rod_gap, spacing = rods.disc_radius_mm, channel + wall
         else:
             rod_gap, spacing = rods.disc_radius_mm, self.string_d + clearance
-        spool = float(self.fixture["spool_diameter_mm"]) if variant == "spool" else 0.0
+        spool = float(self.fixture.spool_diameter_mm) if variant == "spool" else 0.0
         args = (self.tight, self.stationary, self.tight_strands, spacing, self.carriage, rod_gap, self.certify, spool)
         try:
             lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, self.units, self.rod_unit, *args)
@@ -99,7 +99,7 @@ class LooseSetup:
         margin = (channel + 2 * wall) if variant != "spool" else rods.disc_radius_mm
         pts = np.vstack(strands + [np.array(list(loose.values()))])
         size = sorted((pts.max(axis=0) - pts.min(axis=0) + 2 * margin).tolist())
-        bed = sorted(self.printer["bed_mm"][:2])
+        bed = sorted(self.printer.bed_mm[:2])
         fits = size[0] <= bed[0] and size[1] <= bed[1]
         note = (f"λ {lam:.2f}, {size[1]:.0f} × {size[0]:.0f} mm loose"
                 + (f", {count} vertical elements, axis {plan.axis_deg:.0f}°, stretch {plan.stretch:.2f}, "

@@ -41,7 +41,7 @@ def tracks_and_backoff(loose, tight, stationary, rods, fixture, tolerance):
     tight : dict — possibly backed-off tight positions
     backoffs : list of (rod id, fraction of the track kept)
     """
-    carriage = float(fixture["slider_carriage_mm"])
+    carriage = float(fixture.slider_carriage_mm)
     need = carriage + tolerance.clearance_mm
     moving = sorted(i for i in tight if i not in stationary)
     ideal, tight = dict(tight), dict(tight)
@@ -115,7 +115,7 @@ def _check_tracks(tracks, tight, stationary, fixture, tolerance):
     slider); every track keeps a slot and a wall from stationary rods."""
     import shapely
 
-    slot = fixture["rod_diameter_mm"] + tolerance.clearance_mm
+    slot = fixture.rod_diameter_mm + tolerance.clearance_mm
     lines = {i: shapely.LineString([a, b]) for i, a, b in tracks if a != b}
     keys = sorted(lines)
     for a, b in crossing_tracks(tracks, skip_shallow=True):
@@ -123,7 +123,7 @@ def _check_tracks(tracks, tight, stationary, fixture, tolerance):
                         fix="use fixture.tight: reduce, or report this knot")
     for i in keys:
         for s in stationary:
-            if lines[i].distance(shapely.Point(tight[s])) < slot / 2 + fixture["rod_diameter_mm"] / 2 + \
+            if lines[i].distance(shapely.Point(tight[s])) < slot / 2 + fixture.rod_diameter_mm / 2 + \
                     tolerance.min_wall_mm:
                 raise KnotError(f"the track of rod {i} runs into stationary rod {s}", where="fixture",
                                 fix="use thinner rods or a larger knot")
@@ -133,7 +133,7 @@ def slot_conflicts(tracks, fixture, tolerance) -> list:
     """Track pairs whose slots (rod diameter + clearance wide) come nearer than a wall."""
     import shapely
 
-    slot = fixture["rod_diameter_mm"] + tolerance.clearance_mm
+    slot = fixture.rod_diameter_mm + tolerance.clearance_mm
     need = slot + tolerance.min_wall_mm
     lines = [(i, shapely.LineString([a, b]) if a != b else shapely.Point(a)) for i, a, b in tracks]
     out = []
@@ -193,7 +193,7 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     ids = sorted(tight)
     moving = [i for i in ids if i not in stationary]
     groups = tightening_groups(diagram, rods, stationary, rod_unit, moving)
-    test = cell_test(diagram, material["string_diameter_mm"])
+    test = cell_test(diagram, material.string_diameter_mm)
     finish = {i: t for t, members in groups for i in members}
     # The fastest rod sets the step: a group finishing at t_g moves 1/t_g as fast.
     longest = max((np.hypot(*(tight[i] - loose[i])) / finish[i] for i in moving), default=0.0)
@@ -218,8 +218,8 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
 
 def _tension(paths, ids, stationary, material, fixture):
     """Capstan tension ratio T/T_end at every contact (module docstring)."""
-    mu = float(material["friction_mu"])
-    threshold = float(fixture["min_tension_ratio"])
+    mu = float(material.friction_mu)
+    threshold = float(fixture.min_tension_ratio)
     out, low = [], set()
     for k, path in enumerate(paths):
         wraps = [c.wrap for c in path.contacts]

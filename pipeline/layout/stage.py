@@ -43,7 +43,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     rods : RodSet
     knot : KnotSpec
         Its length constraints.
-    material, fixture, printer : dict
+    material, fixture, printer : Material, Fixture, Printer (pipeline.params)
     tolerance : Tolerance
     rejected : tuple of (variant, channel mm, reason)
         ``auto`` candidates a later stage (arrangement, verify) turned down: skipped here.
@@ -57,7 +57,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     KnotError
         An unreachable constraint, or no loose layout within the print bed.
     """
-    string_d = material["string_diameter_mm"]
+    string_d = material.string_diameter_mm
     wall, clearance = tolerance.min_wall_mm, tolerance.clearance_mm
     frame = WorkingFrame(rods)
     certify = certifier(diagram, rods, string_d)
@@ -67,8 +67,8 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     units = unit_scalings(diagram, rods, frame, tight.strands)
     rod_unit = rod_units(diagram, rods, units)
     units = centred_on_rods(units, rod_unit, tight.rods)
-    passive = fixture["tightening"] == "none"  # pulling the ends tightens it: no rods, no drive
-    carriage = 0.0 if passive else float(fixture["slider_carriage_mm"]) + clearance
+    passive = fixture.tightening == "none"  # pulling the ends tightens it: no rods, no drive
+    carriage = 0.0 if passive else float(fixture.slider_carriage_mm) + clearance
     setup = LooseSetup(diagram, rods, frame, units, rod_unit, tight.rods, tight.stationary, tight.strands, carriage,
                        certify, wall, clearance, string_d, printer, fixture)
     chosen, candidates, laid = _lay(setup, fixture, string_d, rejected)

@@ -78,7 +78,7 @@ def certifier(diagram, rods, string_d: float):
 def tight_layout(diagram, rods, knot, fixture, frame, certify, string_d: float, clearance: float) -> Tight:
     """Step 1 (module docstring): the tight rods with the distance constraints met.
 
-    ``fixture["tight"]`` is ``traced`` or ``reduce``; lengths in mm.
+    ``fixture.tight`` is ``traced`` or ``reduce``; lengths in mm.
 
     Raises
     ------
@@ -88,7 +88,7 @@ def tight_layout(diagram, rods, knot, fixture, frame, certify, string_d: float, 
     strands = [np.asarray(s) for s in rods.strands]
     tight = {r.id: np.asarray(r.centre) for r in rods.rods}
     stationary = {r.id for r in rods.rods if r.stationary}
-    if fixture["tight"] == "reduce":
+    if fixture.tight == "reduce":
         tight = _reduce_rope_length(diagram, rods, frame, tight, stationary, strands, certify, string_d, clearance)
     tight, strands, report, stacking = meet_constraints(knot, diagram, rods, tight, stationary, strands, certify,
                                                         string_d)

@@ -82,18 +82,18 @@ def print_figures(fig: dict, printing: dict, nozzle_mm: float) -> dict:
     Returns ``extruded_mm3``, ``filament_g``, ``filament_m``, ``time_min``, ``layers`` and
     ``supports`` (bool)."""
     volume = max(fig["volume_mm3"], 0.0)
-    width, layer = EXTRUSION_WIDTH * nozzle_mm, float(printing["layer_height_mm"])
+    width, layer = EXTRUSION_WIDTH * nozzle_mm, float(printing.layer_height_mm)
     side = fig["area_mm2"] - fig["up_mm2"] - fig["down_mm2"]
-    shell = min(volume, side * int(printing["perimeters"]) * width
-                + (fig["up_mm2"] * int(printing["top_layers"]) + fig["down_mm2"] * int(printing["bottom_layers"])) * layer)
-    extruded = shell + float(printing["infill_percent"]) / 100.0 * (volume - shell)
+    shell = min(volume, side * int(printing.perimeters) * width
+                + (fig["up_mm2"] * int(printing.top_layers) + fig["down_mm2"] * int(printing.bottom_layers)) * layer)
+    extruded = shell + float(printing.infill_percent) / 100.0 * (volume - shell)
     height = fig["bbox_mm"][1][2] - fig["bbox_mm"][0][2]
     layers = max(1, math.ceil(height / layer - 1e-9))
-    r = float(printing["filament_diameter_mm"]) / 2.0
+    r = float(printing.filament_diameter_mm) / 2.0
     return {"extruded_mm3": extruded,
-            "filament_g": extruded * float(printing["density_g_cm3"]) / 1000.0,
+            "filament_g": extruded * float(printing.density_g_cm3) / 1000.0,
             "filament_m": extruded / (math.pi * r * r) / 1000.0,
-            "time_min": (extruded / (float(printing["speed_mm_s"]) * width * layer) + layers * LAYER_S) / 60.0,
+            "time_min": (extruded / (float(printing.speed_mm_s) * width * layer) + layers * LAYER_S) / 60.0,
             "layers": layers,
             "supports": fig["overhang_mm2"] > SUPPORT_AREA_MM2}
 
@@ -101,8 +101,8 @@ def print_figures(fig: dict, printing: dict, nozzle_mm: float) -> dict:
 def settings_text(printing: dict, nozzle_mm: float, supports=None) -> str:
     """One line of print settings, e.g. ``PLA, 0.4 mm nozzle, 0.2 mm layers, 3 perimeters, 20 %
     infill, no supports``; ``supports`` None leaves the supports out (the settings all parts share)."""
-    text = (f"{printing['filament']}, {nozzle_mm:g} mm nozzle, {printing['layer_height_mm']:g} mm layers, "
-            f"{int(printing['perimeters'])} perimeters, {printing['infill_percent']:g} % infill")
+    text = (f"{printing.filament}, {nozzle_mm:g} mm nozzle, {printing.layer_height_mm:g} mm layers, "
+            f"{int(printing.perimeters)} perimeters, {printing.infill_percent:g} % infill")
     if supports is None:
         return text
     return text + (", supports from the bed" if supports else ", no supports")
@@ -123,7 +123,7 @@ def arrangement_hardware(arrangement, layout, material) -> list:
     head and a washer and nut below; the string is the loose layout's length plus a tail
     at each end per strand; the air tube reaches each inlet fitting and manifold socket."""
     a = arrangement
-    d = float(material["string_diameter_mm"])
+    d = float(material.string_diameter_mm)
     out = []
     strands = max(1, len(layout.loose_strands))
     string_len = layout.loose_length_mm + 2 * STRING_TAIL_MM * strands

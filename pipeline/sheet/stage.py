@@ -28,15 +28,15 @@ def sheet(knot, material, fixture, printing, printer, tolerance, diagram, layout
     ----------
     knot : KnotSpec
         Name, title and the strands' Gauss codes.
-    material : dict
+    material : Material (pipeline.params)
         ``string_diameter_mm``.
-    fixture : dict
+    fixture : Fixture (pipeline.params)
         The fits the fit-test coupon tries (:func:`pipeline.coupon.fit_instructions`).
-    printing : dict
+    printing : Printing (pipeline.params)
         Print settings and the estimate's constants: ``filament``, ``layer_height_mm``,
         ``perimeters``, ``infill_percent``, ``filament_diameter_mm``, ``density_g_cm3``,
         ``speed_mm_s``, ``top_layers``, ``bottom_layers`` (:mod:`pipeline.sheet.bom`).
-    printer : dict
+    printer : Printer (pipeline.params)
         ``nozzle_mm`` (line width of the estimate), ``bed_mm``.
     tolerance : Tolerance
         ``clearance_mm`` and ``min_wall_mm``, stated under fit and tolerances.
@@ -68,7 +68,7 @@ def _tables(knot, material, fixture, printing, printer, tolerance, layout, arran
     from pipeline.sheet.steps import all_steps
 
     files, plate_of = dict(export.files), dict(export.plates)
-    nozzle = float(printer["nozzle_mm"])
+    nozzle = float(printer.nozzle_mm)
     parts = []
     for part in sorted(tuple(arrangement.parts) + tuple(drive.parts) + tuple(export.coupon), key=lambda p: p.name):
         rel = f"parts/{part.name}.stl"
@@ -76,7 +76,7 @@ def _tables(knot, material, fixture, printing, printer, tolerance, layout, arran
         est = bom.print_figures(fig, printing, nozzle)
         lo, hi = fig["bbox_mm"]
         parts.append({"name": part.name, "file": rel, "quantity": 1, "plate": plate_of.get(part.name),
-                      "role": part.role, "colour": part.colour, "material": printing["filament"],
+                      "role": part.role, "colour": part.colour, "material": printing.filament,
                       "settings": bom.settings_text(printing, nozzle, est["supports"]),
                       "supports": est["supports"], "overhang_mm2": round(fig["overhang_mm2"], 1),
                       "volume_mm3": round(fig["volume_mm3"], 1),
@@ -104,12 +104,12 @@ def _tables(knot, material, fixture, printing, printer, tolerance, layout, arran
 def _fit_text(fixture, tolerance, printer, material, arrangement, files) -> list:
     out = [f"Sliding fits (rods in their holes, sliders in their tracks, dovetails, keys) have "
            f"{tolerance.clearance_mm:g} mm clearance (tolerance.clearance_mm); no wall is thinner than "
-           f"{tolerance.min_wall_mm:g} mm (tolerance.min_wall_mm) for a {float(printer['nozzle_mm']):g} mm nozzle."]
+           f"{tolerance.min_wall_mm:g} mm (tolerance.min_wall_mm) for a {float(printer.nozzle_mm):g} mm nozzle."]
     if "parts/fit-coupon.stl" in files:
         from pipeline.coupon import fit_instructions
 
         channel = 0.0 if arrangement.variant == "spool" else arrangement.channel_mm
-        out += list(fit_instructions(fixture, tolerance, channel, float(material["string_diameter_mm"]), printer))
+        out += list(fit_instructions(fixture, tolerance, channel, float(material.string_diameter_mm), printer))
     return out
 
 

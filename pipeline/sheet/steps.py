@@ -163,7 +163,7 @@ def all_steps(knot, layout, arrangement, drive, material, plates, coupon) -> lis
               ("Assemble the arrangement" if arrangement.variant != "spool" else "Arrange the string",
                arrangement_steps(arrangement)),
               ("Put the string in" if arrangement.variant != "spool" else "Thread the string",
-               threading_steps(arrangement, float(material["string_diameter_mm"]))),
+               threading_steps(arrangement, float(material.string_diameter_mm))),
               ("Open the fixture", opening_steps(arrangement, drive)),
               ("Tighten and take the knot off", tightening_steps(drive, layout))]
     return [(h, s) for h, s in groups if s]

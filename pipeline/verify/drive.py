@@ -38,7 +38,7 @@ def verify_drive(drive, export, printer, tolerance) -> list:
 
     checks = Checks(fail)
     need = checks.record
-    bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
+    bed = sorted(float(b) for b in printer.bed_mm[:2]) + [float(printer.bed_mm[2])]
     if drive.mechanism == "tilted":
         from pipeline.drive.tilted import MAX_LEAN_DEG, report as tilted_report
 

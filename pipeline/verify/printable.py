@@ -49,7 +49,7 @@ def printable(name, data, wall, printer, record, fail, assembly_transform=None):
     ``fail(what)`` raises. Returns the mesh read back: (vertices, triangles)."""
     from pipeline.geom import meshcheck as mc, selfcross
 
-    bed = sorted(float(b) for b in printer["bed_mm"][:2]) + [float(printer["bed_mm"][2])]
+    bed = sorted(float(b) for b in printer.bed_mm[:2]) + [float(printer.bed_mm[2])]
     vertices, triangles, dropped = mc.read_binary_stl(data, with_dropped=True)
     mesh = mc.mesh_report(vertices, triangles, dropped=dropped)
     bad_edges = mesh.open_edges + mesh.nonmanifold_edges + mesh.misoriented_edges

@@ -33,7 +33,7 @@ def verify_spool(arr, export=None, diagram=None, material=None) -> Verification:
         doc = json.loads(export.file("string-path.json"))
         paths = [np.asarray(st["points"], dtype=np.float64) for st in doc["strands"]]
         fault = top_view_fault(paths, diagram.signed_code(), [st.visits for st in diagram.strands],
-                               layer_heights(float(material["string_diameter_mm"])), [st.id for st in diagram.strands])
+                               layer_heights(float(material.string_diameter_mm)), [st.id for st in diagram.strands])
         if fault:
             raise CandidateRejected(f"the spool plan's string path: {fault}", where="fixture.arrangement",
                                     variant="spool", channel_mm=0.0, fix="report this knot")

@@ -59,9 +59,9 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
         The STL bytes as they will be written: every mesh check reads them back
         (vertices merged by identical float32 coordinates, as a slicer does).
     diagram : Diagram
-    material : dict
+    material : Material (pipeline.params)
     tolerance : Tolerance
-    printer : dict
+    printer : Printer (pipeline.params)
     drive : Drive, optional
         Its mechanism and parts (:func:`pipeline.verify.drive.verify_drive`).
     plates : bool
@@ -100,7 +100,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
         raise CandidateRejected(f"the {arr.variant} fixture fails verify: {what}", where="fixture.arrangement",
                                 variant=arr.variant, channel_mm=arr.channel_mm, fix=fix)
 
-    s = float(material["string_diameter_mm"])
+    s = float(material.string_diameter_mm)
     checks = Checks(fail)
     placed = printable_parts(arr, export, tolerance.min_wall_mm, printer, checks)
     pieces = assembled(arr, placed, checks)
