@@ -53,7 +53,7 @@ def make_instance(n_discs: int, n_steps: int, seed: int = 0):
 
 
 def bench(n_discs: int, n_steps: int, seed: int = 0, repeats: int = 5):
-    from pipeline.geom.taut import taut_path
+    from pipeline.geom.taut.path import taut_path
 
     pts, centres, radii = make_instance(n_discs, n_steps, seed)
     best = math.inf

@@ -2,10 +2,10 @@
 
 The solver itself is :func:`pipeline.geom.taut.taut_path` (exact tangent segments
 and arcs, the shortest curve of the input's homotopy class among the rod discs);
-:func:`pipeline.geom.strings.taut_strings` applies it to every strand and is what
+:func:`pipeline.geom.taut.strings.taut_strings` applies it to every strand and is what
 the ``rods``, ``layout`` and ``drive`` stages call. This stage computes the final curves from the rod set on
 its own — it does not trust the rods stage's copy — and certifies them: the
-signed Gauss code is the input's (:mod:`pipeline.geom.tautcheck`), every contact
+signed Gauss code is the input's (:mod:`pipeline.geom.taut.certify`), every contact
 wraps a positive angle, every curve is no longer than the one it came from.
 """
 
@@ -16,8 +16,8 @@ import math
 from pipeline.artifacts import Curve, RodContact, TautCrossing
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_length
-from pipeline.geom.strings import taut_strings
-from pipeline.geom.tautcheck import cell_test
+from pipeline.geom.taut.strings import taut_strings
+from pipeline.geom.taut.certify import cell_test
 
 
 def curve(rods, diagram, material) -> Curve:

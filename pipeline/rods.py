@@ -28,7 +28,7 @@
    passes stacked on one side of a rod, which cross on it and cannot be split.)
 
 Every certificate is re-checked on the final set. Cost: O(n) taut solves for n
-cells (each solve: see :mod:`pipeline.geom.taut`), memoised per rod subset.
+cells (each solve: see :mod:`pipeline.geom.taut.path`), memoised per rod subset.
 """
 
 from __future__ import annotations
@@ -37,11 +37,11 @@ import math
 
 import numpy as np
 
-from pipeline.geom.strings import taut_strings
+from pipeline.geom.taut.strings import taut_strings
 from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen, polyline_distance, polyline_length
-from pipeline.geom.tautcheck import cell_test
+from pipeline.geom.taut.certify import cell_test
 
 SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
 SCALE_STEP = 1.05  # growth when doubled copies do not fit

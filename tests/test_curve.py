@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import LIBRARY
-from pipeline.geom.taut import Arc, Segment, homotopy_word, tautpath_homotopy_word
+from pipeline.geom.taut.path import Arc, Segment, homotopy_word, tautpath_homotopy_word
 
 
 @pytest.fixture(scope="module", params=LIBRARY)

@@ -13,12 +13,12 @@ import shapely
 from conftest import LIBRARY, stage_values
 from pipeline.artifacts import LengthConstraint
 from pipeline.layout.constraints import meet_constraints
-from pipeline.geom.strings import taut_strings
+from pipeline.geom.taut.strings import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_distance
 from pipeline.geom.stack_order import pass_order
 from pipeline.geom.stacking import stacked_strands
-from pipeline.geom.tautcheck import certified_curves
+from pipeline.geom.taut.certify import certified_curves
 from pipeline.geom.topology import check_signed_code
 from pipeline.layout.stage import layout
 

@@ -11,9 +11,9 @@ import pytest
 import shapely
 
 from conftest import KNOTS, LIBRARY
-from pipeline.geom.strings import taut_strings
+from pipeline.geom.taut.strings import taut_strings
 from pipeline.diagram import diagram
-from pipeline.geom.tautcheck import certified_curves
+from pipeline.geom.taut.certify import certified_curves
 from pipeline.loader import load_knot
 from pipeline.params import Printer
 from pipeline.rods import rods

@@ -42,13 +42,13 @@ def loose_crossings(strands, reference):
 def taut_visit_s(diagram, paths, string_d):
     """Per strand the arc length (mm) of each visit along the taut string.
 
-    The certified samples of the taut paths (:func:`pipeline.geom.tautcheck.certified_curves`,
+    The certified samples of the taut paths (:func:`pipeline.geom.taut.certify.certified_curves`,
     which separates passes stacked on one rod) are crossed; their arc lengths are mapped
     to the exact paths' by the ratio of the lengths (chords fall short of arcs by
     ≈ 0.1 %, so a visit moves by well under a millimetre).
     """
     from pipeline.geom.polyline import polyline_length
-    from pipeline.geom.tautcheck import certified_curves
+    from pipeline.geom.taut.certify import certified_curves
 
     expected = len(diagram.crossings) - len(diagram.strands) + 1
     found = certified_curves(list(paths), diagram.signed_code(), expected, string_d ** 2)

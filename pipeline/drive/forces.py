@@ -60,7 +60,7 @@ def _retimed(mech, memo):
 
 
 def _follow(mech, layout, rods, diagram, material):
-    from pipeline.geom.tautcheck import cell_test
+    from pipeline.geom.taut.certify import cell_test
     from pipeline.geom.follow import follow_motion
 
     ids = sorted(r.id for r in layout.rods)

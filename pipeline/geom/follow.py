@@ -38,7 +38,7 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
         Rod ids, in the order of the centres (for messages).
     disc_radius_mm : float
     test : callable
-        The cell test (:func:`pipeline.geom.tautcheck.cell_test`): the certificate.
+        The cell test (:func:`pipeline.geom.taut.certify.cell_test`): the certificate.
     what : str
         What the times are, for messages (``motion parameter``, ``input angle``).
     on_step : callable, optional
@@ -54,7 +54,7 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     KnotError
         When rods collide, the string cannot be followed, loses a crossing or lengthens.
     """
-    from pipeline.geom.strings import taut_strings
+    from pipeline.geom.taut.strings import taut_strings
 
     schedule = [(float(start), float(sum(p.length for p in paths)))]
     previous = centres_at(start)

@@ -1,6 +1,6 @@
 """Stacked passes: where two passes of the string share a rod, the outer lies on the inner.
 
-The taut solver (:mod:`pipeline.geom.taut`) lays every pass of a rod on the same disc
+The taut solver (:mod:`pipeline.geom.taut.path`) lays every pass of a rod on the same disc
 (radius R: rod + string radius + clearance), so two passes that wrap the rod over a
 common angle overlap there. A real string cannot: over that angle the outer pass lies
 on the inner string, its centreline one string diameter d further out, and a length
@@ -340,7 +340,7 @@ def _realize(path, k, C, disc_r, disc_row, below, curve, final: bool) -> dict:
     others = np.array([[row[0], row[1]] for row in disc_row.values()])
     a = np.array([t[3] for t in tangents])
     b = np.array([t[4] for t in tangents])
-    from pipeline.geom.taut_discs import seg_dist
+    from pipeline.geom.taut.discs import seg_dist
     dist = seg_dist(a, b, others)
     for j in range(len(tangents)):
         own = {c.disc for c in (nodes[j][1], nodes[j + 1][1]) if c is not None}

@@ -25,7 +25,7 @@ import numpy as np
 
 from pipeline.errors import KnotError
 from pipeline.geom.follow import follow_motion
-from pipeline.geom.tautcheck import cell_test
+from pipeline.geom.taut.certify import cell_test
 
 STEP_FRACTION = 0.25  # of the disc radius, the largest rod move per step
 MIN_STEPS = 24

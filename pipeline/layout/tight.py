@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import KnotError
-from pipeline.geom.strings import taut_strings
-from pipeline.geom.tautcheck import cell_test
+from pipeline.geom.taut.strings import taut_strings
+from pipeline.geom.taut.certify import cell_test
 from pipeline.layout.constraints import meet_constraints
 from pipeline.layout.loose import discs_overlap
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.geom.deform import UnitScaling, displacements, ramp_translation
-from pipeline.geom.taut import homotopy_word
+from pipeline.geom.taut.path import homotopy_word
 from pipeline.geom.follow import carry_curve
 
 
@@ -52,7 +52,7 @@ def test_carry_moves_points_with_a_nearby_rod_and_keeps_fixed_ones():
 
 def _hugging_curve(rods):
     """A taut string around six rods (5 mm discs), ends far below."""
-    from pipeline.geom.taut import taut_path
+    from pipeline.geom.taut.path import taut_path
 
     t = np.linspace(-np.pi / 2, 1.5 * np.pi - 0.3, 400)
     loop = np.stack([25 + 38 * np.cos(t), 10 + 22 * np.sin(t)], axis=1)

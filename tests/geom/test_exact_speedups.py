@@ -15,7 +15,7 @@ import pytest
 
 from pipeline.geom import occlusion as occ
 from pipeline.geom import planar
-from pipeline.geom import taut_sleeve as ts
+from pipeline.geom.taut import sleeve as ts
 
 
 def same_bits(a, b) -> bool:

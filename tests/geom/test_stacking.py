@@ -14,7 +14,7 @@ import pytest
 
 from pipeline.geom import stacking as st
 from pipeline.geom.stack_order import pass_order, shared_angle
-from pipeline.geom.taut import taut_path
+from pipeline.geom.taut.path import taut_path
 
 R, d = 5.0, 3.0
 C = np.array([[0.0, 0.0]])

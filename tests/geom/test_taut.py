@@ -1,4 +1,4 @@
-"""Tests for :mod:`pipeline.geom.taut`: closed forms and certificates.
+"""Tests for :mod:`pipeline.geom.taut.path`: closed forms and certificates.
 
 Certificates (checked on every case, closed-form and random): piece structure,
 exact length bookkeeping, clearance from every disc, tautness (positive sweeps
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.geom.taut import (Arc, Segment, TautPath, homotopy_word, taut_path,
+from pipeline.geom.taut.path import (Arc, Segment, TautPath, homotopy_word, taut_path,
                                 tautpath_homotopy_word)
 
 TOL = 1e-9
@@ -416,7 +416,7 @@ def test_scale_invariance():
 def test_continuation_safety_net(monkeypatch):
     """Force the first jump t: 0 -> 1 to fail: the halved continuation must reach
     the same (unique) geodesic; a fix-up that never converges raises."""
-    import pipeline.geom.taut_discs as discs
+    import pipeline.geom.taut.discs as discs
 
     pts, C, R = random_instance(11)
     want = taut_path(pts, C, R)

@@ -11,13 +11,13 @@ plane", J. Algorithms 49); here the discs are exact.
 
 Algorithm
 ---------
-1. **Point-obstacle geodesic** (:mod:`pipeline.geom.taut_sleeve`): walk the
+1. **Point-obstacle geodesic** (:mod:`pipeline.geom.taut.sleeve`): walk the
    polyline through a Delaunay triangulation of the centres (plus a far frame),
    freely reduce the crossed edges to a sleeve, and run the funnel algorithm
    (Lee & Preparata 1984; Hershberger & Snoeyink 1994, "Computing minimum
    length paths of a given homotopy class").  Output: the bend centres in
    order, each with its side and total turning, windings included.
-2. **Radius continuation** to the discs (:mod:`pipeline.geom.taut_discs`).
+2. **Radius continuation** to the discs (:mod:`pipeline.geom.taut.discs`).
    The bends become anchors: discs of radius ``t * r_i`` with the same sides.
    For a fixed anchor list the path is closed form (outer tangents between
    same-side discs, inner tangents between opposite sides, point-circle
@@ -84,8 +84,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pipeline.geom.grid import steps
-from pipeline.geom.taut_discs import WORD_ARC_STEP, continuation, seg_dist
-from pipeline.geom.taut_sleeve import homotopy_word, point_geodesic
+from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, seg_dist
+from pipeline.geom.taut.sleeve import homotopy_word, point_geodesic
 
 __all__ = ["REL_TOL", "Segment", "Arc", "Contact", "TautPath", "taut_path", "homotopy_word",
            "tautpath_homotopy_word"]

@@ -1,4 +1,4 @@
-"""Point-obstacle combinatorics for :mod:`pipeline.geom.taut`.
+"""Point-obstacle combinatorics for :mod:`pipeline.geom.taut.path`.
 
 Three pieces, all exact in their decisions (every branch is taken on the sign
 of an orientation determinant that is certified or recomputed in rationals):

@@ -1,11 +1,11 @@
-"""Disc geometry and radius continuation for :mod:`pipeline.geom.taut`.
+"""Disc geometry and radius continuation for :mod:`pipeline.geom.taut.path`.
 
 For a fixed list of anchors (P, discs with sides, Q) the taut path is closed
 form (:func:`_realize`); :func:`_fixup` edits the anchor list at one radius
 scale until the path is locally taut, keeping the homotopy class with
 reference polylines; :func:`continuation` drives the radius scale t from 0
 (the point-obstacle geodesic) to 1 and certifies each accepted step with the
-homotopy word.  See the :mod:`pipeline.geom.taut` docstring for the maths.
+homotopy word.  See the :mod:`pipeline.geom.taut.path` docstring for the maths.
 All lengths in mm, angles in rad.
 """
 
@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from pipeline.geom.taut_sleeve import homotopy_word, orient, orient_many
+from pipeline.geom.taut.sleeve import homotopy_word, orient, orient_many
 
 _TWO_PI = 2.0 * math.pi
 WORD_ARC_STEP = math.pi / 4  # chord step for homotopy sampling of arcs; must stay < pi
@@ -247,7 +247,7 @@ def continuation(P0, Q0, C, R, bends, target, tol):
     C : (m, 2) float, mm
     R : (m,) float, mm
     bends : list of (int, int, float)
-        Point geodesic from :func:`pipeline.geom.taut_sleeve.point_geodesic`.
+        Point geodesic from :func:`pipeline.geom.taut.sleeve.point_geodesic`.
     target : tuple
         Homotopy word of the input.
     tol : float, mm

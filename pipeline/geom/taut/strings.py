@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.geom.taut import taut_path
+from pipeline.geom.taut.path import taut_path
 
 # A doubled copy may stand nearer the trace than a disc radius (see pipeline.rods);
 # the homotopy class is fixed relative to the rod centres, so allow that much.
