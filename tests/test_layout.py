@@ -192,6 +192,41 @@ def test_distance_constraints_hold_within_half_a_percent_with_the_passes_stacked
         assert "inside" in lay.stacking
 
 
+def test_where_the_stacking_model_does_not_apply_the_length_is_the_unstacked_one(tmp_path, monkeypatch):
+    """A StackingError (a lift that would push a pass off its rod) or stacked curves that
+    lose the knot fall back to the unstacked certificate's length, and the note says why."""
+    from pipeline.geom import stacking
+    from pipeline.layout import constraints as C
+    from pipeline.layout.tight import certifier
+
+    spec, v = stage_values(tmp_path, "sounding-line", "layout", ("diagram", "rods"))
+    d, r, lay = v["diagram"], v["rods"], v["layout"]
+    tight = {rod.id: np.asarray(rod.tight) for rod in lay.rods}
+    strands = [np.asarray(s) for s in lay.tight_strands]
+    con = next(c for c in spec.constraints if isinstance(c, LengthConstraint))
+    string_d = spec.material.string_diameter_mm
+    k = next(k for k, st in enumerate(d.strands) if con.from_visit in st.visits)
+    found = certified_curves(list(lay.tight_paths), d.signed_code(), len(d.crossings) - len(d.strands) + 1,
+                             string_d ** 2)
+    s0, s1 = sorted(found[1].visit_s[k][d.strands[k].visits.index(x)] for x in (con.from_visit, con.to_visit))
+    stacked = C._stacked_measure(d, certifier(d, r, string_d), r.disc_radius_mm, string_d)
+    assert stacked(con, tight, strands) == pytest.approx(con.length_mm, rel=0.005)
+    assert "inside" in stacked.stacking(tight, strands)
+
+    def refuse(*args, **kwargs):
+        raise stacking.StackingError("a stacked pass leaves its rod")
+
+    monkeypatch.setattr(C, "stacked_strands", refuse)
+    fallback = C._stacked_measure(d, certifier(d, r, string_d), r.disc_radius_mm, string_d)
+    assert fallback(con, tight, strands) == pytest.approx(s1 - s0, abs=1e-9)
+    assert fallback.stacking(tight, strands) == "passes unstacked: a stacked pass leaves its rod"
+    monkeypatch.undo()
+    monkeypatch.setattr(C, "check_signed_code", lambda curves, ref: type("No", (), {"ok": False, "reason": "x"})())
+    lost = C._stacked_measure(d, certifier(d, r, string_d), r.disc_radius_mm, string_d)
+    assert lost(con, tight, strands) == pytest.approx(s1 - s0, abs=1e-9)
+    assert lost.stacking(tight, strands).startswith("passes unstacked: stacked, the string would lose the knot")
+
+
 def test_the_stacking_order_matters_on_the_cloverleaf(tmp_path):
     """The cloverleaf's bows pass their rods twice: with the outer pass on the inner its
     bows are measured several mm longer than with both on the rod, so the unstacked

@@ -130,7 +130,7 @@ def _stacked_measure(diagram, certify, disc_r, string_d):
         key = tuple(id(p) for p in paths)
         if key not in done:
             order = pass_order(paths, strands)
-            note = "passes on their rods unstacked (none share an angle)"
+            note = "no two passes share an angle on a rod"
             check = found[1]
             if order:
                 try:
