@@ -48,8 +48,6 @@ SCALE_STEP = 1.05  # growth when doubled copies do not fit
 MAX_DOUBLING_ROUNDS = 8
 MAX_SCALE_GROWTH = 4.0  # beyond this the drawing, not the scale, is the problem
 COPY_TRACE_GAP = 0.25  # a copy keeps this many disc radii from the trace
-PERTURB_MM = 0.05  # lift of stacked passes on a shared rod: ≫ the 0.006 mm chord sagitta, ≪ clearance
-MAX_PERTURBATION_ORDERS = 64  # beyond this the drawing, not the scale, is the problem
 
 
 def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
@@ -154,7 +152,7 @@ class _Design:
 
     def certified(self, paths):
         """Certified sampled curves and their CodeCheck, or None (:func:`cell_test`)."""
-        return self.cell_test(paths)
+        return self.cell_test(paths, self.strands)
 
     def contacts(self, ids, paths) -> dict:
         """rod id → [(strand, contact), ...]."""

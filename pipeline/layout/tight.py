@@ -68,7 +68,7 @@ def certifier(diagram, rods, string_d: float):
                 paths = taut_strings(strands, centres, rods.disc_radius_mm)
             except (ValueError, RuntimeError):
                 paths = None
-            solved[key] = (None, None) if paths is None else (paths, test(paths))
+            solved[key] = (None, None) if paths is None else (paths, test(paths, strands))
         paths, found = solved[key]
         return (None, None) if paths is None else (list(paths), found if found is None else (list(found[0]), found[1]))
 

@@ -7,6 +7,15 @@ certified when *some* ordering of the passes on each shared rod — each pass li
 a hair (:data:`PERTURB_MM`) further out than the one below it, a symbolic
 perturbation — has the input's signed Gauss code and k − s + 1 cells, none smaller
 than ``min_area`` (a collapsed cell).
+
+Up to :data:`EXHAUSTIVE_ORDERS` orderings, every one is tried in turn. Beyond (8 rods
+each shared by two passes make 256), and when the strands' plan curves are given, only
+the loose string's order (:func:`pipeline.geom.stack_order.pass_order`, the order the
+passes physically take) and each rod alone in its other orders are tried: 1 + Σ(p! − 1)
+checks instead of ∏ p!. A configuration that no ordering certifies, which every removal
+trial of the rods stage that breaks the knot is, cost all 256 before: 98.5 % of the
+code checks of a chain of 8 overhands (rods stage 28.3 → 4.0 s, 16 overhands 124 → 19.5 s,
+the same rods kept).
 """
 
 from __future__ import annotations
@@ -22,9 +31,10 @@ from pipeline.geom.topology import check_signed_code
 SAMPLE_MM = 0.5  # arc sampling: chord sagitta 0.5²/(8·5 mm) ≈ 0.006 mm
 PERTURB_MM = 0.05  # lift of stacked passes: ≫ the sagitta, ≪ any clearance
 MAX_PERTURBATION_ORDERS = 256  # orderings tried (2 passes on 8 shared rods)
+EXHAUSTIVE_ORDERS = 64  # up to this many orderings all are tried; beyond, the loose string's and its flips
 
 
-def certified_curves(paths, reference, expected_cells: int, min_area: float):
+def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None):
     """Sampled curves that certify the taut paths, with their CodeCheck; or None.
 
     Parameters
@@ -36,15 +46,24 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float):
     expected_cells : int
         k − s + 1.
     min_area : float, mm²
+    strands : list of (n, 2) float, mm, optional
+        The strands' plan curves (homotopy representatives) the paths were solved from:
+        with them, many shared rods are searched in the loose string's order first and
+        no further than single-rod flips (module docstring).
 
     Returns
     -------
     (list of (n, 2) float, CodeCheck) or None
-        Cost: one code check per ordering tried, O(∏ passes! over shared rods) worst case.
+        Cost: one code check per ordering tried: ∏ passes! over shared rods up to
+        :data:`EXHAUSTIVE_ORDERS`, beyond 1 + Σ(passes! − 1) with ``strands``.
     """
     shared = [lst for lst in shared_passes(paths) if len(lst) > 1]
-    orders = itertools.product(*(itertools.permutations(lst) for lst in shared))
-    for order in itertools.islice(orders, MAX_PERTURBATION_ORDERS):
+    if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared) > EXHAUSTIVE_ORDERS:
+        orders = _hinted_orders(paths, strands, shared)
+    else:
+        orders = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared)),
+                                  MAX_PERTURBATION_ORDERS)
+    for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
         curves = [lifted_samples(p, SAMPLE_MM, {n: lift.get((k, n), 0.0) for n in range(len(p.pieces))})
                   for k, p in enumerate(paths)]
@@ -57,15 +76,37 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float):
     return None
 
 
+def _hinted_orders(paths, strands, shared):
+    """The loose string's order on every shared rod first (pipeline.geom.stack_order),
+    then each rod alone in its other orders."""
+    from pipeline.geom.stack_order import pass_order
+
+    by_disc = {}
+    for k, path in enumerate(paths):
+        for c in path.contacts:
+            by_disc.setdefault(c.disc, []).append((k, c.piece))
+    hint = pass_order(paths, strands)
+    disc_of = {tuple(lst): next(d for d, v in by_disc.items() if v == lst) for lst in map(list, shared)}
+    first = []
+    for lst in shared:
+        h = hint.get(disc_of[tuple(lst)])
+        first.append(tuple(h + [p for p in lst if p not in h]) if h else tuple(lst))
+    yield tuple(first)
+    for j, lst in enumerate(shared):
+        for perm in itertools.permutations(lst):
+            if perm != first[j]:
+                yield tuple(first[:j]) + (perm,) + tuple(first[j + 1:])
+
+
 def cell_test(diagram, string_diameter_mm: float):
-    """The cell test of one knot: ``test(paths)`` → :func:`certified_curves` for its
+    """The cell test of one knot: ``test(paths, strands=None)`` → :func:`certified_curves` for its
     signed code, k − s + 1 cells and a collapse area of one string cross-section (d²)."""
     reference = diagram.signed_code()
     expected = len(diagram.crossings) - len(diagram.strands) + 1
     min_area = string_diameter_mm ** 2
 
-    def test(paths):
-        return certified_curves(paths, reference, expected, min_area)
+    def test(paths, strands=None):
+        return certified_curves(paths, reference, expected, min_area, strands)
 
     return test
 
