@@ -78,6 +78,15 @@ def _ray_radius(strand, centre, u_target, u_start, sign: float, fraction: float)
     return float(r[hit[j]] + w[j] * (r[hit[j] + 1] - r[hit[j]]))
 
 
+def passes_by_disc(paths) -> dict:
+    """disc index → its passes ``(strand, arc piece)``, in strand order, then path order."""
+    by_disc: dict = {}
+    for k, path in enumerate(paths):
+        for c in path.contacts:
+            by_disc.setdefault(c.disc, []).append((k, c.piece))
+    return by_disc
+
+
 def pass_order(paths, strands) -> dict:
     """Per rod disc, its passes that share an angle with another, inner first.
 
@@ -93,12 +102,8 @@ def pass_order(paths, strands) -> dict:
     whose curve crosses the ray through the middle of their shared angle nearer the
     rod is inner (ties: path order).
     """
-    by_disc: dict = {}
-    for k, path in enumerate(paths):
-        for c in path.contacts:
-            by_disc.setdefault(c.disc, []).append((k, c.piece))
     order = {}
-    for disc, passes in sorted(by_disc.items()):
+    for disc, passes in sorted(passes_by_disc(paths).items()):
         if len(passes) < 2:
             continue
         arcs = {p: paths[p[0]].pieces[p[1]] for p in passes}

@@ -50,9 +50,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.geom.brent import brentq
-from pipeline.geom.stack_order import OVERLAP_MIN_RAD, shared_angle
+from pipeline.geom.stack_order import OVERLAP_MIN_RAD, TWO_PI, shared_angle
+from pipeline.geom.taut.discs import seg_dist
 
-TWO_PI = 2.0 * math.pi
 GRID_RAD = 0.002  # switch search along a wrap: no element of a hull is active over less
 ARC_SAMPLE_MM = 0.25  # chord length of a wrap's samples (chord sag ≤ 0.25²/(8·5) ≈ 0.002 mm)
 MAX_ROUNDS = 30
@@ -100,15 +100,19 @@ class Shape:
             (np.mod(phi - self.lo[None, :], TWO_PI) <= self.span[None, :] + 1e-12)
         return np.where(valid, h, -np.inf)
 
+    def value(self, i: int, phi: float):
+        """Row i's support value (mm) at normal ``phi``, or None where it is not valid."""
+        cx, cy, r, lo, span = self.rows[i]
+        if span < TWO_PI - 1e-12 and (phi - lo) % TWO_PI > span + 1e-12:
+            return None
+        return cx * math.cos(phi) + cy * math.sin(phi) + r
+
     def support(self, phi: float) -> tuple[float, int]:
         """Support value (mm) at outward normal ``phi`` and the row attaining it."""
-        c, s = math.cos(phi), math.sin(phi)
         best, arg = -math.inf, 0
-        for i, (cx, cy, r, lo, span) in enumerate(self.rows):
-            if span < TWO_PI - 1e-12 and (phi - lo) % TWO_PI > span + 1e-12:
-                continue
-            v = cx * c + cy * s + r
-            if v > best:
+        for i in range(len(self.rows)):
+            v = self.value(i, phi)
+            if v is not None and v > best:
                 best, arg = v, i
         return best, arg
 
@@ -211,14 +215,8 @@ def _active_pieces(el, phi_in, phi_end, direction, w) -> list:
 
 def _switch(el, e, f, a, b) -> float:
     """The normal between grid angles a and b where row f takes over from row e."""
-    def value(i, phi):
-        cx, cy, r, lo, span = el.rows[i]
-        if span < TWO_PI - 1e-12 and (phi - lo) % TWO_PI > span + 1e-12:
-            return None
-        return cx * math.cos(phi) + cy * math.sin(phi) + r
-
     def g(phi):
-        vf, ve = value(f, phi), value(e, phi)
+        vf, ve = el.value(f, phi), el.value(e, phi)
         return vf - ve if vf is not None and ve is not None else (1.0 if vf is not None else -1.0)
 
     if a == b or g(a) * g(b) > 0:
@@ -337,14 +335,12 @@ def _realize(path, k, C, disc_r, disc_row, below, curve, final: bool) -> dict:
                              np.asarray(seg.start, dtype=float), np.asarray(seg.end, dtype=float)))
         else:
             tangents.append(common_tangent(ea, side_a, eb, side_b, psi0))
-    others = np.array([[row[0], row[1]] for row in disc_row.values()])
     a = np.array([t[3] for t in tangents])
     b = np.array([t[4] for t in tangents])
-    from pipeline.geom.taut.discs import seg_dist
-    dist = seg_dist(a, b, others)
+    dist = seg_dist(a, b, C)
     for j in range(len(tangents)):
         own = {c.disc for c in (nodes[j][1], nodes[j + 1][1]) if c is not None}
-        for d in range(len(others)):
+        for d in range(len(C)):
             if d not in own and dist[j, d] < disc_r * (1 - 1e-9):
                 raise StackingError("a lifted piece cuts another rod's disc")
     length = float(np.sum(np.hypot(*(b - a).T)))

@@ -51,7 +51,7 @@ def test_many_shared_rods_try_the_loose_order_and_each_flip_only(monkeypatch):
 
 def test_the_first_order_tried_is_the_loose_strings():
     paths, strands = _two_strands_round(8)
-    shared = [lst for lst in certify.shared_passes(paths) if len(lst) > 1]
+    shared = {d: v for d, v in certify.passes_by_disc(paths).items() if len(v) > 1}
     first = next(certify._hinted_orders(paths, strands, shared))
     assert all([k for k, _ in stack] == [0, 1] for stack in first)  # the strand nearer the rods inside
     flipped = next(certify._hinted_orders(paths, strands[::-1], shared))

@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from pipeline.geom import planar
+from pipeline.geom.stack_order import pass_order, passes_by_disc
 from pipeline.geom.topology import check_signed_code
 
 SAMPLE_MM = 0.5  # arc sampling: chord sagitta 0.5²/(8·5 mm) ≈ 0.006 mm
@@ -57,11 +58,12 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         Cost: one code check per ordering tried: ∏ passes! over shared rods up to
         :data:`EXHAUSTIVE_ORDERS`, beyond 1 + Σ(passes! − 1) with ``strands``.
     """
-    shared = [lst for lst in shared_passes(paths) if len(lst) > 1]
-    if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared) > EXHAUSTIVE_ORDERS:
+    by_disc = passes_by_disc(paths)
+    shared = {d: v for d, v in sorted(by_disc.items()) if len(v) > 1}
+    if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared.values()) > EXHAUSTIVE_ORDERS:
         orders = _hinted_orders(paths, strands, shared)
     else:
-        orders = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared)),
+        orders = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared.values())),
                                   MAX_PERTURBATION_ORDERS)
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
@@ -78,21 +80,14 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
 
 def _hinted_orders(paths, strands, shared):
     """The loose string's order on every shared rod first (pipeline.geom.stack_order),
-    then each rod alone in its other orders."""
-    from pipeline.geom.stack_order import pass_order
-
-    by_disc = {}
-    for k, path in enumerate(paths):
-        for c in path.contacts:
-            by_disc.setdefault(c.disc, []).append((k, c.piece))
+    then each rod alone in its other orders; ``shared``: disc → its passes."""
     hint = pass_order(paths, strands)
-    disc_of = {tuple(lst): next(d for d, v in by_disc.items() if v == lst) for lst in map(list, shared)}
     first = []
-    for lst in shared:
-        h = hint.get(disc_of[tuple(lst)])
+    for disc, lst in shared.items():
+        h = hint.get(disc)
         first.append(tuple(h + [p for p in lst if p not in h]) if h else tuple(lst))
     yield tuple(first)
-    for j, lst in enumerate(shared):
+    for j, lst in enumerate(shared.values()):
         for perm in itertools.permutations(lst):
             if perm != first[j]:
                 yield tuple(first[:j]) + (perm,) + tuple(first[j + 1:])
@@ -113,10 +108,7 @@ def cell_test(diagram, string_diameter_mm: float):
 
 def shared_passes(paths) -> list:
     """Per disc touched at all, in disc order: [(strand, arc piece index), ...]."""
-    by_disc: dict = {}
-    for k, path in enumerate(paths):
-        for c in path.contacts:
-            by_disc.setdefault(c.disc, []).append((k, c.piece))
+    by_disc = passes_by_disc(paths)
     return [by_disc[d] for d in sorted(by_disc)]
 
 
