@@ -122,6 +122,21 @@ class Shape:
         return np.array([cx + r * math.cos(phi), cy + r * math.sin(phi)])
 
 
+def _once(f):
+    """``f`` evaluated once per argument: the bracket search and Brent then see the same
+    values, so a root found stays found when the last bits of sin and cos differ between
+    calls (tests/noise.py, other CPUs)."""
+    seen: dict = {}
+
+    def once(x):
+        key = float(x).hex()
+        if key not in seen:
+            seen[key] = f(x)
+        return seen[key]
+
+    return once
+
+
 def _normal(side: str, psi: float) -> float:
     """Outward normal at a contact on ``side`` for a line of direction psi (rad)."""
     return psi - math.pi / 2 if side == "ccw" else psi + math.pi / 2
@@ -138,6 +153,7 @@ def common_tangent(a, side_a, b, side_b, psi0: float):
     """
     sigma = 1.0 if side_a == side_b else -1.0
 
+    @_once
     def f(psi):
         return a.support(_normal(side_a, psi))[0] - sigma * b.support(_normal(side_b, psi))[0]
 
@@ -215,6 +231,7 @@ def _active_pieces(el, phi_in, phi_end, direction, w) -> list:
 
 def _switch(el, e, f, a, b) -> float:
     """The normal between grid angles a and b where row f takes over from row e."""
+    @_once
     def g(phi):
         vf, ve = el.value(f, phi), el.value(e, phi)
         return vf - ve if vf is not None and ve is not None else (1.0 if vf is not None else -1.0)
