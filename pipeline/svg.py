@@ -174,7 +174,10 @@ class Frame:
         if undefined:
             raise ValueError(f"drawn without a legend entry: {sorted(undefined)}")
         footer, rows = legend_items(self, font, scale)
-        per_line = max(20, int((self.width - 2 * self.margin) / (0.55 * font)))
+        # Previews size their font to the drawing, so this ratio often sits on an
+        # integer (100 for a plan wider than tall): within 1e-6 of one it counts as that
+        # integer, or a last-bit difference between CPUs would wrap a word earlier.
+        per_line = max(20, int((self.width - 2 * self.margin) / (0.55 * font) + 1e-6))
         lines = textwrap.wrap(caption, per_line) or [""]
         first_y = self.height + rows * font * ROW + font * 1.2
         height = first_y + (len(lines) - 1) * font * 1.3 + self.margin * 0.5

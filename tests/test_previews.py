@@ -12,6 +12,7 @@ import itertools
 import math
 import xml.etree.ElementTree as ET
 
+import numpy as np
 import pytest
 
 from conftest import stage_values
@@ -170,3 +171,22 @@ def test_scale_bar_length_is_round():
     from pipeline.svg import nice_length
 
     assert [nice_length(e) for e in (40.0, 99.0, 110.6, 260.0, 483.0)] == [5.0, 10.0, 20.0, 50.0, 50.0]
+
+
+def test_a_caption_wraps_alike_on_either_side_of_an_integer_line_width():
+    """Previews size their font to the drawing (font = size / 55 for a plan wider than
+    tall), so the characters per line come out at 100 to the last bit; one ulp either
+    way must not wrap a word earlier."""
+    from pipeline.svg import Frame
+
+    caption = " ".join(["a" * 10] + ["b" * 9] * 30)  # its first line is 100 characters long
+    pages = set()
+    for size in (110.0, 137.5, 261.3):
+        font = size / 55.0
+        for f in (np.nextafter(font, 0.0), font, np.nextafter(font, 10.0)):
+            frame = Frame(((0.0, 0.0), (size, size / 2)), margin=size * 0.06)
+            lines = [t.text for t in ET.fromstring(frame.render("t", caption, float(f), scale=False))
+                     .iter("{http://www.w3.org/2000/svg}text") if t.text and set(t.text) <= set("ab ")]
+            pages.add((size, tuple(lines)))
+        assert len({p for p in pages if p[0] == size}) == 1, size
+        assert len(lines[0]) == 100  # wrapped at 100 characters, not 99

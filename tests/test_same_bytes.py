@@ -10,7 +10,9 @@ cold, private cache, and every output file must equal ``tests/golden/`` byte for
   machine's numpy dispatches on, so only the baseline kernels run.
 
 The knots: the figure-eight and the double-coin (four pieces), the shoelace (six
-pieces in tiles).
+pieces in tiles), and the sounding line: constraints measured on stacked passes, a
+stretched six-piece candidate rejected for its size, the spool plan and a sliding cam,
+whose plate is built in its own turned frame.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ from conftest import REPO, copy_knots
 
 GOLDEN = REPO / "tests" / "golden"
 NOISE = REPO / "tests" / "noise.py"
-NOISE_CASES = [("figure-eight", 1, "Prescott"), ("double-coin", 2, "Haswell"), ("shoelace", 1, "Haswell")]
+NOISE_CASES = [("figure-eight", 1, "Prescott"), ("double-coin", 2, "Haswell"), ("shoelace", 1, "Haswell"),
+               ("sounding-line", 2, "Prescott")]
 BASELINE_CASES = ["figure-eight", "double-coin", "shoelace"]
 PARALLEL = 2  # builds at once (the machine has two cores)
 

@@ -43,6 +43,7 @@ import numpy as np
 
 from pipeline.drive import kinematics as kin
 from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG, Mechanism
+from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_region
 
 TRAVELS_MM = (140.0, 160.0, 180.0, 200.0)  # plate travels tried, shortest first
 ARMS_MM = (0.0, 10.0, -10.0, 20.0, -20.0, 30.0, -30.0, 40.0, -40.0)  # shortest first
@@ -143,7 +144,7 @@ def plate_rects(mech, stack, th, table) -> list:
             lo = 0.5 * (clusters[k - 1][1] + a0)
         if k < len(clusters) - 1:
             hi = 0.5 * (a1 + clusters[k + 1][0])
-        rects.append((float(lo), float(hi), float(b0 - grow), float(b1 + grow)))
+        rects.append(tuple(snap_float(v) for v in (lo, hi, b0 - grow, b1 + grow)))
     return rects
 
 
@@ -153,14 +154,15 @@ def rect_polygon(rect, m):
 
     e1, e2 = frame_of(m)
     a0, a1, b0, b1 = rect
-    return Polygon([tuple(a * e1 + b * e2) for a, b in ((a0, b0), (a1, b0), (a1, b1), (a0, b1))])
+    return snap_region(Polygon([tuple(a * e1 + b * e2) for a, b in ((a0, b0), (a1, b0), (a1, b1), (a0, b1))]))
 
 
 def plate_polygon(rects, m):
     """The plate's outline (world frame, θ = 0): the union of its rectangles."""
     from shapely.ops import unary_union
 
-    return unary_union([rect_polygon(r, m).buffer(1e-6, join_style=2) for r in rects]).buffer(-1e-6, join_style=2)
+    return snap_region(unary_union([rect_polygon(r, m).buffer(1e-6, join_style=2) for r in rects]).buffer(
+        -1e-6, join_style=2))
 
 
 def sweep_rect(mech, rect):
@@ -174,7 +176,7 @@ def sweep_polygon(mech, rects):
     """What the plate covers over its travel (world frame)."""
     from shapely.ops import unary_union
 
-    return unary_union([rect_polygon(sweep_rect(mech, r), mech.slide) for r in rects])
+    return snap_region(unary_union([rect_polygon(sweep_rect(mech, r), mech.slide) for r in rects]))
 
 
 def rack_rect(mech, rects):
@@ -317,12 +319,18 @@ def slot_regions(mech, stack, th, table):
     """[(slider, region)] of the pin slots in the plate's frame (θ = 0)."""
     from shapely.geometry import LineString
 
-    return [(s, LineString([tuple(p) for p in slot_line(mech, s, th, table[s.index][1])]).buffer(
-        pin_radius(s, stack) + stack.clearance / 2, quad_segs=16)) for s in mech.sliders]
+    def centreline(s):
+        # on the grid, then simplified within a grid step: where the pin dwells its samples
+        # coincide to the last bits, and a segment between them would point anywhere
+        pts = snap(slot_line(mech, s, th, table[s.index][1]))
+        return LineString([tuple(p) for p in pts]).simplify(GRID_MM)
+
+    return [(s, snap_region(centreline(s).buffer(pin_radius(s, stack) + stack.clearance / 2, quad_segs=16)))
+            for s in mech.sliders]
 
 
 def guide_slot(mech, q, stack):
     from shapely.geometry import LineString
 
     a, b = guide_paths(mech, q)
-    return LineString([tuple(a), tuple(b)]).buffer(GUIDE_R_MM + stack.clearance / 2, quad_segs=16)
+    return snap_region(LineString([tuple(a), tuple(b)]).buffer(GUIDE_R_MM + stack.clearance / 2, quad_segs=16))

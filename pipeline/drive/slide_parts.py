@@ -25,6 +25,7 @@ from pipeline.artifacts import Part
 from pipeline.drive import parts as pp
 from pipeline.drive import prisms
 from pipeline.drive import slide as sl
+from pipeline.geom.grid import snap_region
 
 
 def _to_plate_frame(m):
@@ -83,13 +84,16 @@ def plate_parts(mech, stack, fixed, th, table, bed):
 
     rects = sl.plate_rects(mech, stack, th, table)
     to_plate = _to_plate_frame(mech.slide)
-    outline = affinity.affine_transform(sl.plate_polygon(rects, mech.slide), to_plate)
+
+    def turned(region):  # world → plate frame, on the grid (the rack's edge meets the outline's exactly)
+        return snap_region(affinity.affine_transform(region, to_plate))
+
+    outline = turned(sl.plate_polygon(rects, mech.slide))
     rect, side = sl.rack_rect(mech, rects)
     band, teeth = rack_teeth(rect[1] if side > 0 else rect[0], side, rect[2] + 2.0, rect[3] - 2.0)
-    outline = outline.difference(band).union(teeth)
-    slots = [affinity.affine_transform(r, to_plate) for _, r in sl.slot_regions(mech, stack, th, table)]
-    guides = [affinity.affine_transform(sl.guide_slot(mech, p, stack), to_plate)
-              for name, p, _ in fixed if name.startswith("guide")]
+    outline = snap_region(outline.difference(band).union(snap_region(teeth)))
+    slots = [turned(r) for _, r in sl.slot_regions(mech, stack, th, table)]
+    guides = [turned(sl.guide_slot(mech, p, stack)) for name, p, _ in fixed if name.startswith("guide")]
     holes = slots + guides
     keep_out = unary_union(holes + [band.buffer(sl.PINION_MODULE_MM * 2)])
     z = stack.layer_top(0) - stack.link_t

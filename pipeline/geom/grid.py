@@ -44,6 +44,17 @@ def snap_float(value) -> float:
     return float(np.rint(float(value) / GRID_MM) * GRID_MM) + 0.0
 
 
+def snap_region(region):
+    """A shapely region with every vertex on :data:`GRID_MM`. Regions built in one frame
+    and turned into another carry last-bit noise into GEOS, whose booleans then keep or
+    drop a sliver between edges meant to coincide; snapped first, coinciding edges
+    coincide exactly. (``shapely.set_precision`` is not used: it attaches its grid to the
+    geometry, and later buffers by less than a grid step come back empty.)"""
+    import shapely
+
+    return shapely.transform(region, snap)
+
+
 def snap_rotation(matrix) -> np.ndarray:
     """A rotation (or any dimensionless) matrix's entries on :data:`ROTATION_GRID`."""
     m = np.asarray(matrix, dtype=np.float64)

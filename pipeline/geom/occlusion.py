@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 _K_RTOL = 1e-3          # relative tolerance of the stretch bisection
+_TIE_RTOL = 1e-9        # the stretch tried just above a lower bound (≫ last-bit noise, ≪ _K_RTOL)
 _EXACT_LIMIT = 14       # largest n handed to the MILP
 _MILP_MARGIN = 1e-6     # mm added to every MILP gap, so the re-placement in exact arithmetic succeeds
 _MILP_NODES = 50_000    # deterministic work limit; hitting it counts as infeasible (conservative)
@@ -710,9 +711,12 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
             if got is not None:
                 hi, cent = probe, got
                 if probe > lo:
-                    got = _schedule(windows(ci, lo), w)
+                    # a lower bound above 1 is often tight, so the schedule at exactly ``lo``
+                    # has no slack and its answer follows the CPU's last bit: try just above it
+                    tight = lo * (1 + _TIE_RTOL) if lbs[ci] > 1.0 else lo
+                    got = _schedule(windows(ci, tight), w)
                     if got is not None:
-                        hi, cent = lo, got
+                        hi, cent = tight, got
                     else:
                         while hi > lo * (1 + _K_RTOL):
                             mid = math.sqrt(lo * hi)

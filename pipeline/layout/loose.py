@@ -23,6 +23,7 @@ from pipeline.geom.deform import UnitScaling, displacements
 from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
 from pipeline.layout.candidates import occlusion_for, vertical_elements
+from pipeline.geom.grid import snap
 
 LOOSE_GROWTH = 1.04  # λ search: geometric growth, then bisection
 MAX_LOOSE_SCALE = 6.0
@@ -98,7 +99,9 @@ class LooseSetup:
                     raise KnotError("stretching the loose layout along the cut axis loses the knot")
         margin = (channel + 2 * wall) if variant != "spool" else rods.disc_radius_mm
         pts = np.vstack(strands + [np.array(list(loose.values()))])
-        size = sorted((pts.max(axis=0) - pts.min(axis=0) + 2 * margin).tolist())
+        # on the grid, like every number that reaches a decision (the bed test) or a
+        # writer (the note)
+        size = sorted(snap(pts.max(axis=0) - pts.min(axis=0) + 2 * margin).tolist())
         bed = sorted(self.printer.bed_mm[:2])
         fits = size[0] <= bed[0] and size[1] <= bed[1]
         note = (f"λ {lam:.2f}, {size[1]:.0f} × {size[0]:.0f} mm loose"

@@ -15,7 +15,7 @@ import pytest
 from conftest import REPO
 from pipeline.geom import solid as so
 from pipeline.geom.meshcheck import mesh_report
-from pipeline.geom.grid import GRID_MM, snap, snap_float, steps
+from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_region, steps
 
 
 def test_grid_values_are_exact_in_float32_and_closed_under_sums():
@@ -103,3 +103,23 @@ def test_manifold3d_gives_the_same_triangles_for_the_same_inputs():
     assert np.array_equal(np.asarray(raw.vert_properties), np.asarray(again.vert_properties))
     assert np.array_equal(np.asarray(raw.tri_verts), np.asarray(again.tri_verts))
     assert hashlib.sha256(so.binary_stl(*so.canonical_mesh(_solid()))).hexdigest() == first[1]
+
+
+def test_a_turned_region_snaps_back_to_edges_that_coincide():
+    """Two rectangles sharing an edge, turned by an angle whose cosine carries last-bit
+    noise: snapped, their union has no sliver and the same vertices for either noise,
+    and a later buffer by less than a grid step still works (no precision attached)."""
+    import shapely
+    from shapely import affinity
+
+    left, right = shapely.box(0.0, 0.0, 10.0, 5.0), shapely.box(10.0, 0.0, 17.0, 5.0)
+    outs = set()
+    for c in (0.6, np.nextafter(0.6, 1.0)):
+        sn = math.sqrt(1.0 - c * c)
+        turn = [c, -sn, sn, c, 0.0, 0.0]
+        a, b = (snap_region(affinity.affine_transform(r, turn)) for r in (left, right))
+        coords = shapely.get_coordinates(shapely.union_all([a, b]).normalize())
+        assert np.array_equal(snap(coords), coords)
+        outs.add(coords.tobytes())
+        assert abs(a.buffer(1e-6).area - a.area) < 1e-3  # not emptied by an attached grid
+    assert len(outs) == 1

@@ -166,6 +166,22 @@ def test_two_rods_need_stretch(d, w, phi):
         assert np.allclose(pl.position, plan.stretch_point(e.path[0]), atol=TOL)
 
 
+@pytest.mark.parametrize("d, w, phi", [(4.0, 6.0, 0.0), (4.0, 6.0, 63.0), (2.0, 7.0, 45.0)])
+def test_a_tight_lower_bound_gives_one_stretch_under_last_bit_noise(d, w, phi):
+    """Two rods closer than their width: the lower bound k = w / d is met with no slack,
+    so the schedule at exactly k is a coin toss on the last bit. Moving every coordinate
+    by one ulp must leave the stretch within 1e-12 of itself (not 1e-3 apart, the
+    bisection's tolerance, as when the toss decided it)."""
+    rng = np.random.default_rng(5)
+    a, b = np.array((1.0, 1.0)), np.array((1.0, 1.0)) + d * unit(phi)
+    got = []
+    for _ in range(12):
+        pa, pb = (np.nextafter(p, p + rng.choice((-1.0, 1.0), size=2)) for p in (a, b))
+        got.append(plan_occlusion([rod("a", pa, w), rod("b", pb, w)], (3.0, -2.0)).stretch)
+    assert max(got) - min(got) <= 1e-12 * max(got)
+    assert w / d <= min(got) and max(got) <= w / d * (1 + 1e-6)
+
+
 def test_three_collinear_rods_stretch():
     """Rods at 0, 4, 6 on x with width 6: the 2 mm pair binds, k = 3; no other direction does better."""
     els = [rod("a", (0, 0)), rod("b", (4, 0)), rod("c", (6, 0))]
