@@ -8,6 +8,7 @@ import json
 import math
 import shutil
 import subprocess
+import sys
 
 import pytest
 
@@ -246,3 +247,19 @@ def test_every_seat_note_opens_the_steps_and_none_repeats_among_the_tightening_s
                        "are longer", "Lift the top halves 20 mm."]
     tightening = tightening_steps(drive, SimpleNamespace(pull_length_mm=0.0))
     assert "Lower the carrier 122.5 mm." in tightening and not any("spacers" in t for t in tightening)
+
+
+def test_reportlabs_c_number_formatting_is_loaded_and_writes_the_pure_python_strings():
+    """rl-accel (a pinned dependency) formats every number in the PDF's content streams;
+    its strings must be the pure-Python formatter's, so the bytes do not depend on it."""
+    code = ("import random, reportlab; reportlab._rl_testing = True; import reportlab.lib.rl_accel as ra; "
+            "c, py = ra._c_funcs['fp_str'], ra._py_funcs['fp_str']; r = random.Random(4); "
+            "vals = [r.uniform(-2000, 2000) for _ in range(40000)] + [round(r.uniform(-900, 900), 2) "
+            "for _ in range(40000)] + [r.uniform(-1e-3, 1e-3) for _ in range(5000)] + "
+            "[0.0, -0.0, 1e-7, 2e-7, 0.5, 1.0, 10.0, 1000.0, 999.9999996, 123456.789, 0.015, 2.5]; "
+            "print(sum(c(v) != py(v) for v in vals), len(vals))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["0", "85012"]
+    from reportlab.lib.rl_accel import fp_str
+
+    assert type(fp_str).__name__ == "builtin_function_or_method"  # the C one, not _py_fp_str
