@@ -10,6 +10,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from pipeline.params import Printing
@@ -90,16 +91,29 @@ def test_plan_view_keeps_a_through_hole_open_and_front_view_is_the_silhouette():
     from pipeline.geom import solid as so
     from pipeline.sheet.thumbs import views
 
+    def even_odd(rings):  # the region the rings draw with the even-odd rule
+        region = shapely.Polygon()
+        for r in rings:
+            region = region.symmetric_difference(shapely.Polygon(r))
+        return region
+
+    def signed_area(rings):  # outlines counter-clockwise count +, holes clockwise −
+        return sum(0.5 * float(np.sum(r[:, 0] * np.roll(r[:, 1], -1) - np.roll(r[:, 0], -1) * r[:, 1]))
+                   for r in rings)
+
     block = so.box(0, 0, 0, 40, 20, 10) - so.prism([so.circle((20, 10), 4)], -1, 11)
     v = views(_stl(block))
-    plan = shapely.union_all([g for _, g in v["plan"]])
+    assert [k for k, _ in v["plan"]] == [3]                  # one flat top: the highest band
+    rings = v["plan"][0][1]
+    plan = even_odd(rings)
     hole = so.circle((20, 10), 4)
     assert plan.area == pytest.approx(800.0 - shapely.Polygon(hole).area, rel=1e-3)
+    assert signed_area(rings) == pytest.approx(plan.area, rel=1e-9)  # the hole winds clockwise
     assert not plan.contains(shapely.Point(20, 10))
-    assert [k for k, _ in v["plan"]] == [3]                  # one flat top: the highest band
-    assert v["front"].area == pytest.approx(400.0, rel=1e-6)  # 40 × 10
+    assert even_odd(v["front"]).area == pytest.approx(400.0, rel=1e-6)  # 40 × 10
     again = views(_stl(block))
-    assert [(k, g.wkb) for k, g in again["plan"]] == [(k, g.wkb) for k, g in v["plan"]]
+    assert [(k, [r.tobytes() for r in g]) for k, g in again["plan"]] == [(k, [r.tobytes() for r in g])
+                                                                         for k, g in v["plan"]]
 
 
 # ------------------------------------------------------------------ a built knot, read back

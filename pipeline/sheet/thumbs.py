@@ -9,9 +9,11 @@ Two orthographic views of the part as it lies on the bed, made from the written 
 * **front** (looking along +y): the silhouette of the triangles facing −y on (x, z).
 
 Projection along an axis drops a coordinate, so no arithmetic touches the STL's float32
-values before the union (GEOS's overlay, exact on shared corners), and the drawn
+values before the union (Clipper2's, in manifold's ``CrossSection``: integer arithmetic
+on the coordinates scaled to its fixed precision, exact on shared corners), and the drawn
 coordinates are rounded to 0.01 pt: the pictures do not depend on the CPU. All lengths
-in mm.
+in mm. A picture is a list of rings, (n, 2) arrays: outlines counter-clockwise, holes
+clockwise, drawn with the even-odd rule.
 """
 
 from __future__ import annotations
@@ -24,21 +26,26 @@ FRONT_GREY = "#b7c0ca"
 EDGE = "#3b4650"
 
 
-def _union(tri2d):
-    import shapely
+def _union(tri2d) -> list:
+    """The union of (n, 3, 2) triangles as rings (module docstring). All of them are
+    turned counter-clockwise and handed to Clipper2 at once with the positive fill rule,
+    which is their union; slivers (under 1e-6 mm²) are dropped first."""
+    import manifold3d
 
-    polys = shapely.polygons(tri2d)
-    polys = polys[shapely.area(polys) > 1e-6]
-    if len(polys) == 0:
-        return shapely.Polygon()
-    # neighbouring triangles share their corners exactly (the STL's float32 values, taken
-    # as they are), so the plain overlay joins them without a gap; the drawing rounds
-    return shapely.union_all(polys)
+    a, b, c = tri2d[:, 0], tri2d[:, 1], tri2d[:, 2]
+    twice = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    keep = np.abs(twice) > 2e-6
+    tri2d, twice = tri2d[keep], twice[keep]
+    if len(tri2d) == 0:
+        return []
+    tri2d = np.where((twice < 0)[:, None, None], tri2d[:, ::-1], tri2d)
+    union = manifold3d.CrossSection([np.ascontiguousarray(t) for t in tri2d], manifold3d.FillRule.Positive)
+    return [np.asarray(r, dtype=np.float64) for r in union.to_polygons()]
 
 
 def views(data: bytes) -> dict:
-    """``{"plan": [(band, geometry), ...], "front": geometry, "bbox": ((x, y, z) min, max)}``
-    of binary STL bytes (shapely geometries, mm)."""
+    """``{"plan": [(band, rings), ...], "front": rings, "bbox": ((x, y, z) min, max)}``
+    of binary STL bytes (rings as in the module docstring, mm)."""
     from pipeline.geom.meshcheck import stl_corners
 
     tri = stl_corners(data).astype(np.float64)
@@ -60,24 +67,13 @@ def views(data: bytes) -> dict:
             "bbox": (tuple(float(x) for x in lo), tuple(float(x) for x in hi))}
 
 
-def _rings(geom):
-    """Exterior and interior rings of a (multi)polygon, as (n, 2) arrays."""
-    out = []
-    for poly in getattr(geom, "geoms", [geom]):
-        if poly.geom_type != "Polygon" or poly.is_empty:
-            continue
-        out.append(np.asarray(poly.exterior.coords))
-        out += [np.asarray(r.coords) for r in poly.interiors]
-    return out
-
-
-def _path(geom, fill, scale, dx, dy):
+def _path(rings, fill, scale, dx, dy):
     from reportlab.graphics.shapes import Path
     from reportlab.lib import colors
 
     path = Path(fillColor=colors.HexColor(fill), strokeColor=colors.HexColor(EDGE), strokeWidth=0.3,
                 fillMode=0)  # even-odd: holes stay open
-    for ring in _rings(geom):
+    for ring in rings:
         pts = np.round(ring * scale + (dx, dy), 2)
         path.moveTo(float(pts[0, 0]), float(pts[0, 1]))
         for x, y in pts[1:]:
@@ -98,8 +94,8 @@ def picture(data: bytes, width_pt: float, height_pt: float):
     scale = min((width_pt - 2) / (w + gap + w), (height_pt - 2) / max(d, h))
     drawing = Drawing(width_pt, height_pt)
     base_y = (height_pt - d * scale) / 2
-    for k, geom in v["plan"]:
-        drawing.add(_path(geom, GREYS[k], scale, 1 - x0 * scale, base_y - y0 * scale))
+    for k, rings in v["plan"]:
+        drawing.add(_path(rings, GREYS[k], scale, 1 - x0 * scale, base_y - y0 * scale))
     fx = 1 + (w + gap) * scale
     drawing.add(_path(v["front"], FRONT_GREY, scale, fx - x0 * scale, (height_pt - h * scale) / 2 - z0 * scale))
     return drawing
