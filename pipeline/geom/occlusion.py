@@ -47,8 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_K_RTOL = 1e-3          # relative tolerance of the stretch bisection
-_TIE_RTOL = 1e-9        # the stretch tried just above a lower bound (≫ last-bit noise, ≪ _K_RTOL)
+_K_RTOL, _TIE_RTOL = 1e-3, 1e-9  # the stretch bisection's tolerance; tried just above a bound (≫ noise)
 _EXACT_LIMIT = 14       # largest n handed to the MILP
 _MILP_MARGIN = 1e-6     # mm added to every MILP gap, so the re-placement in exact arithmetic succeeds
 _MILP_NODES = 50_000    # deterministic work limit; hitting it counts as infeasible (conservative)
@@ -711,8 +710,7 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
             if got is not None:
                 hi, cent = probe, got
                 if probe > lo:
-                    # a lower bound above 1 is often tight, so the schedule at exactly ``lo``
-                    # has no slack and its answer follows the CPU's last bit: try just above it
+                    # a bound above 1 is often tight: at exactly lo no slack, the last bit decides
                     tight = lo * (1 + _TIE_RTOL) if lbs[ci] > 1.0 else lo
                     got = _schedule(windows(ci, tight), w)
                     if got is not None:
@@ -749,8 +747,6 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
             best = (slack, ci, cent, wins)
     slack, ci, cent, wins = best
     slack, cent = _inflated_slack(wins, w, cent, _EXACT_LIMIT, slack)
-    best = (slack, ci, cent, wins)
-    slack, ci, cent, wins = best
     return _finish(True, elements, shown, pieces, w, angles[ci], units[ci], best_k, c, cent,
                    max(slack, 0.0) if slack > -_GEOM_TOL else slack, wins)
 
