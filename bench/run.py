@@ -12,6 +12,11 @@ of the cloverleaf (issue #11), printed and written to ``build/bench.md``:
 * cached build: a second ``make build/cloverleaf`` must show every stage cached; wall
   seconds, median of 5. Target: ≤ 0.3 s.
 
+* every knot of ``knots/``: one cold build each (``BENCH_KNOT_RUNS``, default 1), CPU
+  seconds per stage and in total, and the wall time of a fully cached ``make build/<knot>``
+  (one warm-up build first, which fills the repository's cache). ``BENCH_KNOTS=none``
+  skips this table (about 8 minutes); ``BENCH_KNOTS=a,b`` limits it.
+
 ``BENCH_ONLY=end-to-end`` skips the ``bench_*.py`` scripts.
 """
 
@@ -116,6 +121,37 @@ def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> tuple:
     return lines, ok
 
 
+STAGE_COLUMNS = ("diagram", "rods", "curve", "layout", "arrangement", "drive", "export", "verify", "sheet",
+                 "files")
+
+
+def cached_wall(knot: str) -> float:
+    """Wall seconds of a fully cached ``make build/<knot>`` (after one warm-up build)."""
+    for _ in range(2):
+        start = time.perf_counter()
+        run = subprocess.run(["make", "-s", f"build/{knot}"], cwd=REPO, capture_output=True, text=True)
+        if run.returncode != 0:
+            raise RuntimeError(f"make build/{knot} failed:\n{run.stderr[-3000:]}")
+    return time.perf_counter() - start
+
+
+def every_knot_report(knots, runs: int) -> list:
+    """Markdown lines: per knot, the median cold build's CPU per stage and in total, and
+    the cached build's wall time."""
+    lines = [f"### Every knot: cold build (CPU seconds, median of {runs}) and cached build (wall)", "",
+             "| knot | " + " | ".join(STAGE_COLUMNS) + " | **total CPU** | cached wall |",
+             "|---|" + "---:|" * (len(STAGE_COLUMNS) + 2)]
+    for knot in knots:
+        print(f"  {knot}: cold", flush=True)
+        cold = cold_build(knot, runs)
+        print(f"  {knot}: cached", flush=True)
+        wall = cached_wall(knot)
+        cells = [statistics.median(r[0].get(st, 0.0) for r in cold) for st in STAGE_COLUMNS]
+        total = statistics.median(t for _, t, _ in cold)
+        lines.append(f"| {knot} | " + " | ".join(f"{c:.2f}" for c in cells) + f" | **{total:.2f}** | {wall:.3f} |")
+    return lines + [""]
+
+
 def main() -> int:
     ok = True
     if os.environ.get("BENCH_ONLY") != "end-to-end":
@@ -129,10 +165,14 @@ def main() -> int:
     print("== end-to-end")
     cached, cached_ok = cached_make_build()   # first, so that build/.cache/code is filled
     cold, cold_ok = cold_report("cloverleaf", cold_build("cloverleaf", int(os.environ.get("BENCH_COLD_RUNS", "3"))))
+    chosen = os.environ.get("BENCH_KNOTS", "all")
+    knots = ([] if chosen == "none" else sorted(p.stem for p in (REPO / "knots").glob("*.yaml") if p.stem != "defaults")
+             if chosen == "all" else chosen.split(","))
+    table = every_knot_report(knots, int(os.environ.get("BENCH_KNOT_RUNS", "1"))) if knots else []
     load = os.getloadavg()
     lines = ["# knotfix bench", "", f"{time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} CPUs, load average "
              f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end (CPU seconds are those of the build's process)",
-             "", *cold, *cached]
+             "", *cold, *cached, *table]
     text = "\n".join(lines) + "\n"
     print(text)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
