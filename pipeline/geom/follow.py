@@ -104,12 +104,18 @@ def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
     d = np.asarray(after, dtype=np.float64).reshape(-1, 2) - b
     if not len(b) or not np.any(d):
         return pts.copy()
-    # The element-wise part runs on (m, n) rows, one contiguous row per rod (an (n, m) array's
-    # rows are m long: most of the time went to looping over them); the weights are then laid
-    # out (n, m) again, so the sum and the product see the same array as ever: the same bits.
-    dist = np.hypot(pts[:, 0] - b[:, 0, None], pts[:, 1] - b[:, 1, None])
-    np.maximum(dist, 1e-9, out=dist)
-    np.power(dist, power, out=dist)
+    # The element-wise part runs on (n, m) rows, one contiguous row per rod; the weights are
+    # then laid out (m, n) for the product. d^power is the squared distance multiplied up:
+    # plain IEEE products and sums, with no hypot or pow, whose last bits are the CPU's.
+    if power % 2:
+        raise ValueError("carry_curve's power must be even")
+    dx, dy = pts[:, 0] - b[:, 0, None], pts[:, 1] - b[:, 1, None]
+    sq = dx * dx
+    sq += dy * dy
+    np.maximum(sq, 1e-18, out=sq)
+    dist = sq.copy()
+    for _ in range(power // 2 - 1):
+        dist *= sq
     w = np.divide(1.0, dist, out=dist).T.copy()
     out = pts + (w @ d) / w.sum(axis=1, keepdims=True)
     out[0], out[-1] = pts[0], pts[-1]
