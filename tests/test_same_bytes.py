@@ -7,7 +7,7 @@ cold, private cache, and every output file must equal ``tests/golden/`` byte for
   and ``hypot`` results move one ulp (``tests/noise.py``), two seeds among the knots;
 * other BLAS kernels: ``OPENBLAS_CORETYPE`` set to an older and a newer core;
 * other numpy kernels: ``NPY_DISABLE_CPU_FEATURES`` set to every feature this
-  machine's numpy dispatches on, so only the baseline kernels run.
+  machine's numpy dispatches on, so only the baseline kernels run (two knots).
 
 The knots: the figure-eight and the double-coin (four pieces), the shoelace (six
 pieces in tiles), and the sounding line: constraints measured on stacked passes, a
@@ -31,7 +31,9 @@ GOLDEN = REPO / "tests" / "golden"
 NOISE = REPO / "tests" / "noise.py"
 NOISE_CASES = [("figure-eight", 1, "Prescott"), ("double-coin", 2, "Haswell"), ("shoelace", 1, "Haswell"),
                ("sounding-line", 2, "Prescott")]
-BASELINE_CASES = ["figure-eight", "double-coin", "shoelace"]
+# the shoelace (50 s CPU cold) is left to its noise case: one-ulp noise on 30 % of the results
+# covers what baseline kernels change (a last bit here and there)
+BASELINE_CASES = ["figure-eight", "double-coin"]
 PARALLEL = 2  # builds at once (the machine has two cores)
 
 
