@@ -9,6 +9,7 @@ import numpy as np
 from pipeline.drive import check as ck
 from pipeline.drive import parts as pp
 from pipeline.drive import slide
+from pipeline.geom.grid import at_least, least_on_grid
 
 COLUMN_GRID_MM = 5.0  # column positions are searched on this grid
 COLUMN_REACH_MM = 40.0  # ... up to this far outside the rods and shafts (the plate grows to hold them)
@@ -74,14 +75,15 @@ def fixed_parts(mech, stack, stationary, layout):
     leg_r = pp.LEG_D_MM / 2
     room = ok & (gap >= leg_r + stack.clearance + 2.0)
     for _, p, _ in fixed:
-        room &= np.hypot(*(grid - np.asarray(p)[None, :]).T) >= leg_r + col_r + 2.0
+        room &= at_least(np.hypot(*(grid - np.asarray(p)[None, :]).T), leg_r + col_r + 2.0)  # grid to grid
     spots = grid[room]
     hull = MultiPoint([tuple(p) for p in positions + [np.asarray(f[1]) for f in fixed]]).convex_hull
     corners = np.asarray(hull.minimum_rotated_rectangle.exterior.coords)[:4]
     if not len(spots):
         return None
-    for n, c in enumerate(corners):
-        p = spots[int(np.argmin(np.hypot(*(spots - c[None, :]).T)))]
+    middle = np.asarray(hull.centroid.coords[0])
+    for n, c in enumerate(corners):  # the spot nearest the corner; of two as near, the one further in
+        p = spots[least_on_grid(np.hypot(*(spots - c[None, :]).T), np.hypot(*(spots - middle[None, :]).T))]
         fixed.append((f"leg {n + 1}", tuple(map(float, p)), leg_r))
     return tuple(fixed)
 
@@ -104,7 +106,7 @@ def three_around(points, centre):
             ok = np.abs(off) <= 30.0
             if not np.any(ok):
                 break
-            j = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
+            j = int(np.flatnonzero(ok)[least_on_grid(dist[ok])])
             pick.append(tuple(map(float, points[j])))
             worst = max(worst, float(dist[j]))
         if len(pick) == 3 and (best is None or worst < best[0] - 1e-9):

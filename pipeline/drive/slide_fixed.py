@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.drive.mounts import grid_points, screw_reach
+from pipeline.geom.grid import at_least, least_on_grid
 from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
                                   frame_of,
                                   guide_paths, plate_polygon, plate_rects, slot_regions, sweep_polygon)
@@ -80,10 +81,10 @@ def _guides(mech, stack, rects, th, table, fine):
     good = grid[ok][inside]
     if len(good) < GUIDES:
         return None
-    picks = [good[int(np.argmin(good @ e1))], good[int(np.argmax(good @ e1))]]
+    picks = [good[least_on_grid(good @ e1)], good[least_on_grid(-(good @ e1))]]
     while len(picks) < GUIDES:
         d = np.min([np.hypot(*(good - p[None, :]).T) for p in picks], axis=0)
-        picks.append(good[int(np.argmax(d))])
+        picks.append(good[least_on_grid(-d)])
     return [(f"guide column {k + 1}", tuple(map(float, p)), GUIDE_R_MM) for k, p in enumerate(picks)]
 
 
@@ -125,7 +126,7 @@ def _mount_and_legs(mech, stack, stationary, rects, th, table):
                                for side in (-1.0, 1.0)):
         if not len(spots):
             return None
-        p = spots[int(np.argmin(np.hypot(*(spots - (a * e1 + b * e2)[None, :]).T)))]
+        p = spots[least_on_grid(np.hypot(*(spots - (a * e1 + b * e2)[None, :]).T))]
         out.append((f"leg {n + 1}", tuple(map(float, p)), leg_r))
-        spots = spots[np.hypot(*(spots - p[None, :]).T) >= 2 * leg_r + 2.0]
+        spots = spots[at_least(np.hypot(*(spots - p[None, :]).T), 2 * leg_r + 2.0)]  # grid to grid
     return out

@@ -44,6 +44,22 @@ def snap_float(value) -> float:
     return float(np.rint(float(value) / GRID_MM) * GRID_MM) + 0.0
 
 
+def least_on_grid(values, *tiebreaks) -> int:
+    """Index of the least of ``values`` (mm), compared on the grid; ties go to the least
+    of each ``tiebreaks`` array in turn (compared on the grid too), then to the lowest
+    index. Picks among grid points (a leg's place, a column's) meet exact ties, e.g. two
+    points equally far from a corner; a plain argmin would let the CPU's last bit choose."""
+    keys = [np.arange(len(values))] + [snap(t) for t in reversed(tiebreaks)] + [snap(values)]
+    return int(np.lexsort(keys)[0])
+
+
+def at_least(values, limit) -> np.ndarray:
+    """``values >= limit`` (mm), decided on the grid: the distance between two grid points
+    (a leg's spot and a column's) can be a limit exactly, and a plain comparison would let
+    the CPU's last bit decide."""
+    return snap(values) >= snap_float(limit)
+
+
 def snap_region(region):
     """A shapely region with every vertex on :data:`GRID_MM`. Regions built in one frame
     and turned into another carry last-bit noise into GEOS, whose booleans then keep or

@@ -15,7 +15,7 @@ import pytest
 from conftest import REPO
 from pipeline.geom import solid as so
 from pipeline.geom.meshcheck import mesh_report
-from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_region, steps
+from pipeline.geom.grid import GRID_MM, at_least, least_on_grid, snap, snap_float, snap_region, steps
 
 
 def test_grid_values_are_exact_in_float32_and_closed_under_sums():
@@ -123,3 +123,20 @@ def test_a_turned_region_snaps_back_to_edges_that_coincide():
         outs.add(coords.tobytes())
         assert abs(a.buffer(1e-6).area - a.area) < 1e-3  # not emptied by an attached grid
     assert len(outs) == 1
+
+
+def test_picks_among_grid_points_do_not_follow_the_last_bit():
+    """Two grid spots equally far from a corner, and a spot exactly a limit away from a
+    column: one ulp either way must not change the pick or the test."""
+    spots = np.array([[-22.0, 0.0], [-17.0, 0.0], [-12.0, 0.0]])
+    corner, middle = np.array([-19.5, 0.0]), np.array([50.0, 0.0])
+    for nudge in (-1.0, 0.0, 1.0):
+        c = corner.copy()
+        c[0] = np.nextafter(c[0], c[0] + nudge) if nudge else c[0]
+        d = np.hypot(*(spots - c[None, :]).T)
+        assert least_on_grid(d, np.hypot(*(spots - middle[None, :]).T)) == 1  # the one further in
+        assert least_on_grid(d) == 0  # no tiebreak: the lowest index
+        limit = np.hypot(3.0, 4.0)  # 5 mm between grid points (3, 4) apart
+        near = np.nextafter(5.0, 5.0 + nudge) if nudge else 5.0
+        assert at_least(np.array([near]), limit).tolist() == [True]
+    assert at_least(np.array([5.0 - 0.01]), 5.0).tolist() == [False]
