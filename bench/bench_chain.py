@@ -5,6 +5,8 @@ Measured, not asserted: the issue asks that costs grow gently, and the 64-crossi
 (#15) is out of reach while they grow as the rods stage did (7.7, 13.6, 31.8, 200.9 s
 for K = 1, 2, 4, 8). ``BENCH_CHAIN`` sets the K's (default ``1,2,4,8``: about 2 min in all).
 Each K runs in a fresh process with an empty stage cache, as the cold build bench does.
+With two K's or more, a last line gives each stage's growth exponent e (CPU ∝ K^e, the
+least-squares slope of log time against log K); the issue asks for e ≤ 1.5.
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ def main() -> int:
     print("== chains of K overhand units, cold, through drive (CPU s per stage)")
     print("| K | crossings | " + " | ".join(STAGES) + " | total |")
     print("|---:|---:|" + "---:|" * (len(STAGES) + 1))
+    measured = {}
     for k in ks:
         with tempfile.TemporaryDirectory(prefix="knotfix-chain-") as tmp:
             knots = Path(tmp) / "knots"
@@ -67,9 +70,32 @@ def main() -> int:
                 print(f"| {k} | {3 * k} | failed: {why} |")
                 continue
             times = json.loads(run.stdout.strip().splitlines()[-1])
+            measured[k] = times
             cells = " | ".join(f"{times.get(s, 0.0):.2f}" for s in STAGES)
             print(f"| {k} | {3 * k} | {cells} | {sum(times.values()):.2f} |", flush=True)
+    if len(measured) >= 2:
+        print("\n" + exponent_row(measured))
     return 0
+
+
+def exponent_row(measured) -> str:
+    """The fitted growth exponent per stage: the least-squares slope of log CPU time
+    against log K over the chains measured (a stage under 0.05 s at some K is left out:
+    its time is interpreter noise there)."""
+    import math
+
+    cells = []
+    for stage in STAGES + ("total",):
+        pts = [(k, sum(t.values()) if stage == "total" else t.get(stage, 0.0)) for k, t in sorted(measured.items())]
+        if len(pts) < 2 or min(v for _, v in pts) < 0.05:
+            cells.append("—")
+            continue
+        xs, ys = [math.log(k) for k, _ in pts], [math.log(v) for _, v in pts]
+        mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+        slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+        cells.append(f"{slope:.2f}")
+    ks = ", ".join(str(k) for k in sorted(measured))
+    return f"growth exponent (CPU ∝ K^e, K = {ks}): " + " | ".join(f"{s} {c}" for s, c in zip(STAGES + ("total",), cells))
 
 
 if __name__ == "__main__":

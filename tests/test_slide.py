@@ -106,6 +106,22 @@ def test_rack_teeth_have_the_pinion_pitch_and_thin_by_the_backlash():
 # ------------------------------------------------------------------ synthesis
 
 
+@pytest.mark.parametrize("deg", [0.0, 17.0, 33.3, 120.0, 251.0])
+def test_the_plate_is_one_region_in_any_turned_frame_and_its_area_is_the_rectangles(deg):
+    """Neighbouring rectangles (plate axes) share an edge but differ in height; turned
+    into the world and snapped corner by corner they would part by a grid cell (a chain
+    of three overhands crashed on a two-piece plate). Made in the plate's axes first,
+    the plate is one polygon with the rectangles' area, in every frame."""
+    m = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+    rects = [(-40.3, -10.7, -20.1, 30.9), (-10.7, 25.2, -35.5, 12.25), (25.2, 61.9, -5.0, 44.4)]
+    plate = sl.plate_polygon(rects, m)
+    assert plate.geom_type == "Polygon" and not plate.interiors
+    want = sum((a1 - a0) * (b1 - b0) for a0, a1, b0, b1 in rects)
+    assert plate.area == pytest.approx(want, abs=0.05)  # snapped corners: ≤ 0.5 µm each
+    outline = sl.plate_outline(rects)
+    assert outline.geom_type == "Polygon" and outline.area == pytest.approx(want, rel=1e-12)
+
+
 def test_side_by_side_tracks_defeat_a_turning_cam_but_a_sliding_one_reaches_every_target():
     sliders = _side_by_side()
     turning = [ck.kinematic_report(m, STACK, {}) for m in sy.cam_candidates(sliders, ())]

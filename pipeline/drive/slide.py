@@ -150,19 +150,33 @@ def plate_rects(mech, stack, th, table) -> list:
 
 def rect_polygon(rect, m):
     """The rectangle ``rect`` (plate axes) as a world-frame polygon."""
-    from shapely.geometry import Polygon
+    from shapely.geometry import box
+
+    a0, a1, b0, b1 = rect
+    return to_world(box(a0, b0, a1, b1), m)
+
+
+def to_world(region, m):
+    """A region in the plate's axes (x = e1, y = e2) turned into the world frame, on the grid."""
+    from shapely import affinity
 
     e1, e2 = frame_of(m)
-    a0, a1, b0, b1 = rect
-    return snap_region(Polygon([tuple(a * e1 + b * e2) for a, b in ((a0, b0), (a1, b0), (a1, b1), (a0, b1))]))
+    return snap_region(affinity.affine_transform(region, [e1[0], e2[0], e1[1], e2[1], 0.0, 0.0]))
+
+
+def plate_outline(rects):
+    """The plate's outline in its own axes (θ = 0): the union of its rectangles, made
+    there, where they are axis-aligned and neighbours share their edges exactly (turned
+    first, their corners would be a few ulps or, snapped, a grid cell off a common line)."""
+    from shapely.geometry import box
+    from shapely.ops import unary_union
+
+    return unary_union([box(a0, b0, a1, b1) for a0, a1, b0, b1 in rects])
 
 
 def plate_polygon(rects, m):
-    """The plate's outline (world frame, θ = 0): the union of its rectangles."""
-    from shapely.ops import unary_union
-
-    return snap_region(unary_union([rect_polygon(r, m).buffer(1e-6, join_style=2) for r in rects]).buffer(
-        -1e-6, join_style=2))
+    """The plate's outline (world frame, θ = 0): :func:`plate_outline` turned."""
+    return to_world(plate_outline(rects), m)
 
 
 def sweep_rect(mech, rect):
@@ -174,9 +188,7 @@ def sweep_rect(mech, rect):
 
 def sweep_polygon(mech, rects):
     """What the plate covers over its travel (world frame)."""
-    from shapely.ops import unary_union
-
-    return snap_region(unary_union([rect_polygon(sweep_rect(mech, r), mech.slide) for r in rects]))
+    return to_world(plate_outline([sweep_rect(mech, r) for r in rects]), mech.slide)
 
 
 def rack_rect(mech, rects):

@@ -85,10 +85,10 @@ def plate_parts(mech, stack, fixed, th, table, bed):
     rects = sl.plate_rects(mech, stack, th, table)
     to_plate = _to_plate_frame(mech.slide)
 
-    def turned(region):  # world → plate frame, on the grid (the rack's edge meets the outline's exactly)
+    def turned(region):  # world → plate frame, on the grid
         return snap_region(affinity.affine_transform(region, to_plate))
 
-    outline = turned(sl.plate_polygon(rects, mech.slide))
+    outline = sl.plate_outline(rects)  # made in the plate's axes: the rack's edge is the outline's exactly
     rect, side = sl.rack_rect(mech, rects)
     band, teeth = rack_teeth(rect[1] if side > 0 else rect[0], side, rect[2] + 2.0, rect[3] - 2.0)
     outline = snap_region(outline.difference(band).union(snap_region(teeth)))
