@@ -148,20 +148,21 @@ def plate_rects(mech, stack, th, table) -> list:
     return rects
 
 
-def rect_polygon(rect, m):
-    """The rectangle ``rect`` (plate axes) as a world-frame polygon."""
-    from shapely.geometry import box
-
-    a0, a1, b0, b1 = rect
-    return to_world(box(a0, b0, a1, b1), m)
-
-
 def to_world(region, m):
     """A region in the plate's axes (x = e1, y = e2) turned into the world frame, on the grid."""
     from shapely import affinity
 
     e1, e2 = frame_of(m)
     return snap_region(affinity.affine_transform(region, [e1[0], e2[0], e1[1], e2[1], 0.0, 0.0]))
+
+
+def to_plate(region, m):
+    """A world-frame region turned into the plate's axes (e1 → x, e2 → y), on the grid:
+    the inverse of :func:`to_world`."""
+    from shapely import affinity
+
+    e1, e2 = frame_of(m)
+    return snap_region(affinity.affine_transform(region, [e1[0], e1[1], e2[0], e2[1], 0.0, 0.0]))
 
 
 def plate_outline(rects):

@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.drive.mounts import grid_points, screw_reach
-from pipeline.geom.grid import at_least, least_on_grid
 from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
                                   frame_of,
                                   guide_paths, plate_polygon, plate_rects, slot_regions, sweep_polygon)
+from pipeline.geom.grid import at_least, least_on_grid
 
 
 def fixed_parts(mech, stack, stationary):

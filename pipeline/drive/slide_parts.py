@@ -28,12 +28,6 @@ from pipeline.drive import slide as sl
 from pipeline.geom.grid import snap_region
 
 
-def _to_plate_frame(m):
-    """shapely affine parameters taking the world frame to the plate's (e1 → x, e2 → y)."""
-    e1, e2 = sl.frame_of(m)
-    return [e1[0], e1[1], e2[0], e2[1], 0.0, 0.0]
-
-
 def _back(part: Part, m) -> Part:
     """``part`` (placed in the plate's frame) with its assembly transform turned back to
     the world frame."""
@@ -79,21 +73,16 @@ def rack_teeth(edge: float, side: int, b0: float, b1: float):
 def plate_parts(mech, stack, fixed, th, table, bed):
     """The cam plate's tiles (module docstring): (parts, joints as (plate, kind, position
     mm in the plate's frame, tab centres))."""
-    from shapely import affinity
     from shapely.ops import unary_union
 
     rects = sl.plate_rects(mech, stack, th, table)
-    to_plate = _to_plate_frame(mech.slide)
-
-    def turned(region):  # world → plate frame, on the grid
-        return snap_region(affinity.affine_transform(region, to_plate))
-
     outline = sl.plate_outline(rects)  # made in the plate's axes: the rack's edge is the outline's exactly
     rect, side = sl.rack_rect(mech, rects)
     band, teeth = rack_teeth(rect[1] if side > 0 else rect[0], side, rect[2] + 2.0, rect[3] - 2.0)
     outline = snap_region(outline.difference(band).union(snap_region(teeth)))
-    slots = [turned(r) for _, r in sl.slot_regions(mech, stack, th, table)]
-    guides = [turned(sl.guide_slot(mech, p, stack)) for name, p, _ in fixed if name.startswith("guide")]
+    slots = [sl.to_plate(r, mech.slide) for _, r in sl.slot_regions(mech, stack, th, table)]
+    guides = [sl.to_plate(sl.guide_slot(mech, p, stack), mech.slide) for name, p, _ in fixed
+              if name.startswith("guide")]
     holes = slots + guides
     keep_out = unary_union(holes + [band.buffer(sl.PINION_MODULE_MM * 2)])
     z = stack.layer_top(0) - stack.link_t

@@ -20,10 +20,10 @@ import numpy as np
 from pipeline.fits import compensation as hole_compensation
 from pipeline.errors import KnotError
 from pipeline.geom.deform import UnitScaling, displacements
+from pipeline.geom.grid import snap
 from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
 from pipeline.layout.candidates import occlusion_for, vertical_elements
-from pipeline.geom.grid import snap
 
 LOOSE_GROWTH = 1.04  # λ search: geometric growth, then bisection
 MAX_LOOSE_SCALE = 6.0
