@@ -100,12 +100,13 @@ def cold_report(knot: str, runs) -> tuple:
     return lines, ok
 
 
-def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> tuple:
-    """(markdown lines, ok) for a fully cached ``make build/<knot>``."""
+def cached_runs(knot: str, repeats: int):
+    """Wall seconds of ``repeats`` fully cached ``make build/<knot>`` runs (after one
+    warm-up build) and whether every stage reported cached; None when make fails."""
     first = subprocess.run(["make", "-s", f"build/{knot}"], cwd=REPO, capture_output=True, text=True)
     if first.returncode != 0:
         print(f"cached build: make build/{knot} failed:\n{first.stderr}")
-        return [f"cached build: make build/{knot} failed"], False
+        return None
     times, all_cached = [], True
     for _ in range(repeats):
         start = time.perf_counter()
@@ -113,6 +114,15 @@ def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> tuple:
         times.append(time.perf_counter() - start)
         stage_lines = [line for line in run.stderr.splitlines() if line.startswith(f"[{knot}] ") and "done" not in line]
         all_cached &= all(line.endswith("cached") for line in stage_lines)
+    return times, all_cached
+
+
+def cached_make_build(knot: str = "cloverleaf", repeats: int = 5) -> tuple:
+    """(markdown lines, ok) for a fully cached ``make build/<knot>``."""
+    got = cached_runs(knot, repeats)
+    if got is None:
+        return [f"cached build: make build/{knot} failed"], False
+    times, all_cached = got
     median = statistics.median(times)
     ok = all_cached and median <= TARGET_S
     lines = [f"### `{knot}` fully cached (`make build/{knot}`, wall seconds, {repeats} runs)", "",
@@ -125,16 +135,6 @@ STAGE_COLUMNS = ("diagram", "rods", "curve", "layout", "arrangement", "drive", "
                  "files")
 
 
-def cached_wall(knot: str) -> float:
-    """Wall seconds of a fully cached ``make build/<knot>`` (after one warm-up build)."""
-    for _ in range(2):
-        start = time.perf_counter()
-        run = subprocess.run(["make", "-s", f"build/{knot}"], cwd=REPO, capture_output=True, text=True)
-        if run.returncode != 0:
-            raise RuntimeError(f"make build/{knot} failed:\n{run.stderr[-3000:]}")
-    return time.perf_counter() - start
-
-
 def every_knot_report(knots, runs: int) -> list:
     """Markdown lines: per knot, the median cold build's CPU per stage and in total, and
     the cached build's wall time."""
@@ -145,10 +145,13 @@ def every_knot_report(knots, runs: int) -> list:
         print(f"  {knot}: cold", flush=True)
         cold = cold_build(knot, runs)
         print(f"  {knot}: cached", flush=True)
-        wall = cached_wall(knot)
+        got = cached_runs(knot, 1)
+        if got is None:
+            raise RuntimeError(f"make build/{knot} failed")
+        wall = f"{got[0][0]:.3f}" + ("" if got[1] else " (not all cached)")
         cells = [statistics.median(r[0].get(st, 0.0) for r in cold) for st in STAGE_COLUMNS]
         total = statistics.median(t for _, t, _ in cold)
-        lines.append(f"| {knot} | " + " | ".join(f"{c:.2f}" for c in cells) + f" | **{total:.2f}** | {wall:.3f} |")
+        lines.append(f"| {knot} | " + " | ".join(f"{c:.2f}" for c in cells) + f" | **{total:.2f}** | {wall} |")
     return lines + [""]
 
 
