@@ -628,6 +628,9 @@ class Arrangement:
     tiles : tuple of (x, (tab y, ...))
         Where the pieces are cut into tiles for the bed (planes x = const) and the
         dovetails across each joint; empty when every piece fits whole.
+    tiles_y : tuple of (x0, x1, y, (tab x, ...))
+        For a block wider than the bed too: where the strip x0..x1 (mm) is cut across
+        (plane y = const) and the dovetails across that joint; else empty.
     voids : tuple of (name, vertices, triangles)
         The declared voids (channel, holes, clearances) as meshes in assembly pose, built
         from their own primitives: verify checks block − pieces equals their union.
@@ -663,6 +666,7 @@ class Arrangement:
     inlets: tuple
     parts: tuple
     tiles: tuple
+    tiles_y: tuple
     voids: tuple = field(repr=False, metadata={"json": False})
     free_below_mm: float
     rods_straight_above_mm: float

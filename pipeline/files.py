@@ -102,7 +102,9 @@ def _arrangement_manifest(arrangement, verify) -> dict:
             "free_below_mm": round(a.free_below_mm, 3), "rods_straight_above_mm": round(a.rods_straight_above_mm, 3),
             "frame": a.frame, "channel": a.stats, "inlets": list(a.inlets),
             "hardware": {"clamp_bolts": [{"at_mm": [round(x, 3), round(y, 3)], "size": "M3"} for x, y, _ in a.bolts]},
-            "tiles": [{"joint_x_mm": round(x, 3), "dovetails_y_mm": [round(y, 3) for y in ys]} for x, ys in a.tiles],
+            "tiles": [{"joint_x_mm": round(x, 3), "dovetails_y_mm": [round(y, 3) for y in ys]} for x, ys in a.tiles]
+            + [{"joint_y_mm": round(y, 3), "strip_x_mm": [round(x0, 3), round(x1, 3)],
+                "dovetails_x_mm": [round(t, 3) for t in ts]} for x0, x1, y, ts in a.tiles_y],
             "removal_steps": list(a.removal_notes),
             "verify": {"checks": len(verify.checks), "thinnest_wall_mm": verify.min_wall_mm,
                        "smallest_axis_gap_mm": verify.min_axis_gap_mm}}

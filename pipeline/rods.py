@@ -47,6 +47,9 @@ SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
 SCALE_STEP = 1.05  # growth when doubled copies do not fit
 MAX_DOUBLING_ROUNDS = 8
 MAX_SCALE_GROWTH = 4.0  # beyond this the drawing, not the scale, is the problem
+# Fixtures larger than the bed print as tiles glued at dovetails, in both directions
+# (pipeline.arrangement.tiles, pipeline.drive.parts): a knot may span this many beds a side.
+MAX_BEDS_A_SIDE = 4
 COPY_TRACE_GAP = 0.25  # a copy keeps this many disc radii from the trace
 
 
@@ -69,7 +72,7 @@ def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
     Raises
     ------
     KnotError
-        When no scale within the print bed gives every cell its rod.
+        When no scale within MAX_BEDS_A_SIDE beds a side gives every cell its rod.
     """
     rod_r = fixture.rod_diameter_mm / 2.0
     string_d = material.string_diameter_mm
@@ -110,11 +113,14 @@ def rods(diagram, knot, material, fixture, tolerance, printer) -> RodSet:
 
 
 def _check_bed(extent, scale, disc_r, printer, min_scale):
+    """Refuse a knot whose rods at ``scale`` span more than :data:`MAX_BEDS_A_SIDE` beds
+    on a side (mm): beyond that a fixture would be more glue joint than part."""
     bed = sorted(printer.bed_mm[:2])
     size = sorted((extent * scale + 2 * disc_r).tolist())
-    if size[0] > bed[0] or size[1] > bed[1]:
+    if size[0] > MAX_BEDS_A_SIDE * bed[0] or size[1] > MAX_BEDS_A_SIDE * bed[1]:
         raise KnotError(f"at scale {scale:.2f} (every cell needs {min_scale:.2f} to hold a rod) the knot is "
-                        f"{size[1]:.0f} × {size[0]:.0f} mm, larger than the {bed[1]:.0f} × {bed[0]:.0f} mm bed",
+                        f"{size[1]:.0f} × {size[0]:.0f} mm, larger than {MAX_BEDS_A_SIDE} × {MAX_BEDS_A_SIDE} tiles "
+                        f"of the {bed[1]:.0f} × {bed[0]:.0f} mm bed",
                         where="fixture.rod_diameter_mm",
                         fix="use thinner rods (fixture.rod_diameter_mm), a larger bed (printer.bed_mm), "
                             "or trace the knot with rounder, more even cells")

@@ -128,7 +128,9 @@ def test_length_constraints_make_rods_stationary(tmp_path):
         assert any(r.stationary for r in rs.rods) is expect, name
 
 
-def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_the_bed():
+def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_four_beds():
+    """A knot larger than the bed is no error (its fixtures print as tiles) up to four beds
+    a side (rods.MAX_BEDS_A_SIDE); beyond that the rods stage refuses it."""
     spec = load_knot("overhand", KNOTS)
     d = diagram(spec.drawing(), spec.tolerance)
     thin = rods(d, spec.drawing(), spec.material, dataclasses.replace(spec.fixture, rod_diameter_mm=2.0), spec.tolerance,
@@ -136,6 +138,9 @@ def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_the_bed():
     assert thin.scale == pytest.approx(1.001)
     from pipeline.errors import KnotError
 
-    with pytest.raises(KnotError, match="larger than the"):
-        rods(d, spec.drawing(), spec.material, dataclasses.replace(spec.fixture, rod_diameter_mm=30.0), spec.tolerance,
-             Printer(bed_mm=(100.0, 100.0, 100.0)))
+    huge = dataclasses.replace(spec.fixture, rod_diameter_mm=30.0)
+    over_one_bed = rods(d, spec.drawing(), spec.material, huge, spec.tolerance, Printer(bed_mm=(100.0, 100.0, 100.0)))
+    size = np.ptp(np.vstack([np.asarray(s) for s in over_one_bed.strands]), axis=0) + 30.0
+    assert max(size) > 100.0  # larger than that bed, and built
+    with pytest.raises(KnotError, match=r"larger than 4 × 4 tiles of the 25 × 25 mm bed"):
+        rods(d, spec.drawing(), spec.material, huge, spec.tolerance, Printer(bed_mm=(25.0, 25.0, 100.0)))

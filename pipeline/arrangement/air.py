@@ -136,8 +136,10 @@ def inlet_fittings(inlets, dim, X, Y):
     return out
 
 
-def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
-    """(name, solid, moves, flip) per plate; the header keeps clear of tile dovetails."""
+def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles, tiles_y=()):
+    """(name, solid, moves, flip) per plate; the header keeps clear of tile dovetails
+    and of the y joints (``tiles_y``: (x0, x1, y, tab xs)), and a spur of the y joints'
+    dovetails."""
     from shapely.geometry import LineString
     from shapely.ops import unary_union
 
@@ -152,10 +154,12 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles):
         keep = p["groove_w"] / 2 + dim.wall
         obstacles = [(np.asarray(q), rod_hole + keep) for _, q in rods]
         obstacles += [(np.array([x, y]), d / 2 + keep) for x, y, d in bolts]
-        y_h = _header_y(points, Y, tiles, bolts, obstacles)
+        y_h = _header_y(points, Y, tiles, bolts, obstacles, tiles_y)
         lines = [LineString([(-2.0, y_h), (max(q[0] for q in points), y_h)])]
-        # a spur runs along y: it keeps a wall from every tile joint and its dovetails
+        # a spur runs along y: it keeps a wall from every tile joint and its dovetails,
+        # and crosses a y joint clear of its dovetails
         joints = [(float(x), float(x) + TAB[2]) for x, _ in tiles]
+        joints += [(t - TAB[1] / 2, t + TAB[1] / 2) for _, _, _, ts in tiles_y for t in ts]
         for q in points:
             spur = _spur(q, y_h, obstacles, joints, keep)
             if spur is None:
@@ -204,13 +208,15 @@ def _spur(q, y_h, obstacles, joints=(), keep=0.0):
     return None
 
 
-def _header_y(points, Y, tiles, bolts, obstacles) -> float:
-    """A y for the header: clear of the dovetails at every tile joint, the bolts and the
-    holes it runs past, as near the inlets' middle as that allows."""
+def _header_y(points, Y, tiles, bolts, obstacles, tiles_y=()) -> float:
+    """A y for the header: clear of the dovetails at every tile joint, of the y joints
+    with theirs, of the bolts and the holes it runs past, as near the inlets' middle as
+    that allows."""
     want = float(np.median([q[1] for q in points]))
     blocked = []
     for _, ys in tiles:
         blocked += [(y - 9.0, y + 9.0) for y in ys]
+    blocked += [(y - 6.0, y + TAB[2] + 6.0) for _, _, y, _ in tiles_y]
     blocked += [(y - 6.0, y + 6.0) for _, y, _ in bolts]
     blocked += [(c[1] - r, c[1] + r) for c, r in obstacles]
     for dy in np.arange(0.0, Y / 2, 0.5):

@@ -40,9 +40,9 @@ def printed_parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
 
     pieces = piece_solids(m, dim, X, Y, six)
     moves = removal_moves(pieces, dim, X, Y, m["cut"], six, m["cut_outer"])
-    cuts, long_side_x = tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole)
+    cuts, ycuts, long_side_x = tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole)
     fittings = air.inlet_fittings(m["inlets"], dim, X, Y)
-    plates = air.manifold_plates(m["inlets"], dim, X, Y, m["bolts"], rods, rod_hole, rod_top, cuts)
+    plates = air.manifold_plates(m["inlets"], dim, X, Y, m["bolts"], rods, rod_hole, rod_top, cuts, ycuts)
     first = len(fittings) + len(plates)
     order_of = {name: (order + first, mv) for name, (order, mv) in moves.items()}
     flips = {name: name.startswith("top") for name in pieces}
@@ -52,12 +52,17 @@ def printed_parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
     for k, (name, solid, mv, flip) in enumerate(plates):
         order_of[name], flips[name], solids[name] = (len(fittings) + k + 1, mv), flip, solid
     parts, notes = [], []
-    if cuts:
+    if cuts and not ycuts:
         notes.append(f"the block is {X:.0f} mm long: every piece prints as {len(cuts) + 1} tiles, joined by "
                      f"dovetails at x = " + ", ".join(f"{x:.1f}" for x, _ in cuts) + " mm (glue them)")
+    elif ycuts:
+        notes.append(f"the block is {X:.0f} × {Y:.0f} mm: every piece prints as {len(cuts) + 1 + len(ycuts)} tiles, "
+                     f"strips joined by dovetails at x = " + (", ".join(f"{x:.1f}" for x, _ in cuts) or "none")
+                     + " mm, each strip's tiles at y = "
+                     + "; ".join(f"{y:.1f}" for _, _, y, _ in ycuts) + " mm (glue them)")
     for name, solid in solids.items():
-        tiled = cuts and not name.startswith("inlet-fitting")
-        tiles = tile_solids(solid, cuts, X, Y, dim.H) if tiled else [solid]
+        tiled = (cuts or ycuts) and not name.startswith("inlet-fitting")
+        tiles = tile_solids(solid, cuts, X, Y, dim.H, ycuts) if tiled else [solid]
         for k, tile in enumerate(tiles):
             flip = flips[name]
             # print pose: the top pieces upside down (their flat top face on the bed);
@@ -76,7 +81,8 @@ def printed_parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
                               vertices=verts, triangles=tris,
                               assembly_transform=tuple(tuple(round(float(v), 9) for v in row) for row in back),
                               removal_order=order, moves=mv, piece=name))
-    return parts, notes, tuple((float(x), tuple(float(y) for y in ys)) for x, ys in cuts)
+    return (parts, notes, tuple((float(x), tuple(float(y) for y in ys)) for x, ys in cuts),
+            tuple((float(x0), float(x1), float(y), tuple(float(t) for t in ts)) for x0, x1, y, ts in ycuts))
 
 
 def removal_notes(parts):

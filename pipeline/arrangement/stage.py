@@ -82,7 +82,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
         return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
                            bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
                            rods=(), rod_radius_mm=float(fixture.rod_diameter_mm) / 2, rod_z_mm=(0.0, 0.0),
-                           bolts=(), alignment_keys=(), inlets=(), parts=(), tiles=(), voids=(), free_below_mm=0.0,
+                           bolts=(), alignment_keys=(), inlets=(), parts=(), tiles=(), tiles_y=(), voids=(), free_below_mm=0.0,
                            rods_straight_above_mm=0.0,
                            removal_notes=(), stats={}, spool=plan, notes=())
     try:
@@ -120,7 +120,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     m_solids = block_solids(final, dim, rods, rod_hole, printer, cut, cut_outer, X, Y, six, fixture, material)
     free_below = dim.drop + 1.0
     rod_z = (-free_below, -free_below + float(fixture.rod_height_mm))
-    parts, notes_r, tiles = printed_parts(m_solids, dim, X, Y, six, printer, final, rods, rod_hole, rod_z[1])
+    parts, notes_r, tiles, tiles_y = printed_parts(m_solids, dim, X, Y, six, printer, final, rods, rod_hole, rod_z[1])
     stats = channel_stats(final, dim, m_solids)
     heights = {k: round(getattr(dim, k), 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
     if six and rod_z[1] < dim.H + dim.lift:
@@ -137,7 +137,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
                         "to": s.to_layer} for s in final.sections),
         cut=tuple(cut), cut_outer=tuple(cut_outer), rods=tuple((i, (float(p[0]), float(p[1]))) for i, p in rods), rod_radius_mm=rod_r,
         rod_z_mm=rod_z, bolts=m_solids["bolts"], alignment_keys=m_solids["keys"], inlets=m_solids["inlets"],
-        parts=tuple(parts), tiles=tiles, voids=declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
+        parts=tuple(parts), tiles=tiles, tiles_y=tiles_y, voids=declared_voids(m_solids, dim, X, Y), free_below_mm=float(free_below),
         rods_straight_above_mm=float(dim.lift) if six else 0.0,
         removal_notes=tuple(removal_notes(parts)), stats=stats, spool=None, notes=tuple(notes_r))
 

@@ -1,5 +1,6 @@
-"""Tiles: a piece longer than the bed prints in strips cut across x, joined by glued
-dovetails (``pipeline.fits.TAB``) placed clear of every channel, hole, bolt, key and step."""
+"""Tiles: a piece longer than the bed prints in strips cut across x and, when the block is
+also wider than the bed, each strip cut across y; the tiles are joined by glued dovetails
+(``pipeline.fits.TAB``) placed clear of every channel, hole, bolt, key and step."""
 
 from __future__ import annotations
 
@@ -16,28 +17,43 @@ from pipeline.geom.fins import cut_fault
 
 def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
     """Where pieces too large for the bed are cut into tiles, and the dovetails across
-    each cut: ([(x, (tab y, ...)), ...], whether x runs along the bed's long side).
+    each cut: (x joints [(x, (tab y, ...)), ...], y joints [(x0, x1, y, (tab x, ...)),
+    ...], whether x runs along the bed's long side).
 
     Cuts are planes x = const (across the cut axis, so a tile of any piece moves with its
     piece), spread evenly and shifted clear of every vertical hole and rod; each joint
     gets up to two dovetail tabs where a tab and a wall around it meet no channel, hole,
-    bolt, key or (six-piece) the staircase. Raises ValueError when the block is wider
-    than the bed's long side or no joint can be placed.
+    bolt, key or (six-piece) the staircase. A block wider than the bed's long side is
+    cut across y as well, strip by strip (:func:`_y_joints`), so that every tile fits
+    the bed. Raises ValueError when no joint can be placed.
     """
-    from shapely.geometry import Polygon
-
     short, long_ = sorted(float(b) for b in printer.bed_mm[:2])
     if max(X, Y) <= long_ and min(X, Y) <= short:
-        return [], X >= Y
-    if Y > long_:
-        raise ValueError(f"the block is {Y:.0f} mm across the cut axis, more than the bed's {long_:.0f} mm")
-    along = long_ if Y <= short else short
-    long_side_x = Y <= short
+        return [], [], X >= Y
+    two_way = Y > long_
+    along = long_ if Y <= short or two_way else short
+    long_side_x = Y <= short or two_way
     usable = along - TAB[2] - 2.0
-    n = int(math.ceil(X / usable))
-    wall = dim.wall
-    blocked, voids, cores = _obstacles(m, dim, route, rods, rod_hole)
+    obstacles = _obstacles(m, dim, route, rods, rod_hole)
+    cuts = _x_joints(X, Y, usable, dim.wall, *obstacles)
+    if not two_way:
+        return [(x, _pick(ok, TAB[1] + 2 * dim.wall)) for x, ok in cuts], [], long_side_x
+    ycuts = _y_joints([x for x, _ in cuts], X, Y, short - TAB[2] - 2.0, dim.wall, *obstacles)
+    return _x_tabs_between(cuts, ycuts, dim.wall), ycuts, long_side_x
+
+
+def _pick(ok, apart):
+    """Of a joint's tab positions ``ok`` (ascending, mm): both ends when farther apart than
+    ``apart``, else the middle one."""
+    return (ok[0], ok[-1]) if ok[-1] - ok[0] > apart else (ok[len(ok) // 2],)
+
+
+def _x_joints(X, Y, usable, wall, blocked, voids, cores):
+    """The cuts x = const into strips at most ``usable`` mm wide: [(x, [every tab y])]."""
+    from shapely.geometry import Polygon
+
     root, tip, depth = TAB
+    n = int(math.ceil(X / usable))
     cuts = []
     for k in range(1, n):
         nominal = k * X / n
@@ -57,13 +73,76 @@ def tile_cuts(m, dim, X, Y, printer, route, rods, rod_hole):
                 if not tab.buffer(wall).intersects(blocked):
                     ok.append(float(yc))
             if ok:
-                tabs = (ok[0], ok[-1]) if ok[-1] - ok[0] > tip + 2 * wall else (ok[len(ok) // 2],)
-                found = (float(xc), tabs)
+                found = (float(xc), ok)
                 break
         if found is None:
             raise ValueError(f"no place to cut the {X:.0f} mm block into tiles near x = {nominal:.0f} mm")
         cuts.append(found)
-    return cuts, long_side_x
+    return cuts
+
+
+def _y_joints(xs, X, Y, usable, wall, blocked, voids, cores):
+    """Each strip between the x cuts ``xs`` cut across y into tiles at most ``usable`` mm
+    deep: [(strip x0, strip x1, y, (tab x, ...))], strip by strip, each cut shifted clear
+    of the block's voids like an x cut, its tabs clear of the strip's edges and of the
+    dovetails an x joint pushes into the strip."""
+    from shapely.geometry import Polygon
+
+    root, tip, depth = TAB
+    edges = [0.0] + list(xs) + [X]
+    n = int(math.ceil(Y / usable))
+    out = []
+    for x0, x1 in zip(edges[:-1], edges[1:]):
+        lo = x0 + (depth if x0 > 0 else 0.0) + tip / 2 + 2 * wall  # past the dovetails from the left
+        hi = x1 - tip / 2 - 2 * wall
+        prev = 0.0
+        for k in range(1, n):
+            nominal = k * Y / n
+            found = None
+            for shift in sorted(np.arange(-Y / (2 * n) + 2, Y / (2 * n) - 2, 0.5), key=abs):
+                yc = nominal + shift
+                if yc - prev > usable or (k == n - 1 and Y - yc > usable) or yc - prev < depth + 10:
+                    continue
+                if cut_fault([(x0, yc), (x1, yc)], voids, cores, wall) > 0 or \
+                        cut_fault([(x0, yc + depth), (x1, yc + depth)], voids, cores, wall) > 0:
+                    continue
+                ok = []
+                for xc in np.arange(lo, hi, 0.5):
+                    tab = Polygon([(xc - root / 2, yc - 0.01), (xc - tip / 2, yc + depth), (xc + tip / 2, yc + depth),
+                                   (xc + root / 2, yc - 0.01)])
+                    if not tab.buffer(wall).intersects(blocked):
+                        ok.append(float(xc))
+                if ok:
+                    found = (float(x0), float(x1), float(yc), _pick(ok, tip + 2 * wall))
+                    break
+            if found is None:
+                raise ValueError(f"no place to cut the strip x = {x0:.0f}..{x1:.0f} mm into tiles near "
+                                 f"y = {nominal:.0f} mm")
+            out.append(found)
+            prev = found[2]
+    return out
+
+
+def _x_tabs_between(cuts, ycuts, wall):
+    """Each x joint's tabs (of its candidates ``ok``) kept clear of the y joints (and
+    their dovetails) in the strips on either side, then picked per tile of the strip on
+    the joint's low side: [(x, (tab y, ...))]. Raises ValueError for a joint left with none."""
+    root, tip, depth = TAB
+    out = []
+    for x, ok in cuts:
+        beside = [y for x0, x1, y, _ in ycuts if abs(x0 - x) < 1e-9 or abs(x1 - x) < 1e-9]
+        clear = [t for t in ok if all(t + tip / 2 + 2 * wall < y or t - tip / 2 - 2 * wall > y + depth for y in beside)]
+        low = sorted(y for x0, x1, y, _ in ycuts if abs(x1 - x) < 1e-9)
+        bounds = [-math.inf] + low + [math.inf]
+        tabs = []
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            inside = [t for t in clear if a < t < b]
+            if inside:
+                tabs += _pick(inside, tip + 2 * wall)
+        if not tabs:
+            raise ValueError(f"no place for a dovetail across the tile joint x = {x:.0f} mm clear of the y joints")
+        out.append((x, tuple(tabs)))
+    return out
 
 
 def _obstacles(m, dim, route, rods, rod_hole):
@@ -111,9 +190,10 @@ def _obstacles(m, dim, route, rods, rod_hole):
     return blocked, voids, cores
 
 
-def tile_solids(solid, cuts, X, Y, H):
-    """The tiles of one piece: plan strips between the cuts, each with the dovetails
-    that stick out of it into the next strip."""
+def tile_solids(solid, cuts, X, Y, H, ycuts=()):
+    """The tiles of one piece: plan strips between the x cuts (each strip cut across y
+    at its ``ycuts``), each tile with the dovetails that stick out of it into the next
+    tile along x and along y; strip by strip, along y within a strip."""
     from shapely.geometry import Polygon, box
 
     from pipeline.geom import solid as so
@@ -124,12 +204,30 @@ def tile_solids(solid, cuts, X, Y, H):
                       (x - 0.01, y + root / 2)]) for y in ys] for x, ys in cuts]
     out = []
     for k in range(len(edges) - 1):
-        region = box(edges[k], -5.0, edges[k + 1], Y + 5.0)
-        if k < len(cuts):
-            for t in tabs[k]:
-                region = region.union(t)
-        if k > 0:
-            for t in tabs[k - 1]:
-                region = region.difference(t)
-        out.append(drop_slivers(solid ^ so.prism([region], -60.0, H + 60.0)))
+        rows = [(y, [Polygon([(t - root / 2, y - 0.01), (t - tip / 2, y + depth), (t + tip / 2, y + depth),
+                              (t + root / 2, y - 0.01)]) for t in ts])
+                for x0, _, y, ts in ycuts if edges[k] < x0 + 1e-9 and x0 < edges[k + 1] - 1e-9]
+        ys = [-5.0] + [y for y, _ in rows] + [Y + 5.0]
+        for j in range(len(ys) - 1):
+            region = box(edges[k], ys[j], edges[k + 1], ys[j + 1])
+            # a dovetail across an x joint belongs to the tile beside it in y (rows keep
+            # every x joint's dovetails clear of their cuts)
+            beside = [(not rows) or ys[j] < t.centroid.y < ys[j + 1] for t in (tabs[k] if k < len(cuts) else ())]
+            before = [(not rows) or ys[j] < t.centroid.y < ys[j + 1] for t in (tabs[k - 1] if k > 0 else ())]
+            if k < len(cuts):
+                for t, here in zip(tabs[k], beside):
+                    if here:
+                        region = region.union(t)
+            if k > 0:
+                for t, here in zip(tabs[k - 1], before):
+                    if here:
+                        region = region.difference(t)
+            if j < len(rows):
+                for t in rows[j][1]:
+                    region = region.union(t)
+            if j > 0:
+                for t in rows[j - 1][1]:
+                    region = region.difference(t)
+            out.append(drop_slivers(solid ^ so.prism([region], -60.0, H + 60.0)))
     return out
+

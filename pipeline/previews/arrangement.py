@@ -67,6 +67,12 @@ def _plan(frame, arr, stroke, font) -> None:
         for y in ys:
             frame.polyline([(x, y - root / 2), (x + depth, y - tip / 2), (x + depth, y + tip / 2), (x, y + root / 2)],
                            "#555555", stroke, closed=True, fill="#dddddd", key="dovetail")
+    for x0, x1, y, ts in arr.tiles_y:  # a strip's joints across y
+        frame.polyline([(x0, y), (x1, y)], "#555555", stroke, dash=f"{font * 0.3:.3f} {font * 0.2:.3f}",
+                       key="tile-joint")
+        for t in ts:
+            frame.polyline([(t - root / 2, y), (t - tip / 2, y + depth), (t + tip / 2, y + depth), (t + root / 2, y)],
+                           "#555555", stroke, closed=True, fill="#dddddd", key="dovetail")
     for x, y, d in arr.bolts:
         frame.circle((x, y), d / 2, stroke="#555555", width=stroke, fill="#dddddd", key="bolt")
     for key in arr.alignment_keys:
@@ -160,7 +166,8 @@ def arrangement_svg(arr, title: str) -> bytes:
                f"{arr.channel_mm:g} mm, bends R {arr.bend_radius_mm:.1f} mm; channel "
                f"{st['channel_length_total_mm'] / 10:.1f} cm, {st['turns_90_equivalent']:.1f} turns (rig: 150 cm, "
                f"12 turns per 47 cm), {air} extra air inlet{'s' if air != 1 else ''}"
-               + (f", printed as {len(arr.tiles) + 1} tiles per piece" if arr.tiles else "")
+               + (f", printed as {len(arr.tiles) + 1 + len(arr.tiles_y)} tiles per piece"
+                  if arr.tiles or arr.tiles_y else "")
                + ". Plan from above; below, the elevation along +y"
                + (f" with heights ×{k}" if k > 1 else "") + ".")
     return frame.render(f"{title}: arrangement", caption, font)

@@ -38,7 +38,10 @@ def arrangement_steps(arrangement) -> list:
                 "tightening fixture."]
     six = a.variant == "six-piece"
     out = []
-    if a.tiles:
+    if a.tiles_y:
+        out.append("Join the tiles of each piece at their dovetails (numbered strip by strip from x = 0, and "
+                   "from y = 0 within a strip): first each strip's tiles, then the strips; a drop of glue is optional.")
+    elif a.tiles:
         out.append("Join the tiles of each piece at their dovetails (numbered from x = 0); a drop of glue is optional.")
     if six:
         out.append("Stand the rods in the tightening fixture at their loose positions; set the seat spacers on it "
