@@ -124,3 +124,17 @@ def test_wide_block_passes_verify_tile_by_tile(wide):
     for name, value, limit, unit in verification.checks:
         if name.endswith("gap at a tile joint"):
             assert value <= limit, name
+
+
+def test_a_tile_in_islands_prints_each_island():
+    """Cut both ways, a piece whose cut to the other half meanders can leave a tile and
+    come back: each island is a part of its own, the lowest corner first."""
+    from pipeline.arrangement.parts import _islands
+
+    u = so.box(0, 0, 0, 100, 20, 5) + so.box(0, 60, 0, 100, 80, 5) + so.box(90, 0, 0, 100, 80, 5)
+    cell = so.box(0, 0, -1, 80, 100, 6)  # the tile's cell stops short of the U's bend
+    islands = _islands(u ^ cell)
+    assert len(islands) == 2
+    assert [round(i.bounding_box()[1]) for i in islands] == [0, 60]
+    assert sum(i.volume() for i in islands) == pytest.approx(2 * 80 * 20 * 5, rel=1e-9)
+    assert len(_islands(u)) == 1

@@ -63,6 +63,10 @@ def printed_parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
     for name, solid in solids.items():
         tiled = (cuts or ycuts) and not name.startswith("inlet-fitting")
         tiles = tile_solids(solid, cuts, X, Y, dim.H, ycuts) if tiled else [solid]
+        # cut both ways, a piece that does not reach a tile has none there, and one that
+        # leaves it and comes back (its cut to the other half meanders) has an island
+        # each time: each island prints as a tile of its own, glued to its neighbours
+        tiles = [island for t in tiles if not t.is_empty() for island in _islands(t)]
         for k, tile in enumerate(tiles):
             flip = flips[name]
             # print pose: the top pieces upside down (their flat top face on the bed);
@@ -83,6 +87,14 @@ def printed_parts(m, dim, X, Y, six, printer, route, rods, rod_hole, rod_top):
                               removal_order=order, moves=mv, piece=name))
     return (parts, notes, tuple((float(x), tuple(float(y) for y in ys)) for x, ys in cuts),
             tuple((float(x0), float(x1), float(y), tuple(float(t) for t in ts)) for x0, x1, y, ts in ycuts))
+
+
+def _islands(tile) -> list:
+    """A tile's connected volumes, lowest corner first (one, unless the tile is cut both ways)."""
+    parts = tile.decompose()
+    if len(parts) < 2:
+        return [tile]
+    return sorted(parts, key=lambda p: tuple(round(float(v), 6) for v in p.bounding_box()))
 
 
 def removal_notes(parts):
