@@ -474,8 +474,8 @@ class Layout:
         compact one is kept and the arrangement stage must tile it or build modules.
     vertical_sections : tuple of dict
         Per layer change: c-path index, visits, position and axis interval.
-    occlusion : dict
-        The occlusion plan (axis, stretch, slack, placements).
+    occlusion : pipeline.geom.occlusion.OcclusionPlan or None
+        The occlusion plan (axis, stretch, slack, placements); None for the spool plan.
     occlusion_elements : int
     forced_block_length_mm : float
         The least block length the vertical elements force along the cut axis.
@@ -521,7 +521,7 @@ class Layout:
     channel_mm: float
     fits_bed: bool
     vertical_sections: tuple
-    occlusion: dict
+    occlusion: Any
     occlusion_elements: int
     forced_block_length_mm: float
     candidates: tuple
@@ -583,6 +583,120 @@ class Part:
 
 
 @dataclass(frozen=True)
+class BlockFrame:
+    """Where the arrangement's assembly frame sits in the layout's plan frame: assembly
+    (x, y) = R(−axis_deg) · layout (x, y) − offset.
+
+    Attributes
+    ----------
+    axis_deg : float
+        The layout-frame angle of the assembly x axis (the occlusion plan's cut axis).
+    offset : (2,) float
+        mm.
+    """
+
+    axis_deg: float
+    offset: tuple
+
+
+@dataclass(frozen=True)
+class Heights:
+    """The arrangement block's named heights (mm above its bottom face, rounded to 1e-6).
+
+    Attributes
+    ----------
+    f : float
+        The floor under the bottom layer's grooves.
+    zb, zt : float
+        The bottom and the top layer's channel centrelines.
+    h1, h2 : float
+        The bottom piece's top, the middle's top (the cut planes between the slabs).
+    H : float
+        The block's top.
+    """
+
+    f: float
+    zb: float
+    h1: float
+    h2: float
+    zt: float
+    H: float
+
+
+@dataclass(frozen=True)
+class SliderFit:
+    """The leading slider (the ball or bead the string is pulled through the channel by)
+    the bends were chosen for (mm).
+
+    Attributes
+    ----------
+    diameter_mm, length_mm : float
+    min_bend_radius_mm : float
+        The least centreline bend radius it passes (:func:`pipeline.geom.channel.slider_min_radius`).
+    """
+
+    diameter_mm: float
+    length_mm: float
+    min_bend_radius_mm: float
+
+
+@dataclass(frozen=True)
+class TestRig:
+    """The thesis' channel test rig the channel is compared with (§4.1.1).
+
+    Attributes
+    ----------
+    travel_mm : float
+        The rig's channel length.
+    turns_per_470_mm : float
+        Its 90° turns per 47 cm module.
+    """
+
+    __test__ = False  # not a pytest class, whatever its name
+
+    travel_mm: float
+    turns_per_470_mm: float
+
+
+@dataclass(frozen=True)
+class ChannelStats:
+    """The arrangement channel's length and turns against the thesis' test rig (mm, degrees).
+
+    Attributes
+    ----------
+    channel_length_mm : tuple of float
+        Per strand, inlet to outlet.
+    channel_length_total_mm : float
+    vertical_bends : int
+        Two per vertical section.
+    plan_turning_deg : float
+        Total turning of the plan runs.
+    turns_90_equivalent : float
+        Vertical bends plus plan turning in 90° turns.
+    turns_per_470_mm : float
+        The same per 47 cm of channel (the rig's module).
+    rig : TestRig
+    min_plan_radius_mm : float or None
+        The tightest plan bend (None without one).
+    bend_radius_mm, slider_min_radius_mm : float
+    air_inlets : int
+        Extra air inlets along the channel (thesis Fig 4.2).
+    """
+
+    channel_length_mm: tuple
+    channel_length_total_mm: float
+    vertical_bends: int
+    plan_turning_deg: float
+    turns_90_equivalent: float
+    turns_per_470_mm: float
+    rig: TestRig
+    min_plan_radius_mm: Any
+    bend_radius_mm: float
+    slider_min_radius_mm: float
+    air_inlets: int
+
+
+@dataclass(frozen=True)
 class Arrangement:
     """Stage ``arrangement``: the arrangement fixture (or the spool plan).
 
@@ -594,14 +708,14 @@ class Arrangement:
     variant : str
         ``four-piece``, ``six-piece`` or ``spool``.
     channel_mm : float
-    frame : dict
-        ``axis_deg`` (layout frame angle of the x axis) and ``offset`` (mm): assembly
-        (x, y) = R(−axis_deg) · layout (x, y) − offset.
+    frame : BlockFrame or None
+        The assembly frame in the layout's; None for the spool plan.
     block_mm : (3,) float
         Block size (x, y, z); 0 for the spool plan.
-    heights : dict
-        Named heights: floor, bottom layer, bottom piece top, middle top, top layer, block top.
-    bend_radius_mm, slider : float, dict
+    heights : Heights or None
+        Named heights: floor, bottom layer, bottom piece top, middle top, top layer, block
+        top; None for the spool plan.
+    bend_radius_mm, slider : float, SliderFit or None
         The bends' centreline radius and the leading slider it was chosen for.
     string_path : tuple of (strand id, (n, 3) float)
         The string's centreline from inlet to outlet.
@@ -639,7 +753,7 @@ class Arrangement:
         drop, and how far above the block the rods must stand straight.
     removal_notes : tuple of str
         The removal sequence in words (hardware steps included).
-    stats : dict
+    stats : ChannelStats or None
         Channel length and turns against the thesis' test rig, bends, inlets.
     spool : Any
         The threading plan (``spool`` variant), else None.
@@ -648,11 +762,11 @@ class Arrangement:
 
     variant: str
     channel_mm: float
-    frame: dict
+    frame: Any
     block_mm: tuple
-    heights: dict
+    heights: Any
     bend_radius_mm: float
-    slider: dict
+    slider: Any
     string_path: tuple
     plan_runs: tuple
     sections: tuple
@@ -671,7 +785,7 @@ class Arrangement:
     free_below_mm: float
     rods_straight_above_mm: float
     removal_notes: tuple
-    stats: dict
+    stats: Any
     spool: Any
     notes: tuple
 

@@ -16,6 +16,7 @@ import hashlib
 import json
 
 from pipeline import __version__
+from pipeline.artifacts import to_jsonable
 
 
 def files(knot, material, diagram, rods, curve, layout, arrangement, drive, export, verify, sheet) -> dict:
@@ -98,9 +99,10 @@ def _arrangement_manifest(arrangement, verify) -> dict:
                 "threading": [{"step": st.index, "strand": st.strand, "kind": st.kind, "text": st.text}
                               for st in plan.steps]}
     return {"variant": a.variant, "channel_mm": a.channel_mm, "block_mm": [round(x, 3) for x in a.block_mm],
-            "heights_mm": a.heights, "bend_radius_mm": round(a.bend_radius_mm, 3), "slider": a.slider,
+            "heights_mm": to_jsonable(a.heights), "bend_radius_mm": round(a.bend_radius_mm, 3),
+            "slider": to_jsonable(a.slider),
             "free_below_mm": round(a.free_below_mm, 3), "rods_straight_above_mm": round(a.rods_straight_above_mm, 3),
-            "frame": a.frame, "channel": a.stats, "inlets": list(a.inlets),
+            "frame": to_jsonable(a.frame), "channel": to_jsonable(a.stats), "inlets": list(a.inlets),
             "hardware": {"clamp_bolts": [{"at_mm": [round(x, 3), round(y, 3)], "size": "M3"} for x, y, _ in a.bolts]},
             "tiles": [{"joint_x_mm": round(x, 3), "dovetails_y_mm": [round(y, 3) for y in ys]} for x, ys in a.tiles]
             + [{"joint_y_mm": round(y, 3), "strip_x_mm": [round(x0, 3), round(x1, 3)],

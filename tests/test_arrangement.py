@@ -127,7 +127,7 @@ def test_the_middle_slab_holds_only_straight_vertical_runs(fixture_of):
 
     _, _, _, arr = fixture_of
     assert _bends_off_the_middle(arr) == 0.0
-    h1, h2 = arr.heights["h1"], arr.heights["h2"]
+    h1, h2 = arr.heights.h1, arr.heights.h2
     crossing = sum(1 for _, p in arr.string_path for a, b in zip(p[:-1], p[1:])
                    if min(a[2], b[2]) <= h1 + 1e-9 and max(a[2], b[2]) >= h2 - 1e-9)
     assert crossing == len(arr.sections)  # one straight run per vertical section
@@ -213,7 +213,7 @@ def test_six_piece_tiles_and_drive_interface(shoelace):
     fixture_parts = [p for p in arr.parts if p.role.startswith("arrangement-")]
     assert arr.variant == "six-piece" and len({p.piece for p in fixture_parts}) == 6
     assert len(fixture_parts) > 6  # the shoelace block is longer than the bed: tiles
-    assert arr.free_below_mm > arr.heights["h1"] - arr.heights["f"]
+    assert arr.free_below_mm > arr.heights.h1 - arr.heights.f
     assert arr.rods_straight_above_mm > 0
     assert arr.rod_z_mm[0] == pytest.approx(-arr.free_below_mm)
     rod_xs = sorted(p[0] for _, p in arr.rods)
@@ -237,7 +237,7 @@ def test_air_accessories(fixture_of):
     assert len(fittings) == len(arr.string_path)
     holes = [i for i in arr.inlets if i["kind"] == "air"]
     s = spec.material["string_diameter_mm"]
-    assert all(i["diameter_mm"] < min(s, arr.slider["diameter_mm"]) for i in holes)
+    assert all(i["diameter_mm"] < min(s, arr.slider.diameter_mm) for i in holes)
     assert len({(round(i["point"][0], 3), round(i["point"][1], 3)) for i in holes}) == len(holes)  # no two share a hole
     accessories = [p for p in arr.parts if not p.role.startswith("arrangement-")]
     first = max(p.removal_order for p in accessories)

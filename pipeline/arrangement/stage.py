@@ -49,7 +49,7 @@ from pipeline.arrangement.parts import printed_parts, removal_notes
 from pipeline.arrangement.solids import block_solids, declared_voids
 from pipeline.arrangement.stairs import staircase, steps_clear_of_grooves
 from pipeline.arrangement.stats import channel_stats
-from pipeline.artifacts import Arrangement
+from pipeline.artifacts import Arrangement, BlockFrame, Heights, SliderFit
 from pipeline.errors import CandidateRejected
 from pipeline.geom.polyline import frozen
 
@@ -79,12 +79,12 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
         from pipeline.arrangement.spool import spool_plan
 
         plan = spool_plan(diagram, layout, material, fixture, tolerance)
-        return Arrangement(variant="spool", channel_mm=0.0, frame={}, block_mm=(0.0, 0.0, 0.0), heights={},
-                           bend_radius_mm=0.0, slider={}, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
+        return Arrangement(variant="spool", channel_mm=0.0, frame=None, block_mm=(0.0, 0.0, 0.0), heights=None,
+                           bend_radius_mm=0.0, slider=None, string_path=(), plan_runs=(), sections=(), cut=(), cut_outer=(),
                            rods=(), rod_radius_mm=float(fixture.rod_diameter_mm) / 2, rod_z_mm=(0.0, 0.0),
                            bolts=(), alignment_keys=(), inlets=(), parts=(), tiles=(), tiles_y=(), voids=(), free_below_mm=0.0,
                            rods_straight_above_mm=0.0,
-                           removal_notes=(), stats={}, spool=plan, notes=())
+                           removal_notes=(), stats=None, spool=plan, notes=())
     try:
         return _fixture(diagram, layout, material, fixture, tolerance, printer)
     except ValueError as exc:
@@ -110,7 +110,7 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     (5). Raises ValueError when it cannot be built."""
     dim = Block.for_layout(layout, material, fixture, tolerance)
     six = layout.variant == "six-piece"
-    axis = float(layout.occlusion.get("axis_deg", 0.0))
+    axis = float(layout.occlusion.axis_deg) if layout.occlusion is not None else 0.0
     rod_r = float(fixture.rod_diameter_mm) / 2
     rod_hole = fits.hole_radius(2 * rod_r, 2 * dim.clr, printer)  # rods slide through: clearance all round
     final, lo, X, Y, rods = _route(diagram, layout, dim, axis, rod_hole, six)
@@ -122,15 +122,15 @@ def _fixture(diagram, layout, material, fixture, tolerance, printer) -> Arrangem
     rod_z = (-free_below, -free_below + float(fixture.rod_height_mm))
     parts, notes_r, tiles, tiles_y = printed_parts(m_solids, dim, X, Y, six, printer, final, rods, rod_hole, rod_z[1])
     stats = channel_stats(final, dim, m_solids)
-    heights = {k: round(getattr(dim, k), 6) for k in ("f", "zb", "h1", "h2", "zt", "H")}
+    heights = Heights(**{k: round(getattr(dim, k), 6) for k in ("f", "zb", "h1", "h2", "zt", "H")})
     if six and rod_z[1] < dim.H + dim.lift:
         raise ValueError(f"the rods ({fixture.rod_height_mm:g} mm) end below the top halves' lift "
                          f"({dim.H + dim.lift + free_below:.1f} mm above the base needed)")
     return Arrangement(
         variant=layout.variant, channel_mm=dim.c,
-        frame={"axis_deg": axis, "offset": [float(lo[0]), float(lo[1])]},
+        frame=BlockFrame(axis_deg=axis, offset=(float(lo[0]), float(lo[1]))),
         block_mm=(X, Y, float(dim.H)), heights=heights, bend_radius_mm=float(dim.R),
-        slider={"diameter_mm": dim.slider_d, "length_mm": dim.slider_l, "min_bend_radius_mm": dim.r_slider},
+        slider=SliderFit(diameter_mm=dim.slider_d, length_mm=dim.slider_l, min_bend_radius_mm=dim.r_slider),
         string_path=tuple((diagram.strands[k].id, frozen(p)) for k, p in enumerate(final.path3d)),
         plan_runs=tuple((r.strand, r.layer, frozen(r.points)) for r in final.runs),
         sections=tuple({"key": s.key, "strand": s.strand, "q": list(s.q), "t": list(s.t), "from": s.from_layer,

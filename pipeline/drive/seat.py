@@ -23,10 +23,10 @@ SPACER_MM = 16.0  # a spacer's square footprint
 def block_corners(arrangement) -> np.ndarray:
     """The block's footprint corners in the layout's plan frame (mm): assembly (x, y) =
     R(−axis)·layout − offset, inverted."""
-    a = math.radians(arrangement.frame["axis_deg"])
+    a = math.radians(arrangement.frame.axis_deg)
     rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
     X, Y, _ = arrangement.block_mm
-    off = np.asarray(arrangement.frame["offset"], dtype=np.float64)
+    off = np.asarray(arrangement.frame.offset, dtype=np.float64)
     local = np.array([[0.0, 0.0], [X, 0.0], [X, Y], [0.0, Y]])
     return (rot @ (local + off).T).T, rot
 

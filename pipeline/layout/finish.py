@@ -74,7 +74,7 @@ def finish(s: Setting, chosen, tight, tight_strands, candidates) -> Layout:
         pull_length_mm=float(sum(p.length for p in motion.loose_paths) - sum(p.length for p in motion.tight_paths)),
         deviation_mm=float(deviation), constraints=tuple(s.tight.constraints), stacking=s.tight.stacking,
         variant=chosen.variant, channel_mm=float(chosen.channel), fits_bed=bool(chosen.fits),
-        vertical_sections=tuple(chosen.sections), occlusion=plan.to_dict() if plan is not None else {},
+        vertical_sections=tuple(chosen.sections), occlusion=plan,
         occlusion_elements=chosen.elements, forced_block_length_mm=float(chosen.block_mm),
         candidates=tuple(candidates),
         tracks=tuple(tracks), backoffs=tuple(backoffs), backoff_loss_mm=backoff_loss,

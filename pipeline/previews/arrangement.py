@@ -129,8 +129,8 @@ def _elevation(frame, arr, base, k, stroke, font) -> None:
     x–z profile, heights × ``k``; the total height dimensioned in true mm."""
     X = arr.block_mm[0]
     hts = arr.heights
-    bands = [(0.0, hts["h1"], "#d5ecd4", "bottom"), (hts["h1"], hts["h2"], "#f6e3b4", "middle"),
-             (hts["h2"], hts["H"], "#d6e4f5", "top")]
+    bands = [(0.0, hts.h1, "#d5ecd4", "bottom"), (hts.h1, hts.h2, "#f6e3b4", "middle"),
+             (hts.h2, hts.H, "#d6e4f5", "top")]
     for z0, z1, fill, name in bands:
         frame.polyline([(0, base + z0 * k), (X, base + z0 * k), (X, base + z1 * k), (0, base + z1 * k)], "#777777",
                        stroke * 0.6, closed=True, fill=fill)
@@ -140,7 +140,7 @@ def _elevation(frame, arr, base, k, stroke, font) -> None:
         p = np.asarray(path)
         frame.polyline(np.column_stack([p[:, 0], base + p[:, 2] * k]), STRAND_COLOURS[j % len(STRAND_COLOURS)],
                        stroke * 1.2, key=f"strand-{j}")
-    dimension(frame, (X, base), (X, base + hts["H"] * k), -font * 1.6, f"{hts['H']:.1f}", font * 0.7)
+    dimension(frame, (X, base), (X, base + hts.H * k), -font * 1.6, f"{hts.H:.1f}", font * 0.7)
     title = "elevation along +y" + (f", heights ×{k}" if k > 1 else "")
     frame.text((X / 2, base - font * 1.2), title, font * 0.75, fill="#333333")
 
@@ -161,10 +161,10 @@ def arrangement_svg(arr, title: str) -> bytes:
     _plan_dimensions(frame, arr, font)
     _plan_labels(frame, arr, font)
     st = arr.stats
-    air = st["air_inlets"]
+    air = st.air_inlets
     caption = (f"{title} — {arr.variant} arrangement fixture, {X:.0f} × {Y:.0f} × {H:.1f} mm, channel "
                f"{arr.channel_mm:g} mm, bends R {arr.bend_radius_mm:.1f} mm; channel "
-               f"{st['channel_length_total_mm'] / 10:.1f} cm, {st['turns_90_equivalent']:.1f} turns (rig: 150 cm, "
+               f"{st.channel_length_total_mm / 10:.1f} cm, {st.turns_90_equivalent:.1f} turns (rig: 150 cm, "
                f"12 turns per 47 cm), {air} extra air inlet{'s' if air != 1 else ''}"
                + (f", printed as {len(arr.tiles) + 1 + len(arr.tiles_y)} tiles per piece"
                   if arr.tiles or arr.tiles_y else "")

@@ -4,6 +4,8 @@ captions are built from what is drawn (see :mod:`pipeline.previews`)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from pipeline.svg import STRAND_COLOURS, Frame, nice_length, num
@@ -55,8 +57,8 @@ def layout_svg(layout, title: str) -> bytes:
         p = np.asarray(sec["position"])
         frame.polyline([p + [-half, -half], p + [half, -half], p + [half, half], p + [-half, half]], SECTION,
                        stroke, closed=True, key="section")
-    if layout.occlusion:
-        theta = np.radians(layout.occlusion["axis_deg"])
+    if layout.occlusion is not None:
+        theta = np.radians(layout.occlusion.axis_deg)
         c = np.mean(np.vstack(layout.loose_strands), axis=0)
         u = np.array([np.cos(theta), np.sin(theta)])
         frame.polyline([c - u * size * 0.45, c + u * size * 0.45], SECTION, stroke * 0.8, dash=f"{font:.3f}",
@@ -65,8 +67,8 @@ def layout_svg(layout, title: str) -> bytes:
     extras = []
     if layout.vertical_sections:
         extras.append(f"{len(layout.vertical_sections)} vertical sections (squares)")
-    if layout.occlusion:
-        extras.append(f"cut axis at {layout.occlusion['axis_deg']:.0f}° (dashed)")
+    if layout.occlusion is not None:
+        extras.append(f"cut axis at {layout.occlusion.axis_deg:.0f}° (dashed)")
     caption = (f"{title} — layout ({layout.variant}): loose ×{layout.loose_scale:.2f}, {len(layout.rods)} rods "
                f"({moving} move, {len(layout.rods) - moving} stationary), {len(layout.tracks)} tracks, rope "
                f"{layout.loose_length_mm:.0f} → {layout.tight_length_mm:.0f} mm, pull {layout.pull_length_mm:.0f} mm"
@@ -133,20 +135,20 @@ def occlusion_svg(layout, title: str) -> bytes:
     rods as circles) projected onto the cut axis, its interval drawn on a ruler below the
     layout, and the cut through the elements' centres in axis order."""
     occ = layout.occlusion
-    if not occ or not occ.get("placements"):
+    if occ is None or not occ.placements:
         frame, size = frame_around(list(layout.loose_strands), 10.0, 0.06)
         frame.define("channel", "loose channel centreline", ("line", "#cccccc", 0.5, None))
         for s in layout.loose_strands:
             frame.polyline(s, "#cccccc", size / 220.0 * 3, key="channel")
         return frame.render(f"{title}: occlusion", f"{title} — {layout.variant}: no vertical elements",
                             size / 55.0)
-    theta = np.radians(occ["axis_deg"])
+    theta = np.radians(occ.axis_deg)
     u = np.array([np.cos(theta), np.sin(theta)])
     n = np.array([-u[1], u[0]])
     pts = np.vstack(list(layout.loose_strands))
     below = float(np.min(pts @ n)) - 25.0  # the ruler runs parallel to the axis, under the layout
-    placements = occ["placements"]
-    ruler = [np.asarray(p["interval"]) for p in placements]
+    placements = occ.placements
+    ruler = [np.asarray(p.interval) for p in placements]
     lo, hi = min(r[0] for r in ruler), max(r[1] for r in ruler)
     ends = [u * lo + n * below, u * hi + n * below]
     frame, size = frame_around(list(layout.loose_strands) + [ends], 10.0, 0.06)
@@ -159,11 +161,11 @@ def occlusion_svg(layout, title: str) -> bytes:
     for s in layout.loose_strands:
         frame.polyline(s, "#dddddd", stroke * 3, key="channel")
     frame.polyline(ends, "#333333", stroke, key="ruler")
-    order = sorted(placements, key=lambda p: p["interval"][0])
-    frame.polyline([p["position"] for p in order], SECTION, stroke * 1.2, dash=f"{font * 0.6:.3f}", key="cut")
+    order = sorted(placements, key=lambda p: p.interval[0])
+    frame.polyline([p.position for p in order], SECTION, stroke * 1.2, dash=f"{font * 0.6:.3f}", key="cut")
     for k, p in enumerate(placements):
-        pos, (a, b) = np.asarray(p["position"]), p["interval"]
-        is_rod = p["key"].startswith("rod")
+        pos, (a, b) = np.asarray(p.position), p.interval
+        is_rod = p.key.startswith("rod")
         colour = "#9b2d20" if is_rod else "#1f3b73"
         if is_rod:
             frame.circle(pos, (b - a) / 2 - 0.6, stroke=colour, width=stroke, key="rod")
@@ -174,10 +176,11 @@ def occlusion_svg(layout, title: str) -> bytes:
         level = below - 4.0 - (k % 3) * 3.0  # stagger the bars so neighbours stay readable
         frame.polyline([u * a + n * level, u * b + n * level], colour, stroke * 2.5)
         frame.polyline([pos, u * ((a + b) / 2) + n * level], colour, stroke * 0.4, dash=f"{stroke * 3:.3f}")
-    rods = sum(p["key"].startswith("rod") for p in placements)
+    rods = sum(p.key.startswith("rod") for p in placements)
     kinds = ", ".join(w for w, m in ((f"{len(placements) - rods} sections blue", len(placements) - rods),
                                      (f"{rods} rods red", rods)) if m)
     caption = (f"{title} — occlusion removal ({layout.variant}): {len(placements)} vertical elements on a "
-               f"{occ['axis_deg']:.0f}° axis ({kinds}), stretch {occ['stretch']:.2f}, slack "
-               f"{occ['slack_mm'] or 0:.2f} mm, block ≥ {occ['block_length_mm']:.0f} mm; the cut dashed")
+               f"{occ.axis_deg:.0f}° axis ({kinds}), stretch {occ.stretch:.2f}, slack "
+               f"{occ.slack_mm if math.isfinite(occ.slack_mm) else 0:.2f} mm, block ≥ {occ.block_length_mm:.0f} mm; "
+               f"the cut dashed")
     return frame.render(f"{title}: occlusion", caption, font)

@@ -146,7 +146,7 @@ def arrangement_hardware(arrangement, layout, material) -> list:
         out.append(("M3 washer (ISO 7089)", 2 * len(a.bolts), "under each bolt head and nut"))
     out.append(("string", strands, f"⌀{d:g} mm braided nylon cord, {math.ceil(string_len / 50) * 50:g} mm "
                 f"(the channel and {STRING_TAIL_MM:g} mm tails)"))
-    ball = a.slider.get("diameter_mm", 0.0) if a.slider else 0.0
+    ball = a.slider.diameter_mm if a.slider is not None else 0.0
     if ball:
         out.append(("leading slider", strands, f"⌀{ball:g} mm ball (steel or acetal), tied to the string's end; "
                     "the air pushes it through the channel"))

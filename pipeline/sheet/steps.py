@@ -72,7 +72,7 @@ def threading_steps(arrangement, string_diameter_mm: float) -> list:
         return [f"Follow the threading plan of section 3, steps {steps[0].index}–{steps[-1].index}: "
                 f"{len(a.spool.strands)} strand{'s' if len(a.spool.strands) != 1 else ''}, "
                 f"{a.spool.regrasps} regrasps of the spool, {a.spool.route_length_mm:.0f} mm of route."]
-    ball = a.slider.get("diameter_mm", 0.0) if a.slider else 0.0
+    ball = a.slider.diameter_mm if a.slider is not None else 0.0
     lead = f"the ⌀{ball:g} mm leading slider" if ball else "the leading slider"
     return [f"Tie {lead} to the end of the ⌀{string_diameter_mm:g} mm string and push both into the inlet fitting's "
             "bore.",

@@ -42,7 +42,7 @@ def string_in_place(arr, pieces, capsules, rods, export, diagram, tolerance, che
             record(f"{name}: rods inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
     fault = top_view_fault([p for _, p in arr.string_path], diagram.signed_code(),
                            [st.visits for st in diagram.strands],
-                           {"top": arr.heights["zt"], "bottom": arr.heights["zb"]}, [st.id for st in diagram.strands])
+                           {"top": arr.heights.zt, "bottom": arr.heights.zb}, [st.id for st in diagram.strands])
     if fault:
         checks.fail(f"the string path's {fault}")
     checks.rows.append(("top view keeps the signed Gauss code, over passes on top", 1, 1, "bool"))
@@ -51,8 +51,8 @@ def string_in_place(arr, pieces, capsules, rods, export, diagram, tolerance, che
     spacing = channel_spacing(arr, tolerance.min_wall_mm, tolerance.clearance_mm)
     for name, value, limit in spacing:  # planned exactly, then snapped: a cell's grace
         record(name, value, limit, "mm", value >= limit - 2 * GRID_MM)
-    record("bend radius over the slider's least", arr.bend_radius_mm - arr.slider["min_bend_radius_mm"], 0.0, "mm",
-           arr.bend_radius_mm >= arr.slider["min_bend_radius_mm"] - 1e-9)
+    record("bend radius over the slider's least", arr.bend_radius_mm - arr.slider.min_bend_radius_mm, 0.0, "mm",
+           arr.bend_radius_mm >= arr.slider.min_bend_radius_mm - 1e-9)
     for name, value, limit in written_bends(export, arr):  # on the centreline as written
         record(name, value, limit, "rad", value <= limit)
 
@@ -70,7 +70,7 @@ def written_bends(export, arr) -> list:
     from pipeline.geom.bends import bend_excess, sample_turn
 
     doc = json.loads(export.file("string-path.json"))
-    R, r_slider = arr.bend_radius_mm, arr.slider["min_bend_radius_mm"]
+    R, r_slider = arr.bend_radius_mm, arr.slider.min_bend_radius_mm
     out = []
     for strand in doc["strands"]:
         p = np.asarray(strand["points"], dtype=np.float64)
@@ -113,7 +113,7 @@ def _bends_off_the_middle(arr) -> float:
     through the middle slab: every segment reaching into the slab must run up a vertical
     hole's axis, so 0 means each bend lies wholly in its grooved piece and the slab holds
     only straight vertical runs (DESIGN §5)."""
-    h1, h2 = arr.heights["h1"], arr.heights["h2"]
+    h1, h2 = arr.heights.h1, arr.heights.h2
     axes = np.array([s["q"] for s in arr.sections]).reshape(-1, 2)
     worst = 0.0
     for _, path in arr.string_path:
