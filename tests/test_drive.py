@@ -274,9 +274,10 @@ def test_the_seat_keeps_the_bottom_halves_clear_of_the_carriages_and_spacers_off
 
     from shapely.geometry import LineString, box
 
+    from pipeline.artifacts import BlockFrame
     from pipeline.drive import seat
 
-    arr = SimpleNamespace(variant="six-piece", frame={"axis_deg": 30.0, "offset": [-50.0, -20.0]},
+    arr = SimpleNamespace(variant="six-piece", frame=BlockFrame(axis_deg=30.0, offset=(-50.0, -20.0)),
                           block_mm=(120.0, 60.0, 25.0), free_below_mm=7.0, rods_straight_above_mm=6.0)
     corners, _ = seat.block_corners(arr)
     assert corners[0] == pytest.approx([-50.0 * math.cos(math.radians(30)) + 20.0 * math.sin(math.radians(30)),
