@@ -270,3 +270,37 @@ def test_reduce_rope_length_moves_rods_and_keeps_the_knot(tmp_path):
     assert max(moved) > 0.1
     certify = _certify(spec, d, r)
     assert certify(reduced.tight_strands, [rod.tight for rod in reduced.rods])[1] is not None
+
+
+def test_a_shared_slider_whose_motion_ends_off_the_design_is_dropped(monkeypatch):
+    """Rods on one slider move by their mean displacement, off their own tight positions.
+    When the certified motion then ends in another configuration than the taut solve at
+    those positions (the Ruyi's did: wrapped round three more rods, 0.6 m of rope too
+    long), the layout drops the shared slider and moves every rod on its own track."""
+    from types import SimpleNamespace
+
+    from pipeline.layout import finish as F
+
+    def path(length):
+        return SimpleNamespace(length=length)
+
+    shared_tight = {0: np.array([1.0, 0.0]), 1: np.array([2.0, 0.0])}
+    own_tight = {0: np.array([0.0, 0.0]), 1: np.array([3.0, 0.0])}
+    runs = []
+
+    def run_motion(s, loose, tight_now, loose_strands):
+        runs.append(tight_now)
+        shared = tight_now is shared_tight
+        return SimpleNamespace(tight_paths=(path(5133.0 if shared else 4551.0),)), "one group"
+
+    def certify(strands, centres):  # the taut solve at the given positions
+        return ((path(4062.8),) if np.allclose(centres[0], [1.0, 0.0]) else (path(4551.0),)), True
+
+    monkeypatch.setattr(F, "_shared_sliders", lambda *a: (shared_tight, [], ((0, 1),)))
+    monkeypatch.setattr(F, "_run_motion", run_motion)
+    s = SimpleNamespace(passive=False, fixture=None, tolerance=None, rods=SimpleNamespace(disc_radius_mm=4.0),
+                        certify=certify)
+    strands = [np.array([[0.0, 0.0], [1.0, 1.0]])]
+    motion, _, tight, _, sliders = F._motion(s, {}, own_tight, [], strands, strands)
+    assert runs == [shared_tight, own_tight]  # tried shared, then each rod on its own
+    assert tight is own_tight and sliders == () and motion.tight_paths[0].length == 4551.0

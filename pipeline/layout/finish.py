@@ -135,6 +135,10 @@ def _motion(s, loose, tight, tracks, loose_strands, tight_strands):
         trial_tight, trial_tracks, groups = shared
         try:
             motion, order_note = _run_motion(s, loose, trial_tight, loose_strands)
+            # a slider shared by rods moves them by their mean displacement, off their own
+            # tight positions: the string must still end where the design says (the Ruyi's
+            # shared rods left it wrapped round three rods, 0.6 m of rope too long)
+            _end_as_designed(s, motion, trial_tight, tight_strands, loose_strands)
             tight, tracks, sliders = trial_tight, trial_tracks, groups
         except KnotError:
             shared = None
@@ -146,9 +150,9 @@ def _motion(s, loose, tight, tracks, loose_strands, tight_strands):
     return motion, order_note, tight, tracks, sliders
 
 
-def _motion_end(s, motion, tight, tight_strands, loose_strands):
-    """The tight strands (with the eyelet ends) and their Hausdorff distance (mm) from
-    the motion's end; the motion must end where the design says."""
+def _end_as_designed(s, motion, tight, tight_strands, loose_strands):
+    """(the tight strands with the eyelet ends, their taut solve or None); raises
+    KnotError when the motion ends in another configuration than that solve."""
     tight_strands = [np.vstack([loose_s[:1], x, loose_s[-1:]]) for x, loose_s in zip(tight_strands, loose_strands)]
     direct, _ = s.certify(tight_strands, [tight[i] for i in sorted(tight)])
     # The trace stops being a valid string shape for the tight rods when shared sliders
@@ -158,6 +162,13 @@ def _motion_end(s, motion, tight, tight_strands, loose_strands):
             raise KnotError(f"the tightening motion ends in a different configuration than designed "
                             f"({got.length:.1f} mm of rope instead of {want.length:.1f} mm)", where="fixture",
                             fix="report this knot; try fixture.tight: reduce")
+    return tight_strands, direct
+
+
+def _motion_end(s, motion, tight, tight_strands, loose_strands):
+    """The tight strands (with the eyelet ends) and their Hausdorff distance (mm) from
+    the motion's end; the motion must end where the design says."""
+    tight_strands, direct = _end_as_designed(s, motion, tight, tight_strands, loose_strands)
     deviation = _hausdorff([p.sample(1.0) for p in motion.tight_paths], tight_strands)
     if direct is None:  # the string shape for the tight rods is where the motion left it
         tight_strands = [p.sample(0.5) for p in motion.tight_paths]
