@@ -65,11 +65,11 @@ def test_every_unit_keeps_the_cloverleaf_code(composed):
 
 
 def test_constraints_name_each_bow_and_link(composed):
-    """Three bows per copy at 200 mm and two links per copy at LINK_MM, each between two
+    """Three bows per copy at 200 mm and a link into each copy at LINK_MM, each between two
     visits of the code, in string order."""
     _, spec, _ = composed
     cs = [c for c in spec.constraints if hasattr(c, "length_mm")]
-    assert sorted(c.length_mm for c in cs) == [200.0] * 9 + [ruyi.LINK_MM] * 6
+    assert sorted(c.length_mm for c in cs) == [ruyi.LINK_MM] * 3 + [200.0] * 9
     order = [v.token for v in spec.strands[0].gauss]
     for c in cs:
         assert order.index(c.from_visit) < order.index(c.to_visit)

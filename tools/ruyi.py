@@ -11,8 +11,9 @@ the composed drawing, crossings numbered by first meeting.
 
 Constraints (the distances set between the units, thesis §4.4): every unit's three bows keep
 the cloverleaf's 200 mm where the bow is still a bow (units 1–3), and the string from the base
-of each of unit 4's bows to its copy's first crossing, and from the copy's last crossing back to
-the bow's other base, is ``LINK_MM`` (the drawn 171 mm at the bows' 200 : 150 ratio).
+of each of unit 4's bows to its copy's first crossing is ``LINK_MM`` (155 mm: the layout reaches
+151–161 mm there). The way back from the copy's last crossing is left free: with the first link
+set, the layout cannot move it (it reaches 152.7–152.8 mm).
 
 Deterministic: the same cloverleaf.yaml gives the same bytes.
 """
@@ -37,8 +38,8 @@ from pipeline.geom.topology import plane_crossings  # noqa: E402
 UNIT_SCALE = 1.0  # each inserted copy, to the cloverleaf's size (smaller copies break its 8.5 mm clearances)
 GAP_MM = 40.0  # from a bow's tip to its copy's tails
 CUT_MM = 14.0  # string cut away on each side of a bow's tip
-LINK_MM = 230.0  # tied, from a bow's base to its copy's first (or from its last) crossing: drawn 171 mm,
-# at the bows' tied-to-drawn ratio (200 mm tied for 150 mm drawn, knots/cloverleaf.yaml)
+LINK_MM = 155.0  # tied, from a bow's base to its copy's first crossing: the layout
+# reaches 151-161 mm there (drawn: 171 mm)
 BOW_MM = 200.0  # a cloverleaf bow, tied (knots/cloverleaf.yaml)
 SPACING_MM = 1.5
 
@@ -141,7 +142,7 @@ def signs_of(points, main_marks, spans):
 
 def constraints_of(points, code, spans, tokens, bows):
     """The Ruyi's distance constraints (module docstring) as (from token, to token, mm), in
-    the composed code's labels: each copy's bows, and each of unit 4's bows' links."""
+    the composed code's labels: each copy's bows, and the link into each copy."""
     passes, _ = _passes(points)
     cum = cumulative_length(points)
     new = code.split()
@@ -156,9 +157,8 @@ def constraints_of(points, code, spans, tokens, bows):
         for x, y in bows:
             first, second = sorted((copy[x], copy[y]), key=new.index)
             out.append((first, second, BOW_MM))
-        before, after = sorted((main_token[bow_a], main_token[bow_b]), key=new.index)
+        before = min((main_token[bow_a], main_token[bow_b]), key=new.index)
         out.append((before, new[inside[0]], LINK_MM))
-        out.append((new[inside[-1]], after, LINK_MM))
     return out
 
 
