@@ -64,12 +64,16 @@ def test_every_unit_keeps_the_cloverleaf_code(composed):
     assert _pattern(unit4) == want
 
 
-def test_constraints_name_each_bow_and_link(composed):
-    """Three bows per copy at 200 mm and a link into each copy at LINK_MM, each between two
+def test_constraints_name_each_bow_and_link(composed, tmp_path):
+    """Three bows per copy at 200 mm (and, asked, a link into each copy), each between two
     visits of the code, in string order."""
     _, spec, _ = composed
-    cs = [c for c in spec.constraints if hasattr(c, "length_mm")]
-    assert sorted(c.length_mm for c in cs) == [ruyi.LINK_MM] * 3 + [200.0] * 9
+    shutil.copy(KNOTS / "defaults.yaml", tmp_path / "defaults.yaml")
+    (tmp_path / "ruyi.yaml").write_text(ruyi.ruyi_yaml(link_mm=150.0), encoding="utf-8")
+    linked = load_knot("ruyi", tmp_path)
     order = [v.token for v in spec.strands[0].gauss]
-    for c in cs:
-        assert order.index(c.from_visit) < order.index(c.to_visit)
+    for knot, links in ((spec, 0), (linked, 3)):
+        cs = [c for c in knot.constraints if hasattr(c, "length_mm")]
+        assert sorted(c.length_mm for c in cs) == [150.0] * links + [200.0] * 9
+        for c in cs:
+            assert order.index(c.from_visit) < order.index(c.to_visit)

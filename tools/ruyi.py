@@ -10,10 +10,9 @@ tails would cross the bow's legs is walked from its other tail instead. The code
 the composed drawing, crossings numbered by first meeting.
 
 Constraints (the distances set between the units, thesis §4.4): every unit's three bows keep
-the cloverleaf's 200 mm where the bow is still a bow (units 1–3), and the string from the base
-of each of unit 4's bows to its copy's first crossing is ``LINK_MM`` (155 mm: the layout reaches
-151–161 mm there). The way back from the copy's last crossing is left free: with the first link
-set, the layout cannot move it (it reaches 152.7–152.8 mm).
+the cloverleaf's 200 mm where the bow is still a bow (units 1–3). Links from unit 4's bow bases
+into the copies are written only with ``--links MM``: the layout could not meet them (asked 230,
+155 and 160 mm, it reached 151–161 mm, then, with the bows met, nothing but 156.1 and 158.1 mm).
 
 Deterministic: the same cloverleaf.yaml gives the same bytes.
 """
@@ -38,8 +37,6 @@ from pipeline.geom.topology import plane_crossings  # noqa: E402
 UNIT_SCALE = 1.0  # each inserted copy, to the cloverleaf's size (smaller copies break its 8.5 mm clearances)
 GAP_MM = 40.0  # from a bow's tip to its copy's tails
 CUT_MM = 14.0  # string cut away on each side of a bow's tip
-LINK_MM = 155.0  # tied, from a bow's base to its copy's first crossing: the layout
-# reaches 151-161 mm there (drawn: 171 mm)
 BOW_MM = 200.0  # a cloverleaf bow, tied (knots/cloverleaf.yaml)
 SPACING_MM = 1.5
 
@@ -140,9 +137,10 @@ def signs_of(points, main_marks, spans):
     return "".join(out)
 
 
-def constraints_of(points, code, spans, tokens, bows):
+def constraints_of(points, code, spans, tokens, bows, link_mm=None):
     """The Ruyi's distance constraints (module docstring) as (from token, to token, mm), in
-    the composed code's labels: each copy's bows, and the link into each copy."""
+    the composed code's labels: each copy's bows and, given ``link_mm``, the link into each
+    copy from the nearer base of its bow of unit 4."""
     passes, _ = _passes(points)
     cum = cumulative_length(points)
     new = code.split()
@@ -157,12 +155,13 @@ def constraints_of(points, code, spans, tokens, bows):
         for x, y in bows:
             first, second = sorted((copy[x], copy[y]), key=new.index)
             out.append((first, second, BOW_MM))
-        before = min((main_token[bow_a], main_token[bow_b]), key=new.index)
-        out.append((before, new[inside[0]], LINK_MM))
+        if link_mm is not None:
+            before = min((main_token[bow_a], main_token[bow_b]), key=new.index)
+            out.append((before, new[inside[0]], float(link_mm)))
     return out
 
 
-def ruyi_yaml() -> str:
+def ruyi_yaml(link_mm=None) -> str:
     points, main_marks, spans, mpp = compose()
     drawing = knotgen.check_drawing([points])
     signs = signs_of(points, main_marks, spans)
@@ -175,9 +174,10 @@ def ruyi_yaml() -> str:
               f"  least angle {min(drawing.angles_deg):.0f} deg.", "source:", f"  mm_per_px: {mpp}", "strands:",
               "  - id: a", *knotgen._points_yaml(px[0]), f'    gauss: "{code}"', "constraints:"]
     lines += [f'  - {{from: "{a}", to: "{b}", length_mm: {mm:g}}}'
-              for a, b, mm in constraints_of(points, code, spans, tokens, bows)]
+              for a, b, mm in constraints_of(points, code, spans, tokens, bows, link_mm)]
     return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":
-    sys.stdout.write(ruyi_yaml())
+    links = sys.argv[sys.argv.index("--links") + 1] if "--links" in sys.argv else None
+    sys.stdout.write(ruyi_yaml(None if links is None else float(links)))
