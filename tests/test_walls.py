@@ -193,3 +193,22 @@ def test_the_stair_takes_two_steps_when_every_single_step_crosses_a_steep_bend()
 def test_a_flat_between_rods_at_one_height_stays_flat():
     a, b = (10.0, 30.0), (40.0, 30.0)
     assert stair_between(a, b, 25.0, [], None, WALL, (9.0, 91.0)) == []
+
+
+def test_a_staircase_does_not_turn_within_a_wall_of_a_groove():
+    """A step turning at a corner a wall or less from a groove leaves a thin neck, whatever
+    the groove's angle (the shoelace traced 1.8x larger had a 0.91 mm wall there): given a
+    groove 0.12 mm from where the nearest-to-default step would turn, the step moves until
+    both its corners keep a wall from it."""
+    from shapely.geometry import Point
+
+    from pipeline.arrangement.stairs import stair_between
+
+    groove, wall = Point(21.5, 11.5).buffer(2.0, 64), 1.2
+    steps = stair_between((0.0, 0.0), (20.0, 10.0), 20.0, [groove], None, wall, (0.0, 10.0))
+    assert len(steps) == 1
+    x, level = steps[0]
+    assert level == 10.0 and x < 20.0
+    for corner in ((x, 0.0), (x, 10.0)):
+        assert groove.distance(Point(corner)) >= wall - 1e-9
+    assert x >= 18.0  # still as near the default as the corner rule allows (0.5 mm raster)

@@ -97,7 +97,7 @@ def stair_between(a, b, default, regions, cores, wall, levels) -> list:
     (x0, ya), (x1, yb) = a, b
     xs = np.arange(x0, x1 + 1e-9, g) if x1 > x0 else np.array([(x0 + x1) / 2])
     ys = np.unique(np.concatenate([np.arange(levels[0], levels[1] + 1e-9, g), [ya, yb]]))
-    bad_v, bad_h = _fault_raster(xs, ys, regions, cores, wall)
+    bad_v, bad_h, corner = _fault_raster(xs, ys, regions, cores, wall)
     ia, ib = int(np.searchsorted(ys, ya)), int(np.searchsorted(ys, yb))
     # prefix sums: along x per row (horizontal cuts), along y per column (vertical cuts)
     ph = np.concatenate([np.zeros((len(ys), 1)), np.cumsum(bad_h, axis=1)], axis=1) * g
@@ -121,8 +121,9 @@ def stair_between(a, b, default, regions, cores, wall, levels) -> list:
     full = n - 1
     if ia == ib:
         offer((round(h(ia, 0, full), 6), 0, 0.0, 0.0), [])
-    for k in range(n):  # one step at xs[k]
-        fault = h(ia, 0, k) + v(k, ia, ib) + h(ib, k, full) if ia != ib else None
+    for k in range(n):  # one step at xs[k], turning at (xs[k], ya) and (xs[k], yb)
+        fault = h(ia, 0, k) + v(k, ia, ib) + h(ib, k, full) + (corner[ia, k] + corner[ib, k]) * g \
+            if ia != ib else None
         if fault is not None:
             offer((round(fault, 6), 1, abs(float(xs[k]) - default), float(xs[k])), [(float(xs[k]), yb)])
     if best is not None and best[0][0] == 0.0:
@@ -140,7 +141,8 @@ def stair_between(a, b, default, regions, cores, wall, levels) -> list:
             up = np.abs(pv[max(ia, m) + 1] - pv[min(ia, m)])  # v(col, ia, m) for every column
             down = np.abs(pv[max(ib, m) + 1] - pv[min(ib, m)])
             mid = ph[m, k2 + 1] - ph[m, k1]
-            cost = ha[k1] + up[k1] + mid + down[k2] + hb[k2]
+            turns = (corner[ia, k1] + corner[m, k1] + corner[m, k2] + corner[ib, k2]) * g
+            cost = ha[k1] + up[k1] + mid + down[k2] + hb[k2] + turns
             cost = np.where(ok, np.rint(cost * 1e6) / 1e6, np.inf)
             j = int(np.argmin(cost))
             c1, c2 = int(k1.flat[j]), int(k2.flat[j])
@@ -151,20 +153,21 @@ def stair_between(a, b, default, regions, cores, wall, levels) -> list:
 
 
 def _fault_raster(xs, ys, regions, cores, wall):
-    """(bad_v, bad_h): (len(ys), len(xs)) bools, whether a vertical / horizontal cut
+    """(bad_v, bad_h, corner): (len(ys), len(xs)) bools, whether a vertical / horizontal cut
     through each point there leaves a fin (:func:`pipeline.geom.fins.fin_flags`) or crosses a steep bend's
-    core."""
+    core, and whether a step turning there would (within a wall of a groove, outside it)."""
     import shapely
 
     gx, gy = np.meshgrid(xs, ys)
     pts = shapely.points(gx.ravel(), gy.ravel())
-    bad_v, bad_h = fin_flags(pts, regions, wall, [(0.0, 1.0), (1.0, 0.0)])
+    corner = np.zeros(len(pts), dtype=bool)
+    bad_v, bad_h = fin_flags(pts, regions, wall, [(0.0, 1.0), (1.0, 0.0)], close=corner)
     if cores is not None and not cores.is_empty:
         inside = shapely.contains(cores, pts)
         bad_v |= inside
         bad_h |= inside
     shape = (len(ys), len(xs))
-    return bad_v.reshape(shape), bad_h.reshape(shape)
+    return bad_v.reshape(shape), bad_h.reshape(shape), corner.reshape(shape)
 
 
 def _free_ends(cut, first, last, regions, wall, rho, X, Y, cores):

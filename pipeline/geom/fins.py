@@ -36,10 +36,13 @@ def fin_length(segment, regions, wall) -> float:
     return float(bad.sum()) * length / (n - 1)
 
 
-def fin_flags(geoms, regions, wall, directions) -> list:
+def fin_flags(geoms, regions, wall, directions, close=None) -> list:
     """Per cut direction (unit 2-vectors), which points (shapely) a cut through them in
     that direction would leave a fin at: within a wall of a region's edge running within
-    25° of the cut, the point outside the region (a groove crossed is no fin)."""
+    25° of the cut, the point outside the region (a groove crossed is no fin). ``close``
+    (a bool array like the flags), if given, is set where a point is within a wall of a
+    region's edge and outside it, whatever the direction: a cut turning a corner there
+    leaves a wall thinner than ``wall``."""
     import shapely
 
     flags = [np.zeros(len(geoms), dtype=bool) for _ in directions]
@@ -54,6 +57,8 @@ def fin_flags(geoms, regions, wall, directions) -> list:
         cand = cand[~shapely.contains(region, geoms[cand])]
         if not len(cand):
             continue
+        if close is not None:
+            close[cand] = True
         coords = shapely.get_coordinates(shapely.shortest_line(geoms[cand], boundary)).reshape(-1, 2, 2)
         v = coords[:, 0] - coords[:, 1]
         norm = np.linalg.norm(v, axis=1)
