@@ -374,3 +374,23 @@ def test_auto_moves_on_when_a_candidate_is_turned_down(workspace, monkeypatch):
     assert result.values["arrangement"].channel_mm == 4.5
     notes = {(v, c): n for v, c, _, _, n in result.values["layout"].candidates}
     assert "rejected for the test" in notes[("four-piece", 7.5)]
+
+
+def test_air_manifold_spurs_keep_a_wall_between_them():
+    """Two air inlets 3.47 mm apart in x, both straight to the header, gave 3 mm grooves a
+    0.47 mm wall apart (the shoelace traced 1.8x larger). A spur beside an earlier one
+    joins it along x; one that would run beside it jogs a groove and a wall away."""
+    from shapely.geometry import LineString
+
+    from pipeline.arrangement.air import _spur
+
+    apart, y_h = 3.0 + 1.2, 127.87
+    first = (343.0, y_h, 195.9)  # an earlier spur from (343.0, 195.9) down to the header
+    stub = _spur(np.array([346.47, 139.25]), y_h, [], keep=2.7, runs=[first], apart=apart)
+    assert list(stub.coords) == [(346.47, 139.25), (343.0, 139.25)]
+    later = _spur(np.array([343.0, 195.9]), y_h, [], keep=2.7, runs=[(346.47, y_h, 139.25)], apart=apart)
+    run_x = later.coords[-1][0]
+    assert abs(run_x - 346.47) >= apart and later.coords[-1][1] == y_h
+    assert LineString(later.coords[1:]).distance(LineString([(346.47, y_h), (346.47, 139.25)])) >= apart
+    alone = _spur(np.array([343.0, 195.9]), y_h, [], keep=2.7)
+    assert list(alone.coords) == [(343.0, 195.9), (343.0, y_h)]  # nothing beside it: straight

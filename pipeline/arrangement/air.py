@@ -160,12 +160,17 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles, ti
         # and crosses a y joint clear of its dovetails
         joints = [(float(x), float(x) + TAB[2]) for x, _ in tiles]
         joints += [(t - TAB[1] / 2, t + TAB[1] / 2) for _, _, _, ts in tiles_y for t in ts]
+        runs = []  # (x, y0, y1): the spurs so far, along y; another keeps a groove and a wall from each
         for q in points:
-            spur = _spur(q, y_h, obstacles, joints, keep)
+            spur = _spur(q, y_h, obstacles, joints, keep, runs, p["groove_w"] + dim.wall)
             if spur is None:
                 raise ValueError(f"no way for a manifold groove from the air inlet at ({q[0]:.1f}, {q[1]:.1f}) mm "
                                  f"to the header past the rods and bolts")
             lines.append(spur)
+            end = spur.coords[-1]
+            if abs(end[1] - y_h) < 1e-9:  # it runs to the header (not into another spur)
+                runs.append((float(end[0]), float(min(end[1], spur.coords[-2][1])),
+                             float(max(end[1], spur.coords[-2][1]))))
         grooves = unary_union([ln.buffer(p["groove_w"] / 2) for ln in lines])
         t, g = p["thickness"], p["groove_d"]
         if layer == "top":
@@ -188,19 +193,29 @@ def manifold_plates(inlets, dim, X, Y, bolts, rods, rod_hole, rod_top, tiles, ti
     return out
 
 
-def _spur(q, y_h, obstacles, joints=(), keep=0.0):
+def _spur(q, y_h, obstacles, joints=(), keep=0.0, runs=(), apart=0.0):
     """A groove from an air inlet to the header: straight across, or with a jog along x
     first, keeping clear of every hole in ``obstacles`` ((centre, clearance) pairs); its
     run along y keeps ``keep`` (mm, half a groove and a wall) from every tile joint's band
-    ``joints`` ((x0, x1): the cut plane and its dovetails), where a wall would be thin."""
+    ``joints`` ((x0, x1): the cut plane and its dovetails), where a wall would be thin,
+    and ``apart`` (mm, a groove and a wall) from the earlier spurs' ``runs`` ((x, y0, y1))
+    beside it. An inlet beside an earlier spur's run joins it along x instead."""
     from shapely.geometry import LineString, Point
 
+    for x, y0, y1 in runs:  # beside an earlier spur: a stub along x into it
+        if 1e-9 < abs(q[0] - x) < apart and y0 <= q[1] <= y1:
+            stub = LineString([(q[0], q[1]), (x, q[1])])
+            if all(stub.distance(Point(c)) >= r for c, r in obstacles):
+                return stub
     for dx in (0.0, 6.0, -6.0, 12.0, -12.0, 18.0, -18.0, 24.0, -24.0):
         pts = [(q[0], q[1])] + ([(q[0] + dx, q[1])] if dx else []) + [(q[0] + dx, y_h)]
         if len(pts) == 2 and abs(pts[0][1] - pts[1][1]) < 1e-9:
             return LineString([pts[0], (pts[0][0] + 0.01, pts[0][1])])
         xs = q[0] + dx
         if any(x0 - keep < xs < x1 + keep for x0, x1 in joints):
+            continue
+        lo, hi = min(q[1], y_h), max(q[1], y_h)
+        if any(1e-9 < abs(xs - x) < apart and lo < y1 and y0 < hi for x, y0, y1 in runs):
             continue
         line = LineString(pts)
         if all(line.distance(Point(c)) >= r for c, r in obstacles):
