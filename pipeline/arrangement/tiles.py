@@ -50,33 +50,16 @@ def _pick(ok, apart):
 
 def _x_joints(X, Y, usable, wall, blocked, voids, cores):
     """The cuts x = const into strips at most ``usable`` mm wide: [(x, [every tab y])]."""
-    from shapely.geometry import Polygon
-
     root, tip, depth = TAB
     n = int(math.ceil(X / usable))
+    tab_ys = np.arange(tip / 2 + 2 * wall, Y - tip / 2 - 2 * wall, 0.5)
     cuts = []
     for k in range(1, n):
-        nominal = k * X / n
-        found = None
         prev = cuts[-1][0] if cuts else 0.0
-        for shift in sorted(np.arange(-X / (2 * n) + 2, X / (2 * n) - 2, 0.5), key=abs):
-            xc = nominal + shift
-            if xc - prev > usable or (k == n - 1 and X - xc > usable) or xc - prev < depth + 10:
-                continue
-            if cut_fault([(xc, 0.0), (xc, Y)], voids, cores, wall) > 0 or \
-                    cut_fault([(xc + depth, 0.0), (xc + depth, Y)], voids, cores, wall) > 0:
-                continue
-            ok = []
-            for yc in np.arange(tip / 2 + 2 * wall, Y - tip / 2 - 2 * wall, 0.5):
-                tab = Polygon([(xc - 0.01, yc - root / 2), (xc + depth, yc - tip / 2), (xc + depth, yc + tip / 2),
-                               (xc - 0.01, yc + root / 2)])
-                if not tab.buffer(wall).intersects(blocked):
-                    ok.append(float(yc))
-            if ok:
-                found = (float(xc), ok)
-                break
+        found = _joint_near(X, k, n, prev, usable, lambda c: [(c, 0.0), (c, Y)], tab_ys, True,
+                            wall, blocked, voids, cores)
         if found is None:
-            raise ValueError(f"no place to cut the {X:.0f} mm block into tiles near x = {nominal:.0f} mm")
+            raise ValueError(f"no place to cut the {X:.0f} mm block into tiles near x = {k * X / n:.0f} mm")
         cuts.append(found)
     return cuts
 
@@ -86,8 +69,6 @@ def _y_joints(xs, X, Y, usable, wall, blocked, voids, cores):
     deep: [(strip x0, strip x1, y, (tab x, ...))], strip by strip, each cut shifted clear
     of the block's voids like an x cut, its tabs clear of the strip's edges and of the
     dovetails an x joint pushes into the strip."""
-    from shapely.geometry import Polygon
-
     root, tip, depth = TAB
     edges = [0.0] + list(xs) + [X]
     n = int(math.ceil(Y / usable))
@@ -97,30 +78,45 @@ def _y_joints(xs, X, Y, usable, wall, blocked, voids, cores):
         hi = x1 - tip / 2 - 2 * wall
         prev = 0.0
         for k in range(1, n):
-            nominal = k * Y / n
-            found = None
-            for shift in sorted(np.arange(-Y / (2 * n) + 2, Y / (2 * n) - 2, 0.5), key=abs):
-                yc = nominal + shift
-                if yc - prev > usable or (k == n - 1 and Y - yc > usable) or yc - prev < depth + 10:
-                    continue
-                if cut_fault([(x0, yc), (x1, yc)], voids, cores, wall) > 0 or \
-                        cut_fault([(x0, yc + depth), (x1, yc + depth)], voids, cores, wall) > 0:
-                    continue
-                ok = []
-                for xc in np.arange(lo, hi, 0.5):
-                    tab = Polygon([(xc - root / 2, yc - 0.01), (xc - tip / 2, yc + depth), (xc + tip / 2, yc + depth),
-                                   (xc + root / 2, yc - 0.01)])
-                    if not tab.buffer(wall).intersects(blocked):
-                        ok.append(float(xc))
-                if ok:
-                    found = (float(x0), float(x1), float(yc), _pick(ok, tip + 2 * wall))
-                    break
+            found = _joint_near(Y, k, n, prev, usable, lambda c: [(x0, c), (x1, c)], np.arange(lo, hi, 0.5), False,
+                                wall, blocked, voids, cores)
             if found is None:
                 raise ValueError(f"no place to cut the strip x = {x0:.0f}..{x1:.0f} mm into tiles near "
-                                 f"y = {nominal:.0f} mm")
-            out.append(found)
-            prev = found[2]
+                                 f"y = {k * Y / n:.0f} mm")
+            out.append((float(x0), float(x1), found[0], _pick(found[1], tip + 2 * wall)))
+            prev = found[0]
     return out
+
+
+def _joint_near(total, k, n, prev, usable, segment, along, x_joint, wall, blocked, voids, cores):
+    """The k-th of n joints across a length ``total`` (mm), as near k·total/n as it can be:
+    tiles at most ``usable`` mm long after the joint at ``prev``, the cut plane and the
+    dovetails' tips (``segment(c)``: the cut at c in plan) leaving no fin and crossing no
+    steep bend. Returns (c, [every dovetail position of ``along`` clear of ``blocked`` by
+    a wall]) for the nearest c with one, or None."""
+    depth = TAB[2]
+    nominal = k * total / n
+    for shift in sorted(np.arange(-total / (2 * n) + 2, total / (2 * n) - 2, 0.5), key=abs):
+        c = nominal + shift
+        if c - prev > usable or (k == n - 1 and total - c > usable) or c - prev < depth + 10:
+            continue
+        if cut_fault(segment(c), voids, cores, wall) > 0 or cut_fault(segment(c + depth), voids, cores, wall) > 0:
+            continue
+        ok = [float(t) for t in along if not _tab(c, t, x_joint).buffer(wall).intersects(blocked)]
+        if ok:
+            return float(c), ok
+    return None
+
+
+def _tab(c, t, x_joint):
+    """The dovetail across the joint at c (mm; the plane x = c when ``x_joint``, else
+    y = c) centred at t along it: from just behind the plane (its root) to ``depth``
+    past it (its wider tip)."""
+    from shapely.geometry import Polygon
+
+    root, tip, depth = TAB
+    pts = [(t - root / 2, c - 0.01), (t - tip / 2, c + depth), (t + tip / 2, c + depth), (t + root / 2, c - 0.01)]
+    return Polygon([(b, a) for a, b in pts] if x_joint else pts)
 
 
 def _x_tabs_between(cuts, ycuts, wall):
@@ -194,40 +190,33 @@ def tile_solids(solid, cuts, X, Y, H, ycuts=()):
     """The tiles of one piece: plan strips between the x cuts (each strip cut across y
     at its ``ycuts``), each tile with the dovetails that stick out of it into the next
     tile along x and along y; strip by strip, along y within a strip."""
-    from shapely.geometry import Polygon, box
+    from shapely.geometry import box
 
     from pipeline.geom import solid as so
 
-    root, tip, depth = TAB
     edges = [-5.0] + [x for x, _ in cuts] + [X + 5.0]
-    tabs = [[Polygon([(x - 0.01, y - root / 2), (x + depth, y - tip / 2), (x + depth, y + tip / 2),
-                      (x - 0.01, y + root / 2)]) for y in ys] for x, ys in cuts]
+    tabs = [[_tab(x, y, True) for y in ys] for x, ys in cuts]
     out = []
     for k in range(len(edges) - 1):
-        rows = [(y, [Polygon([(t - root / 2, y - 0.01), (t - tip / 2, y + depth), (t + tip / 2, y + depth),
-                              (t + root / 2, y - 0.01)]) for t in ts])
-                for x0, _, y, ts in ycuts if edges[k] < x0 + 1e-9 and x0 < edges[k + 1] - 1e-9]
-        ys = [-5.0] + [y for y, _ in rows] + [Y + 5.0]
+        strip = [(y, ts) for x0, _, y, ts in ycuts if edges[k] < x0 + 1e-9 and x0 < edges[k + 1] - 1e-9]
+        rows = [[_tab(y, t, False) for t in ts] for y, ts in strip]
+        ys = [-5.0] + [y for y, _ in strip] + [Y + 5.0]
         for j in range(len(ys) - 1):
-            region = box(edges[k], ys[j], edges[k + 1], ys[j + 1])
             # a dovetail across an x joint belongs to the tile beside it in y (rows keep
             # every x joint's dovetails clear of their cuts)
-            beside = [(not rows) or ys[j] < t.centroid.y < ys[j + 1] for t in (tabs[k] if k < len(cuts) else ())]
-            before = [(not rows) or ys[j] < t.centroid.y < ys[j + 1] for t in (tabs[k - 1] if k > 0 else ())]
-            if k < len(cuts):
-                for t, here in zip(tabs[k], beside):
-                    if here:
-                        region = region.union(t)
-            if k > 0:
-                for t, here in zip(tabs[k - 1], before):
-                    if here:
-                        region = region.difference(t)
-            if j < len(rows):
-                for t in rows[j][1]:
+            def beside(tab):
+                return not rows or ys[j] < tab.centroid.y < ys[j + 1]
+
+            region = box(edges[k], ys[j], edges[k + 1], ys[j + 1])
+            for t in (tabs[k] if k < len(cuts) else ()):
+                if beside(t):
                     region = region.union(t)
-            if j > 0:
-                for t in rows[j - 1][1]:
+            for t in (tabs[k - 1] if k > 0 else ()):
+                if beside(t):
                     region = region.difference(t)
+            for t in (rows[j] if j < len(rows) else ()):
+                region = region.union(t)
+            for t in (rows[j - 1] if j > 0 else ()):
+                region = region.difference(t)
             out.append(drop_slivers(solid ^ so.prism([region], -60.0, H + 60.0)))
     return out
-
