@@ -22,8 +22,10 @@ vertex that turns more than one sample of a radius-R bend would.
 :func:`bend_limited` smooths a plan polyline until every vertex meets the bound, by
 local Laplacian steps (Taubin 1995's λ step, applied only where the bound fails and
 around it), so kinks of a traced drawing become arcs of radius ≥ R and the rest of the
-curve stays where it was. Cost: O(n) per sweep, O(k²) sweeps for a kink spread over k
-samples (k ≈ θR/h).
+curve stays where it was. Cost: O(n) once, then per sweep O(m log m) for the m vertices
+around the failing ones (only their segments and turns are recomputed), O(k²) sweeps for
+a kink spread over k samples (k ≈ θR/h); a sweep that moves nothing (a failing vertex
+held between pins) ends the smoothing, since every later sweep would be the same.
 """
 
 from __future__ import annotations
@@ -141,6 +143,17 @@ def _running_argmin(f):
     return out
 
 
+def _over_turned(p, at, radius_mm: float) -> np.ndarray:
+    """(len(at),) bool: whether interior vertex ``at`` of polyline ``p`` turns by more than
+    a radius-``radius_mm`` circle over its share of the curve (:func:`allowed_turn`)."""
+    a, b = p[at] - p[at - 1], p[at + 1] - p[at]
+    la, lb = np.sqrt((a * a).sum(axis=1)), np.sqrt((b * b).sum(axis=1))
+    ua, ub = a / la[:, None], b / lb[:, None]
+    cross = ua[:, 0] * ub[:, 1] - ua[:, 1] * ub[:, 0]
+    dot = (ua * ub).sum(axis=1)
+    return np.abs(np.arctan2(cross, dot)) > allowed_turn((la + lb) / 2, radius_mm)
+
+
 def bend_limited(points, radius_mm: float, *, fixed=2, pins=(), margin=1.03, max_sweeps=4000) -> np.ndarray:
     """The polyline with its kinks smoothed to bends of radius ≥ ``radius_mm``.
 
@@ -174,27 +187,39 @@ def bend_limited(points, radius_mm: float, *, fixed=2, pins=(), margin=1.03, max
         k = int(np.argmin(np.hypot(p[:, 0] - q[0], p[:, 1] - q[1])))
         p[k] = q  # through the pin itself, not just near it
         frozen_at[k] = True
+    d = np.diff(p, axis=0)
+    if np.any(np.sqrt((d * d).sum(axis=1)) < 1e-9):
+        return p
+    bad = np.zeros(n, dtype=bool)  # per vertex: its turn exceeds the bound (interior vertices only)
+    interior = np.arange(1, n - 1)
+    bad[interior] = _over_turned(p, interior, target)
     for _ in range(max_sweeps):
-        d = np.diff(p, axis=0)
-        length = np.sqrt((d * d).sum(axis=1))
-        if np.any(length < 1e-9):
-            break
-        u = d / length[:, None]
-        cross = u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]
-        dot = (u[:-1] * u[1:]).sum(axis=1)
-        turn = np.abs(np.arctan2(cross, dot))
-        bad = turn > allowed_turn((length[:-1] + length[1:]) / 2, target)
         if not bad.any():
             break
         move = np.zeros(n, dtype=bool)
-        idx = np.flatnonzero(bad) + 1  # interior vertex index
+        idx = np.flatnonzero(bad)
         for off in (-2, -1, 0, 1, 2):
             j = idx + off
             move[j[(j >= 0) & (j < n)]] = True
         move &= ~frozen_at
         if not move.any():
             break
-        mid = np.zeros_like(p)
-        mid[1:-1] = (p[:-2] + p[2:]) / 2
-        p[move] += 0.5 * (mid[move] - p[move])
+        k = np.flatnonzero(move)
+        # the midpoints of the neighbours, as of before the sweep (0 at the two ends)
+        mid = np.zeros((len(k), 2))
+        inner = (k > 0) & (k < n - 1)
+        mid[inner] = (p[k[inner] - 1] + p[k[inner] + 1]) / 2
+        before = p[k]
+        p[k] += 0.5 * (mid - p[k])
+        if np.array_equal(p[k], before):
+            break  # a fixed point (a bad vertex between pins): every later sweep is this one
+        # only the segments and turns next to a moved vertex change
+        seg = np.unique(np.concatenate([k - 1, k]))
+        seg = seg[(seg >= 0) & (seg < n - 1)]
+        d = p[seg + 1] - p[seg]
+        if np.any(np.sqrt((d * d).sum(axis=1)) < 1e-9):
+            break
+        near = np.unique(np.concatenate([k - 1, k, k + 1]))
+        near = near[(near >= 1) & (near <= n - 2)]
+        bad[near] = _over_turned(p, near, target)
     return p

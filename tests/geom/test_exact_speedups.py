@@ -286,3 +286,144 @@ def test_orient_many_signs_are_exact_with_repeated_points():
     got = ts.orient_many(pts[:, 0], pts[:, 1], pts[:, 2])
     want = [ts._orient_exact(*p[0], *p[1], *p[2]) for p in pts]
     assert np.array_equal(np.sign(got), want) and (np.array(want) == 0).sum() > 100
+
+
+# ------------------------------------------------------------------ bend smoothing
+
+
+def reference_bend_limited(points, radius_mm, *, fixed=2, pins=(), margin=1.03, max_sweeps=4000):
+    """pipeline.geom.bends.bend_limited before it recomputed only the moved neighbourhood
+    and stopped at a fixed point: every turn recomputed in every sweep."""
+    from pipeline.geom.bends import allowed_turn
+
+    p = np.array(points, dtype=np.float64)
+    n = len(p)
+    if n < 2 * fixed + 3:
+        return p
+    target = radius_mm * margin
+    frozen_at = np.zeros(n, dtype=bool)
+    frozen_at[:fixed] = frozen_at[n - fixed:] = True
+    for q in pins:
+        k = int(np.argmin(np.hypot(p[:, 0] - q[0], p[:, 1] - q[1])))
+        p[k] = q
+        frozen_at[k] = True
+    for _ in range(max_sweeps):
+        d = np.diff(p, axis=0)
+        length = np.sqrt((d * d).sum(axis=1))
+        if np.any(length < 1e-9):
+            break
+        u = d / length[:, None]
+        cross = u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]
+        dot = (u[:-1] * u[1:]).sum(axis=1)
+        turn = np.abs(np.arctan2(cross, dot))
+        bad = turn > allowed_turn((length[:-1] + length[1:]) / 2, target)
+        if not bad.any():
+            break
+        move = np.zeros(n, dtype=bool)
+        idx = np.flatnonzero(bad) + 1
+        for off in (-2, -1, 0, 1, 2):
+            j = idx + off
+            move[j[(j >= 0) & (j < n)]] = True
+        move &= ~frozen_at
+        if not move.any():
+            break
+        mid = np.zeros_like(p)
+        mid[1:-1] = (p[:-2] + p[2:]) / 2
+        p[move] += 0.5 * (mid[move] - p[move])
+    return p
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_bend_smoothing_gives_the_floats_of_the_full_recompute(seed):
+    from pipeline.geom.bends import bend_limited
+
+    rng = np.random.default_rng(seed)
+    for trial in range(40):
+        n = int(rng.integers(5, 200))
+        pts = np.cumsum(rng.normal(size=(n, 2)) * 0.5, axis=0)
+        if trial % 5 == 0:  # a sharp corner on a 0.5 mm grid, the drawing's kind of kink
+            pts = np.vstack([np.column_stack([np.arange(20) * 0.5, np.zeros(20)]),
+                             np.column_stack([np.full(20, 9.5), np.arange(1, 21) * 0.5])])
+        if trial % 7 == 0:  # a repeated point: the smoothing stops at once
+            pts[n // 2 if trial % 5 else 10] = pts[(n // 2 if trial % 5 else 10) - 1]
+        radius = float(rng.uniform(0.5, 6.0))
+        pins = [pts[int(rng.integers(0, len(pts)))] for _ in range(int(rng.integers(0, 4)))]
+        fixed = int(rng.integers(0, 3))
+        sweeps = int(rng.integers(1, 400))
+        a = bend_limited(pts, radius, fixed=fixed, pins=pins, max_sweeps=sweeps)
+        b = reference_bend_limited(pts, radius, fixed=fixed, pins=pins, max_sweeps=sweeps)
+        assert same_bits(a, b), (seed, trial)
+
+
+def test_bend_smoothing_stops_at_a_fixed_point_between_pins(monkeypatch):
+    """A pinned corner between straight runs sampled evenly: every vertex the sweep may
+    move is already the midpoint of its neighbours, so the sweep moves nothing and the
+    smoothing returns instead of repeating it a million times."""
+    from pipeline.geom import bends
+
+    corner = np.vstack([np.column_stack([np.arange(200) * 0.5, np.zeros(200)]),
+                        np.column_stack([np.full(200, 99.5), np.arange(1, 201) * 0.5])])
+    pins = [corner[199]]  # the corner itself; its neighbours already sit at their midpoints
+    calls = []
+    real = bends._over_turned
+    monkeypatch.setattr(bends, "_over_turned", lambda *a: calls.append(1) or real(*a))
+    out = bends.bend_limited(corner, 3.0, pins=pins, max_sweeps=10**6)
+    assert same_bits(out, reference_bend_limited(corner, 3.0, pins=pins, max_sweeps=5))
+    assert bends.bend_excess(out, 3.0)[0] > 1.0  # the corner is still there: nothing could move
+    assert len(calls) == 1  # the first look only: the one sweep moved nothing
+
+
+# ------------------------------------------------------------------ fin flags
+
+
+def reference_fin_flags(geoms, regions, wall, directions, close=None):
+    """pipeline.geom.fins.fin_flags before the nearest-segment tree: GEOS' distance and
+    shortest line to each region's whole boundary."""
+    import shapely
+
+    flags = [np.zeros(len(geoms), dtype=bool) for _ in directions]
+    for region in regions:
+        boundary = region.boundary
+        near = np.flatnonzero(shapely.dwithin(boundary, geoms, wall))
+        dist = shapely.distance(geoms[near], boundary)
+        cand = near[(dist < wall) & (dist > 1e-9)]
+        if not len(cand):
+            continue
+        cand = cand[~shapely.contains(region, geoms[cand])]
+        if not len(cand):
+            continue
+        if close is not None:
+            close[cand] = True
+        coords = shapely.get_coordinates(shapely.shortest_line(geoms[cand], boundary)).reshape(-1, 2, 2)
+        v = coords[:, 0] - coords[:, 1]
+        norm = np.linalg.norm(v, axis=1)
+        norm = np.where(norm > 0, norm, 1.0)
+        for bad, d in zip(flags, directions):
+            bad[cand[np.abs(v @ np.asarray(d, dtype=np.float64)) / norm < 0.42]] = True
+    return flags
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_fin_flags_give_the_flags_of_the_whole_boundary_distance(seed):
+    """Grooves (buffered random walks, with holes where they loop) and points on a 0.5 mm
+    raster, so that points tie between two edges and sit on edges and vertices."""
+    import shapely
+    from shapely.geometry import LineString
+
+    from pipeline.geom.fins import fin_flags
+
+    rng = np.random.default_rng(seed)
+    walk = np.cumsum(rng.normal(size=(60, 2)) * 2.0, axis=0)
+    regions = [LineString(walk).buffer(1.75, quad_segs=4), LineString(walk[::-1] + 3.0).buffer(1.25, quad_segs=2),
+               shapely.box(-2.0, -2.0, 2.0, 2.0)]  # a square: points tie between its edges
+    lo, hi = walk.min(axis=0) - 6.0, walk.max(axis=0) + 6.0
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0], 0.5), np.arange(lo[1], hi[1], 0.5))
+    pts = shapely.points(np.round(gx.ravel() * 2) / 2, np.round(gy.ravel() * 2) / 2)
+    dirs = [(0.0, 1.0), (1.0, 0.0), (0.6, 0.8)]
+    for wall in (0.8, 1.2):
+        c1, c2 = np.zeros(len(pts), dtype=bool), np.zeros(len(pts), dtype=bool)
+        got = fin_flags(pts, regions, wall, dirs, close=c1)
+        want = reference_fin_flags(pts, regions, wall, dirs, close=c2)
+        assert all(np.array_equal(a, b) for a, b in zip(got, want))
+        assert np.array_equal(c1, c2)
+        assert c1.any() and not c1.all()
