@@ -39,7 +39,7 @@ CACHE_FORMAT = 1
 PACKAGE_DIR = Path(__file__).resolve().parent
 # Libraries whose versions can change a stage's result or bytes: those pipeline/ imports
 # (networkx and trimesh are pinned for the tests' cross-checks, but no stage uses them).
-KEY_LIBRARIES = ("numpy", "scipy", "shapely", "PyYAML", "Jinja2", "manifold3d", "reportlab", "svglib", "lxml")
+KEY_LIBRARIES = ("numpy", "scipy", "shapely", "PyYAML", "Jinja2", "manifold3d", "reportlab")
 ROOTS = ("knot", "material", "fixture", "printer", "tolerance", "printing", "rejected")
 
 

@@ -1,8 +1,8 @@
 """Annotations of the previews: scale bar, legend rows, dimension lines, arrowheads (mm).
 
 Plain SVG only (path, circle, rect, text, g with presentation attributes), so that
-svglib embeds the drawings in the assembly PDF as vectors; arrowheads are drawn
-triangles, not markers.
+the assembly PDF draws them as vectors (:mod:`pipeline.sheet.svgdraw`); arrowheads are
+drawn triangles, not markers.
 """
 
 from __future__ import annotations

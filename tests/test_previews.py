@@ -20,7 +20,7 @@ from pipeline.svg_labels import LabelPlacer, boxes_overlap, text_box
 
 SVG = "{http://www.w3.org/2000/svg}"
 KNOT_NAMES = ("overhand", "figure-eight", "cloverleaf", "sounding-line", "shoelace", "double-coin-tilted")
-# SMIL animation elements are skipped by svglib (the PDF shows the start) and played by browsers
+# SMIL animation elements are skipped by the sheet (the PDF shows the start) and played by browsers
 PORTABLE = {"svg", "title", "rect", "path", "circle", "text", "g", "line", "polyline", "polygon", "animate",
             "animateTransform"}
 
@@ -110,7 +110,7 @@ def test_labels_do_not_overlap(previews):
             assert not boxes_overlap(a, b, 1e-3), (knot, name, ta, tb, a, b)
 
 
-def test_svgs_stay_plain_for_svglib(previews):
+def test_svgs_stay_plain_for_the_sheet(previews):
     for knot, name, root in _all(previews):
         tags = {node.tag.removeprefix(SVG) for node in root.iter()}
         assert tags <= PORTABLE, (knot, name, tags - PORTABLE)

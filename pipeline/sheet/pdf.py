@@ -3,8 +3,8 @@
 **Deterministic and vector.** The document is written in reportlab's invariant mode (no
 creation date, a fixed document ID), with the DejaVu Sans fonts shipped in
 ``pipeline/sheet/fonts/`` embedded as subsets (no system font is looked up, so another
-machine gives the same bytes); the stage previews go in as vectors through svglib, with
-every font family they name mapped to DejaVu Sans; the part pictures are vector
+machine gives the same bytes); the stage previews go in as vectors (:mod:`pipeline.sheet.svgdraw`),
+their texts set in DejaVu Sans; the part pictures are vector
 projections of the STL bytes (:mod:`pipeline.sheet.thumbs`).
 
 **Sections** (each a heading that the tests find with ``pdftotext``): the knot, the
@@ -22,21 +22,17 @@ FONT, FONT_BOLD = "DejaVuSans", "DejaVuSans-Bold"
 PAGE_MARGIN_PT = 36.0
 SECTIONS = ("1 The knot", "2 The layout", "3 The arrangement fixture", "4 The drive", "5 Parts to print",
             "6 Build plates", "7 Bought hardware", "8 Steps: from printing to a tied knot")
-# font families the previews may name; svglib maps each to DejaVu Sans (a standard PDF font
-# name such as Helvetica would bypass the map and be left unembedded, so previews never use one)
-PREVIEW_FAMILIES = ("DejaVu Sans", "Arial", "sans-serif", "Vera", "monospace", "serif")
 _REGISTERED: list = []
 
 
 def register_fonts() -> None:
-    """Register the shipped fonts with reportlab and map every family the previews use
-    (and svglib's fallbacks) to them, so that svglib never asks fontconfig."""
+    """Register the shipped fonts with reportlab (every text of the sheet and its figures
+    is set in them, so no system font is looked up)."""
     if _REGISTERED:
         return
     from reportlab.lib.fonts import addMapping
     from reportlab.pdfbase import pdfmetrics
     from reportlab.pdfbase.ttfonts import TTFont
-    from svglib.fonts import get_global_font_map
 
     pdfmetrics.registerFont(TTFont(FONT, str(FONT_DIR / "DejaVuSans.ttf")))
     pdfmetrics.registerFont(TTFont(FONT_BOLD, str(FONT_DIR / "DejaVuSans-Bold.ttf")))
@@ -44,17 +40,6 @@ def register_fonts() -> None:
     addMapping(FONT, 1, 0, FONT_BOLD)
     addMapping(FONT, 0, 1, FONT)
     addMapping(FONT, 1, 1, FONT_BOLD)
-    # svglib's public register_font parses the font file again for every family, weight and
-    # style (0.15 s each); the fonts are registered above, so each name is mapped to them
-    # directly (svglib 2.3.2's FontMap entries, pinned)
-    fm = get_global_font_map()
-    for family in PREVIEW_FAMILIES:
-        for weight, style, name in (("normal", "normal", FONT), ("bold", "normal", FONT_BOLD),
-                                    ("normal", "italic", FONT), ("bold", "italic", FONT_BOLD)):
-            internal = fm.build_internal_name(family, weight, style)
-            fm._map[internal] = {"svg_family": family, "svg_weight": weight, "svg_style": style, "rlgFont": name,
-                                 "exact": True}
-            fm._family_index.setdefault(family.lower(), family)
     from reportlab import rl_config
 
     from reportlab.graphics import shapes
@@ -90,11 +75,13 @@ def esc(text) -> str:
 
 
 def svg_figure(data: bytes, max_w: float, max_h: float):
-    """A stage preview (SVG bytes) as a vector flowable scaled to fit ``max_w`` × ``max_h`` pt."""
-    from svglib.svglib import svg2rlg
+    """A stage preview (SVG bytes) as a vector flowable scaled to fit ``max_w`` × ``max_h`` pt
+    (:mod:`pipeline.sheet.svgdraw`)."""
+    from pipeline.sheet.svgdraw import svg_drawing
 
-    drawing = svg2rlg(io.BytesIO(data))
-    if drawing is None or drawing.width <= 0 or drawing.height <= 0:
+    register_fonts()
+    drawing = svg_drawing(data, FONT, FONT_BOLD)
+    if drawing.width <= 0 or drawing.height <= 0:
         raise ValueError("a preview SVG could not be read")
     s = min(max_w / drawing.width, max_h / drawing.height)
     drawing.scale(s, s)
