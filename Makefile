@@ -15,6 +15,7 @@ KNOTS := $(sort $(basename $(notdir $(filter-out knots/defaults.yaml,$(wildcard 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check -c constraints.txt -e '.[test]'
+	$(PY) -m compileall -q pipeline  # an editable install is not compiled; every build would compile it
 	touch $@
 
 .PHONY: help

@@ -5,7 +5,10 @@ of the cloverleaf (issue #11), printed and written to ``build/bench.md``:
 
 * cold build: ``BENCH_COLD_RUNS`` (3) builds, each in a fresh process with an empty stage
   cache in a temp folder (the parsed code versions of ``build/.cache/code`` are copied in,
-  as after any earlier build; a first-ever build parses them too, ~0.5 s more). CPU seconds
+  as after any earlier build; a first-ever build parses them too, ~0.5 s more) and the
+  package's bytecode is compiled first (``compileall``, as ``make venv`` does and as any
+  build after the first finds it, unless ``PYTHONDONTWRITEBYTECODE`` is set; compiling
+  ``pipeline/`` costs a build ~0.5 s more where the bytecode is missing). CPU seconds
   per stage (the process's CPU time between the runner's progress reports, threads
   included) and in total (the whole process: interpreter, imports, stages, publishing);
   median and every run. Target: total ≤ 10 s.
@@ -166,6 +169,9 @@ def main() -> int:
             except SystemExit as exc:
                 ok &= not exc.code
     print("== end-to-end")
+    import compileall
+
+    compileall.compile_dir(str(REPO / "pipeline"), quiet=1)  # the bytecode an installed package has
     cached, cached_ok = cached_make_build()   # first, so that build/.cache/code is filled
     cold, cold_ok = cold_report("cloverleaf", cold_build("cloverleaf", int(os.environ.get("BENCH_COLD_RUNS", "3"))))
     chosen = os.environ.get("BENCH_KNOTS", "all")

@@ -17,17 +17,17 @@ orig = V.verify
 calls = []
 
 
-def capture(**kw):
+def capture(*args, **kw):
     t = time.process_time()
     try:
-        res, err = orig(**kw), None
+        res, err = orig(*args, **kw), None
     except Exception as exc:  # noqa: BLE001
         res, err = None, exc
     dt = time.process_time() - t
     i = len(calls)
     calls.append(dt)
     with open(OUT / f"{name}-{i}.pkl", "wb") as f:
-        pickle.dump({"kwargs": kw, "result": res, "error": repr(err) if err else None, "cpu": dt}, f)
+        pickle.dump({"args": args, "kwargs": kw, "result": res, "error": repr(err) if err else None, "cpu": dt}, f)
     print(f"[capture] {name} verify call {i}: {dt:.2f} s cpu, {'rejected: ' + repr(err) if err else 'ok'}",
           file=sys.stderr, flush=True)
     if err:
@@ -36,4 +36,5 @@ def capture(**kw):
 
 
 V.verify = capture
-build_knot(name, Workspace(".", None, None))
+import os
+build_knot(name, Workspace(".", None, os.environ.get("BUILD_DIR")))

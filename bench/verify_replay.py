@@ -44,7 +44,7 @@ for f in files:
     if p:
         p.enable()
     try:
-        res, err = V.verify(**d["kwargs"]), None
+        res, err = V.verify(*d.get("args", ()), **d["kwargs"]), None
     except Exception as exc:  # noqa: BLE001
         res, err = None, repr(exc)
     if p:
