@@ -158,6 +158,19 @@ def every_knot_report(knots, runs: int) -> list:
     return lines + [""]
 
 
+REFERENCE_LOOP = "s = 0\nfor i in range(10_000_000):\n    s += i * i\n"
+
+
+def machine_speed() -> float:
+    """CPU seconds of a fixed pure-Python loop (10⁷ multiply-adds) in a fresh interpreter,
+    best of 3 (the bench takes it at its start and at its end). This machine is a VM whose
+    speed drifts with its host's load: the same loop has taken 2.5 s and 3.9 s minutes
+    apart, and every CPU time of the bench moves with it. Read the tables against it."""
+    code = ("import time\nt = time.process_time()\n" + REFERENCE_LOOP + "print(time.process_time() - t)\n")
+    return min(float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                    check=True).stdout) for _ in range(3))
+
+
 def main() -> int:
     ok = True
     if os.environ.get("BENCH_ONLY") != "end-to-end":
@@ -169,6 +182,7 @@ def main() -> int:
             except SystemExit as exc:
                 ok &= not exc.code
     print("== end-to-end")
+    speed_before = machine_speed()
     import compileall
 
     compileall.compile_dir(str(REPO / "pipeline"), quiet=1)  # the bytecode an installed package has
@@ -179,9 +193,12 @@ def main() -> int:
              if chosen == "all" else chosen.split(","))
     table = every_knot_report(knots, int(os.environ.get("BENCH_KNOT_RUNS", "1"))) if knots else []
     load = os.getloadavg()
+    speed_after = machine_speed()
     lines = ["# knotfix bench", "", f"{time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} CPUs, load average "
              f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end (CPU seconds are those of the build's process)",
-             "", *cold, *cached, *table]
+             "", f"Machine speed: a reference Python loop (10⁷ multiply-adds) took {speed_before:.2f} s of CPU at "
+             f"the start and {speed_after:.2f} s at the end, best of 3 (2.5 s on this VM at its fastest; every "
+             "CPU time below scales with it).", "", *cold, *cached, *table]
     text = "\n".join(lines) + "\n"
     print(text)
     REPORT.parent.mkdir(parents=True, exist_ok=True)

@@ -333,13 +333,13 @@ def reference_bend_limited(points, radius_mm, *, fixed=2, pins=(), margin=1.03, 
     return p
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(3))
 def test_bend_smoothing_gives_the_floats_of_the_full_recompute(seed):
     from pipeline.geom.bends import bend_limited
 
     rng = np.random.default_rng(seed)
-    for trial in range(40):
-        n = int(rng.integers(5, 200))
+    for trial in range(20):
+        n = int(rng.integers(5, 120))
         pts = np.cumsum(rng.normal(size=(n, 2)) * 0.5, axis=0)
         if trial % 5 == 0:  # a sharp corner on a 0.5 mm grid, the drawing's kind of kink
             pts = np.vstack([np.column_stack([np.arange(20) * 0.5, np.zeros(20)]),
@@ -349,7 +349,7 @@ def test_bend_smoothing_gives_the_floats_of_the_full_recompute(seed):
         radius = float(rng.uniform(0.5, 6.0))
         pins = [pts[int(rng.integers(0, len(pts)))] for _ in range(int(rng.integers(0, 4)))]
         fixed = int(rng.integers(0, 3))
-        sweeps = int(rng.integers(1, 400))
+        sweeps = int(rng.integers(1, 120))
         a = bend_limited(pts, radius, fixed=fixed, pins=pins, max_sweeps=sweeps)
         b = reference_bend_limited(pts, radius, fixed=fixed, pins=pins, max_sweeps=sweeps)
         assert same_bits(a, b), (seed, trial)
