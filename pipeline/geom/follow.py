@@ -68,7 +68,7 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
             raise KnotError(f"rods {ids[a]} and {ids[b]} would collide at {what} {t:.3f}",
                             where="fixture", fix="try fixture.tight: reduce, or report this knot")
         try:
-            paths = taut_strings(carried, current, disc_radius_mm)
+            paths = taut_strings(carried, current, disc_radius_mm, warm=paths)  # the last step's: a near start
         except (ValueError, RuntimeError) as exc:
             raise KnotError(f"at {what} {t:.3f} the taut string cannot be followed ({exc})",
                             where="fixture", fix="report this knot") from None

@@ -57,17 +57,22 @@ def certifier(diagram, rods, string_d: float):
 
     Both are pure in the curves' and centres' values, and the constraints, the loose
     search and the motion ask again for configurations they met before: each is solved
-    once (keyed by the exact float64 bytes)."""
+    once (keyed by the exact float64 bytes), from the latest solution as a warm start
+    (:func:`pipeline.geom.taut.taut_path`'s ``warm``: the same answer, found faster)."""
     test = cell_test(diagram, string_d)
     solved: dict = {}
+    last: dict = {}  # (strand count, rod count) → the latest taut paths: a near start for the next
 
     def certify(strands, centres):
         key = _configuration_key(strands, centres)
         if key not in solved:
+            shape = (len(strands), len(centres))
             try:
-                paths = taut_strings(strands, centres, rods.disc_radius_mm)
+                paths = taut_strings(strands, centres, rods.disc_radius_mm, warm=last.get(shape))
             except (ValueError, RuntimeError):
                 paths = None
+            if paths is not None:
+                last[shape] = paths
             solved[key] = (None, None) if paths is None else (paths, test(paths, strands))
         paths, found = solved[key]
         return (None, None) if paths is None else (list(paths), found if found is None else (list(found[0]), found[1]))

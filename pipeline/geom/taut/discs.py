@@ -292,3 +292,36 @@ def continuation(P0, Q0, C, R, bends, target, tol):
         if dt < _MIN_DT:
             break
     raise RuntimeError(f"taut-path continuation did not converge (reached radius scale t={t:.6g})")
+
+
+def warm_start(P0, Q0, C, R, anchors, target, tol):
+    """The taut path from a nearby solution's anchors, or None where that does not serve.
+
+    ``anchors``: ((disc, side ±1, sweep rad), ...), the contacts of the taut path of a
+    nearby configuration (the same discs, moved a little: a step of a motion). The
+    fix-ups run once at full radius from them, with every segment taken as its own
+    reference (no slid-across test, so a segment that has crossed a centre is caught by
+    the word below instead). The result is accepted on the continuation's own terms:
+    the fix-ups converged (every segment clears every disc, every arc wraps a positive
+    angle) and its homotopy word is ``target``; then it is the unique locally shortest
+    path of the class (see :mod:`pipeline.geom.taut.path`), the very anchors and sides
+    the continuation from the point geodesic reaches, and the same floats (the sweeps'
+    branch is the one nearest a reference within π of it, the true sweep). Otherwise
+    None: the caller solves from scratch.
+
+    Returns (ids, sig, geometry) as :func:`continuation`, or None.
+    """
+    if any(not 0 <= a[0] < len(C) for a in anchors):
+        return None
+    ids = [int(a[0]) for a in anchors]
+    sig = [int(a[1]) for a in anchors]
+    refs = [float(a[2]) for a in anchors]
+    max_iter = 64 + 8 * (len(ids) + len(C))
+    res = _fixup(P0, Q0, C, R, ids, sig, refs, 1.0, tol, max_iter, [None] * (len(ids) + 1))
+    if res is None:
+        return None
+    n_ids, n_sig, _, g = res
+    poly = _state_polyline(g[0], g[1], C, R, n_ids, g[4], 1.0)
+    if homotopy_word(poly, C) != target:
+        return None
+    return n_ids, n_sig, g

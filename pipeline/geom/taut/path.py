@@ -55,6 +55,13 @@ anchor pair), k = number of contacts; one O(N*m) word check per step.
 Measured (``bench/bench_taut.py``): ~2 ms for 20 discs, ~5 ms for 50, ~13 ms
 for 200 discs with a path touching ~40 of them.
 
+**Warm start.** A motion re-solves the string at every small step; seeded with the
+last step's anchors (``warm``), the fix-ups run once at full radius and skip the
+point geodesic and the continuation (:func:`pipeline.geom.taut.discs.warm_start`).
+The result is accepted on the same certificate (locally taut, the input's word),
+so it is the same unique path, to the last bit; where it is not, the cold solve
+runs. The cloverleaf's 125 motion steps: 1.5 → 0.74 s.
+
 Tolerance
 ---------
 One constant, :data:`REL_TOL` = 1e-12, scaled by the problem size
@@ -84,7 +91,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pipeline.geom.grid import steps
-from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, seg_dist
+from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, seg_dist, warm_start
 from pipeline.geom.taut.sleeve import homotopy_word, point_geodesic
 
 __all__ = ["REL_TOL", "Segment", "Arc", "Contact", "TautPath", "taut_path", "homotopy_word",
@@ -335,7 +342,7 @@ def _assemble(C, R, ids, sig, g) -> TautPath:
 # --------------------------------------------------------------------------- #
 
 
-def taut_path(points, centres, radii, *, intrusion_tol=None) -> TautPath:
+def taut_path(points, centres, radii, *, intrusion_tol=None, warm=None) -> TautPath:
     """Shortest path homotopic to a polyline among disjoint discs (the taut string).
 
     Parameters
@@ -351,6 +358,12 @@ def taut_path(points, centres, radii, *, intrusion_tol=None) -> TautPath:
         How deep the polyline may dip into a disc before it is rejected;
         default ``REL_TOL * scale``.  Only needed to re-tauten a sampled
         taut path, whose chords dip ``spacing**2 / (8 r)`` into the discs.
+    warm : sequence of (int, int, float), optional
+        Anchors (disc, side ±1, sweep rad) of a nearby solution, as
+        :func:`path_anchors` gives them (the previous step of a motion): they seed the fix-ups at full
+        radius (:func:`pipeline.geom.taut.discs.warm_start`), skipping the point
+        geodesic and the continuation where the result is accepted. The answer
+        is the same either way, to the last bit; only the cost differs.
 
     Returns
     -------
@@ -372,9 +385,19 @@ def taut_path(points, centres, radii, *, intrusion_tol=None) -> TautPath:
     """
     P, C, R, tol = _validate(points, centres, radii, intrusion_tol)
     target = homotopy_word(P, C)
+    if warm is not None and len(C):
+        got = warm_start(P[0], P[-1], C, R, warm, target, tol)
+        if got is not None:
+            return _assemble(C, R, *got)
     bends = point_geodesic(P, C) if len(C) else []
     ids, sig, g = continuation(P[0], P[-1], C, R, bends, target, tol)
     return _assemble(C, R, ids, sig, g)
+
+
+def path_anchors(path: TautPath) -> tuple:
+    """The anchors (disc, side ±1, signed sweep rad) of a taut path's contacts, in path
+    order: a warm start for :func:`taut_path` among the same discs a little moved."""
+    return tuple((c.disc, 1 if c.side == "ccw" else -1, float(path.pieces[c.piece].sweep)) for c in path.contacts)
 
 
 def tautpath_homotopy_word(path: TautPath, centres) -> tuple[tuple[int, int], ...]:

@@ -6,14 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.geom.taut.path import taut_path
+from pipeline.geom.taut.path import path_anchors, taut_path
 
 # A doubled copy may stand nearer the trace than a disc radius (see pipeline.rods);
 # the homotopy class is fixed relative to the rod centres, so allow that much.
 INTRUSION_FRACTION = 0.75
 
 
-def taut_strings(strands, centres, disc_radius: float) -> list:
+def taut_strings(strands, centres, disc_radius: float, warm=None) -> list:
     """Taut paths of every strand among equal discs.
 
     Parameters
@@ -23,6 +23,9 @@ def taut_strings(strands, centres, disc_radius: float) -> list:
     centres : (m, 2) float, mm
     disc_radius : float, mm
         Rod radius + string radius + clearance.
+    warm : sequence of TautPath, optional
+        One per strand: the taut paths among the same discs a little moved (the
+        previous step of a motion), to start from (:func:`taut_path`'s ``warm``).
 
     Returns
     -------
@@ -30,4 +33,6 @@ def taut_strings(strands, centres, disc_radius: float) -> list:
     """
     centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
     radii = np.full(len(centres), disc_radius)
-    return [taut_path(s, centres, radii, intrusion_tol=INTRUSION_FRACTION * disc_radius) for s in strands]
+    seeds = [None] * len(strands) if warm is None else [path_anchors(p) for p in warm]
+    return [taut_path(s, centres, radii, intrusion_tol=INTRUSION_FRACTION * disc_radius, warm=w)
+            for s, w in zip(strands, seeds)]
