@@ -133,23 +133,50 @@ def stair_between(a, b, default, regions, cores, wall, levels) -> list:
     if n > tooth:
         ha = np.array([h(ia, 0, k) for k in range(n)])
         hb = np.array([h(ib, k, full) for k in range(n)])
-        k1, k2 = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-        ok = k2 - k1 >= tooth
+        first = np.arange(n - tooth)  # k1; its partner k2 runs from k1 + tooth to n - 1
         for m in range(len(ys)):
             if m in (ia, ib):
                 continue
-            up = np.abs(pv[max(ia, m) + 1] - pv[min(ia, m)])  # v(col, ia, m) for every column
-            down = np.abs(pv[max(ib, m) + 1] - pv[min(ib, m)])
-            mid = ph[m, k2 + 1] - ph[m, k1]
-            turns = (corner[ia, k1] + corner[m, k1] + corner[m, k2] + corner[ib, k2]) * g
-            cost = ha[k1] + up[k1] + mid + down[k2] + hb[k2] + turns
-            cost = np.where(ok, np.rint(cost * 1e6) / 1e6, np.inf)
-            j = int(np.argmin(cost))
-            c1, c2 = int(k1.flat[j]), int(k2.flat[j])
-            if np.isfinite(cost.flat[j]):
-                offer((float(cost.flat[j]), 2, abs(float(xs[c1]) - default) + abs(float(xs[c2]) - default),
-                       float(xs[c1])), [(float(xs[c1]), float(ys[m])), (float(xs[c2]), yb)])
+            c1, c2, cost = _best_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth, first)
+            offer((cost, 2, abs(float(xs[c1]) - default) + abs(float(xs[c2]) - default), float(xs[c1])),
+                  [(float(xs[c1]), float(ys[m])), (float(xs[c2]), yb)])
     return best[1] if best is not None else [(float(xs[n // 2]), yb)]
+
+
+def _best_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth, first):
+    """(k1, k2, fault) of the least-fault two-step stair through level ``m``: up at
+    column k1, along row m, down at k2 ≥ k1 + ``tooth``; the first such pair in row-major
+    order where several tie.
+
+    The fault is F(k1) + Q(k2) + g·(a(k1) or b(k2)), the last term one grid step where
+    any of the four turns sits beside a groove (a: the turns at k1, b: those at k2). Every
+    term counts raster points times the grid step, an exact binary fraction, so the sums
+    give the same float in any order, and the least over k2 ≥ k1 + tooth is a suffix
+    minimum: of Q + g where a(k1), of Q + g·b where not. O(n) per level where the table
+    of pairs was O(n²)."""
+    n = len(ha)
+    up = np.abs(pv[max(ia, m) + 1] - pv[min(ia, m)])  # the vertical fault of every column
+    down = np.abs(pv[max(ib, m) + 1] - pv[min(ib, m)])
+    f = ha + up - ph[m, :n]
+    q = ph[m, 1:n + 1] + down + hb
+    a = corner[ia] | corner[m]
+    b = corner[m] | corner[ib]
+    low_a, at_a = _suffix_min(q + g)
+    low_b, at_b = _suffix_min(q + b * g)
+    k2 = first + tooth
+    total = f[first] + np.where(a[first], low_a[k2], low_b[k2])
+    c1 = int(np.argmin(total))
+    c2 = at_a[c1 + tooth] if a[c1] else at_b[c1 + tooth]
+    return c1, int(c2), float(total[c1])
+
+
+def _suffix_min(q):
+    """(low, at): low[k] = min(q[k:]) and at[k] the first index ≥ k where q is that low."""
+    n = len(q)
+    low = np.minimum.accumulate(q[::-1])[::-1]
+    # the first index at or after k that holds its own suffix minimum holds low[k]
+    held = np.where(q == low, np.arange(n), n)
+    return low, np.minimum.accumulate(held[::-1])[::-1]
 
 
 def _fault_raster(xs, ys, regions, cores, wall):

@@ -427,3 +427,48 @@ def test_fin_flags_give_the_flags_of_the_whole_boundary_distance(seed):
         assert all(np.array_equal(a, b) for a, b in zip(got, want))
         assert np.array_equal(c1, c2)
         assert c1.any() and not c1.all()
+
+
+# ------------------------------------------------------------------ two-step stairs
+
+
+def reference_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth):
+    """pipeline.arrangement.stairs.stair_between's two-step search before the suffix
+    minimum: the whole (k1, k2) table of one level, its first least entry."""
+    n = len(ha)
+    k1, k2 = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    ok = k2 - k1 >= tooth
+    up = np.abs(pv[max(ia, m) + 1] - pv[min(ia, m)])
+    down = np.abs(pv[max(ib, m) + 1] - pv[min(ib, m)])
+    mid = ph[m, k2 + 1] - ph[m, k1]
+    turns = (corner[ia, k1] + corner[m, k1] + corner[m, k2] + corner[ib, k2]) * g
+    cost = ha[k1] + up[k1] + mid + down[k2] + hb[k2] + turns
+    cost = np.where(ok, np.rint(cost * 1e6) / 1e6, np.inf)
+    j = int(np.argmin(cost))
+    return int(k1.flat[j]), int(k2.flat[j]), float(cost.flat[j])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_two_step_stairs_give_the_pair_of_the_whole_table(seed):
+    """Random fault rasters, sparse and dense (many ties), every level."""
+    from pipeline.arrangement.stairs import _best_two_steps
+
+    rng = np.random.default_rng(seed)
+    g = 0.5
+    for trial in range(12):
+        rows, n = int(rng.integers(3, 12)), int(rng.integers(6, 40))
+        density = (0.05, 0.3, 0.7)[trial % 3]
+        bad_h, bad_v = rng.random((rows, n)) < density, rng.random((rows, n)) < density
+        corner = rng.random((rows, n)) < density
+        ph = np.concatenate([np.zeros((rows, 1)), np.cumsum(bad_h, axis=1)], axis=1) * g
+        pv = np.concatenate([np.zeros((1, n)), np.cumsum(bad_v, axis=0)], axis=0) * g
+        ia, ib = (int(x) for x in rng.choice(rows, 2, replace=False))
+        ha = np.array([ph[ia, k + 1] - ph[ia, 0] for k in range(n)])
+        hb = np.array([ph[ib, n] - ph[ib, k] for k in range(n)])
+        tooth = int(rng.integers(1, n - 1))
+        first = np.arange(n - tooth)
+        for m in range(rows):
+            if m in (ia, ib):
+                continue
+            got = _best_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth, first)
+            assert got == reference_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth), (seed, trial, m)
