@@ -11,7 +11,8 @@ import pytest
 
 from pipeline.geom.follow import carry_curve
 from pipeline.geom.taut import discs, path as tp
-from pipeline.geom.taut.path import path_anchors, taut_path
+from pipeline.geom.taut.path import taut_path
+from pipeline.geom.taut.strings import path_anchors
 from test_taut import random_instance
 
 

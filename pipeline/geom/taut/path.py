@@ -55,13 +55,6 @@ anchor pair), k = number of contacts; one O(N*m) word check per step.
 Measured (``bench/bench_taut.py``): ~2 ms for 20 discs, ~5 ms for 50, ~13 ms
 for 200 discs with a path touching ~40 of them.
 
-**Warm start.** A motion re-solves the string at every small step; seeded with the
-last step's anchors (``warm``), the fix-ups run once at full radius and skip the
-point geodesic and the continuation (:func:`pipeline.geom.taut.discs.warm_start`).
-The result is accepted on the same certificate (locally taut, the input's word),
-so it is the same unique path, to the last bit; where it is not, the cold solve
-runs. The cloverleaf's 125 motion steps: 1.5 → 0.74 s.
-
 Tolerance
 ---------
 One constant, :data:`REL_TOL` = 1e-12, scaled by the problem size
@@ -359,11 +352,10 @@ def taut_path(points, centres, radii, *, intrusion_tol=None, warm=None) -> TautP
         default ``REL_TOL * scale``.  Only needed to re-tauten a sampled
         taut path, whose chords dip ``spacing**2 / (8 r)`` into the discs.
     warm : sequence of (int, int, float), optional
-        Anchors (disc, side ±1, sweep rad) of a nearby solution, as
-        :func:`path_anchors` gives them (the previous step of a motion): they seed the fix-ups at full
-        radius (:func:`pipeline.geom.taut.discs.warm_start`), skipping the point
-        geodesic and the continuation where the result is accepted. The answer
-        is the same either way, to the last bit; only the cost differs.
+        Anchors (disc, side ±1, sweep rad) of a nearby solution
+        (:func:`pipeline.geom.taut.strings.path_anchors`): a warm start
+        (:func:`pipeline.geom.taut.discs.warm_start`). The same answer, to the
+        last bit; only the cost differs.
 
     Returns
     -------
@@ -392,12 +384,6 @@ def taut_path(points, centres, radii, *, intrusion_tol=None, warm=None) -> TautP
     bends = point_geodesic(P, C) if len(C) else []
     ids, sig, g = continuation(P[0], P[-1], C, R, bends, target, tol)
     return _assemble(C, R, ids, sig, g)
-
-
-def path_anchors(path: TautPath) -> tuple:
-    """The anchors (disc, side ±1, signed sweep rad) of a taut path's contacts, in path
-    order: a warm start for :func:`taut_path` among the same discs a little moved."""
-    return tuple((c.disc, 1 if c.side == "ccw" else -1, float(path.pieces[c.piece].sweep)) for c in path.contacts)
 
 
 def tautpath_homotopy_word(path: TautPath, centres) -> tuple[tuple[int, int], ...]:
