@@ -15,6 +15,9 @@ of the cloverleaf (issue #11), printed and written to ``build/bench.md``:
 * cached build: a second ``make build/cloverleaf`` must show every stage cached; wall
   seconds, median of 5. Target: ≤ 0.3 s.
 
+* the machine's speed, at the start and the end: a fixed one-core Python loop and fixed
+  manifold3d booleans on both cores (this VM's speed drifts with its host, and the two
+  drift apart).
 * every knot of ``knots/``: one cold build each (``BENCH_KNOT_RUNS``, default 1), CPU
   seconds per stage and in total, and the wall time of a fully cached ``make build/<knot>``
   (one warm-up build first, which fills the repository's cache). ``BENCH_KNOTS=none``
@@ -161,11 +164,31 @@ def every_knot_report(knots, runs: int) -> list:
 REFERENCE_LOOP = "s = 0\nfor i in range(10_000_000):\n    s += i * i\n"
 
 
+BOOLEAN_REFERENCE = """
+import time, manifold3d as m
+a, b = m.Manifold.sphere(20.0, 256), m.Manifold.sphere(20.0, 256).translate((10.0, 3.0, 1.0))
+c = m.Manifold.cube((30.0, 30.0, 30.0), True).rotate((10.0, 20.0, 30.0))
+t, w = time.process_time(), time.perf_counter()
+((a ^ b) - c).volume() + ((a + c) - b).volume()
+print(time.process_time() - t, time.perf_counter() - w)
+"""
+
+
+def boolean_speed() -> tuple:
+    """(CPU s, wall s) of fixed manifold3d booleans (two 256-segment spheres and a cube,
+    about 0.7 s of CPU over both cores), best of 3 by CPU: manifold runs on both cores,
+    and its speed drifts apart from the one-core loop of :func:`machine_speed` (on one
+    day the loop slowed by 1.7× while these booleans did not)."""
+    runs = [tuple(float(x) for x in subprocess.run([sys.executable, "-c", BOOLEAN_REFERENCE], capture_output=True,
+                                                   text=True, check=True).stdout.split()) for _ in range(3)]
+    return min(runs)
+
+
 def machine_speed() -> float:
     """CPU seconds of a fixed pure-Python loop (10⁷ multiply-adds) in a fresh interpreter,
     best of 3 (the bench takes it at its start and at its end). This machine is a VM whose
-    speed drifts with its host's load: the same loop has taken 2.5 s and 3.9 s minutes
-    apart, and every CPU time of the bench moves with it. Read the tables against it."""
+    speed drifts with its host's load: the same loop took from 2.5 s to 4.6 s on one day,
+    minutes apart, and the Python part of every CPU time of the bench moves with it."""
     code = ("import time\nt = time.process_time()\n" + REFERENCE_LOOP + "print(time.process_time() - t)\n")
     return min(float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                     check=True).stdout) for _ in range(3))
@@ -182,7 +205,7 @@ def main() -> int:
             except SystemExit as exc:
                 ok &= not exc.code
     print("== end-to-end")
-    speed_before = machine_speed()
+    speed_before, booleans_before = machine_speed(), boolean_speed()
     import compileall
 
     compileall.compile_dir(str(REPO / "pipeline"), quiet=1)  # the bytecode an installed package has
@@ -193,12 +216,16 @@ def main() -> int:
              if chosen == "all" else chosen.split(","))
     table = every_knot_report(knots, int(os.environ.get("BENCH_KNOT_RUNS", "1"))) if knots else []
     load = os.getloadavg()
-    speed_after = machine_speed()
+    speed_after, booleans_after = machine_speed(), boolean_speed()
     lines = ["# knotfix bench", "", f"{time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} CPUs, load average "
              f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end (CPU seconds are those of the build's process)",
              "", f"Machine speed: a reference Python loop (10⁷ multiply-adds) took {speed_before:.2f} s of CPU at "
-             f"the start and {speed_after:.2f} s at the end, best of 3 (2.5 s on this VM at its fastest; every "
-             "CPU time below scales with it).", "", *cold, *cached, *table]
+             f"the start and {speed_after:.2f} s at the end, best of 3 (2.5–4.6 s on this VM on 2026-12-18; the "
+             "Python part of every CPU time below scales with it). Fixed manifold booleans on both cores took "
+             f"{booleans_before[0]:.2f} s CPU / {booleans_before[1]:.2f} s wall at the start and {booleans_after[0]:.2f} / "
+             f"{booleans_after[1]:.2f} s at the end (0.67–0.81 / 0.37–0.46 s on 2026-12-18: the booleans' part).", "",
+             *cold, *cached,
+             *table]
     text = "\n".join(lines) + "\n"
     print(text)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
