@@ -271,23 +271,21 @@ def continuation(P0, Q0, C, R, bends, target, tol):
     ids = [b[0] for b in bends]
     sig = [b[1] for b in bends]
     refs = [b[2] for b in bends]
-    max_iter = 64 + 8 * (len(ids) + len(C))
+    max_iter = _max_iter(ids, C)
     g0 = _realize(P0, Q0, C, R, ids, sig, refs, 0.0)  # the point geodesic itself
     ref_polys = [np.stack([a, b]) for a, b in zip(g0[0], g0[1])]
     t, dt = 0.0, 1.0
     for _ in range(_MAX_STEPS):
         t1 = 1.0 if t + dt >= 1.0 - 1e-15 else t + dt
-        res = _fixup(P0, Q0, C, R, ids, sig, refs, t1, tol, max_iter, ref_polys)
+        res = _certified_step(P0, Q0, C, R, ids, sig, refs, t1, tol, max_iter, ref_polys, target)
         if res is not None:
-            n_ids, n_sig, n_refs, g = res
-            poly = _state_polyline(g[0], g[1], C, R, n_ids, g[4], t1)
-            if homotopy_word(poly, C) == target:
-                ids, sig, refs, t = n_ids, n_sig, n_refs, t1
-                if t1 == 1.0:
-                    return ids, sig, g
-                ref_polys = [np.stack([a, b]) for a, b in zip(g[0], g[1])]
-                dt = min(2.0 * dt, 1.0)
-                continue
+            ids, sig, refs, g = res
+            t = t1
+            if t1 == 1.0:
+                return ids, sig, g
+            ref_polys = [np.stack([a, b]) for a, b in zip(g[0], g[1])]
+            dt = min(2.0 * dt, 1.0)
+            continue
         dt *= 0.5
         if dt < _MIN_DT:
             break
@@ -316,12 +314,22 @@ def warm_start(P0, Q0, C, R, anchors, target, tol):
     ids = [int(a[0]) for a in anchors]
     sig = [int(a[1]) for a in anchors]
     refs = [float(a[2]) for a in anchors]
-    max_iter = 64 + 8 * (len(ids) + len(C))
-    res = _fixup(P0, Q0, C, R, ids, sig, refs, 1.0, tol, max_iter, [None] * (len(ids) + 1))
+    res = _certified_step(P0, Q0, C, R, ids, sig, refs, 1.0, tol, _max_iter(ids, C), [None] * (len(ids) + 1),
+                          target)
+    return None if res is None else (res[0], res[1], res[3])
+
+
+def _max_iter(ids, C) -> int:
+    """The fix-ups' iteration bound for a start of these anchors among discs C."""
+    return 64 + 8 * (len(ids) + len(C))
+
+
+def _certified_step(P0, Q0, C, R, ids, sig, refs, t, tol, max_iter, ref_polys, target):
+    """One accepted state at radius scale ``t``, or None: the fix-ups from these anchors
+    converge (:func:`_fixup`) and the result's homotopy word is ``target``. Returns
+    ``(ids, sig, refs, geometry)`` as :func:`_fixup` does."""
+    res = _fixup(P0, Q0, C, R, ids, sig, refs, t, tol, max_iter, ref_polys)
     if res is None:
         return None
-    n_ids, n_sig, _, g = res
-    poly = _state_polyline(g[0], g[1], C, R, n_ids, g[4], 1.0)
-    if homotopy_word(poly, C) != target:
-        return None
-    return n_ids, n_sig, g
+    n_ids, _, _, g = res
+    return res if homotopy_word(_state_polyline(g[0], g[1], C, R, n_ids, g[4], t), C) == target else None
