@@ -33,7 +33,7 @@ SVG_DEFAULTS = {"fill": "#000000", "stroke": "none", "stroke-width": "1", "strok
 SILENT = ("title", "animate", "animateTransform", "desc", "metadata")  # a PDF shows an animation's start
 CAPS = {"butt": 0, "round": 1, "square": 2}
 JOINS = {"miter": 0, "round": 1, "bevel": 2}
-ANCHORS = {"start": "start", "middle": "middle", "end": "end"}
+ANCHORS = ("start", "middle", "end")
 _PATH_TOKEN = re.compile(r"[MLZz]|-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
@@ -96,14 +96,13 @@ def _draw(el, inherited, group, font, font_bold) -> None:
     elif tag == "path":
         shape = _path(el.get("d", ""))
     elif tag == "line":
-        shape = _path(f"M {_f(el, 'x1', 0.0)} {_f(el, 'y1', 0.0)} L {_f(el, 'x2', 0.0)} {_f(el, 'y2', 0.0)}")
+        shape = _polyline([_f(el, k, 0.0) for k in ("x1", "y1", "x2", "y2")], closed=False)
         paint["fill"] = "none"  # a line has no inside
     elif tag in ("polyline", "polygon"):
-        xy = el.get("points", "").replace(",", " ").split()
+        xy = [float(v) for v in el.get("points", "").replace(",", " ").split()]
         if len(xy) % 2:
             raise ValueError(f"a preview SVG's <{tag}> has an odd number of coordinates")
-        pairs = [f"{xy[i]} {xy[i + 1]}" for i in range(0, len(xy), 2)]
-        shape = _path(("M " + " L ".join(pairs) + (" Z" if tag == "polygon" else "")) if pairs else "")
+        shape = _polyline(xy, closed=tag == "polygon")
     elif tag == "text":
         group.add(_text(el, paint, font, font_bold))
         return
@@ -147,6 +146,18 @@ def _path(d: str):
     return path
 
 
+def _polyline(xy, closed: bool):
+    """A Path through the points of the flat list ``xy`` (x0, y0, x1, y1, ...)."""
+    from reportlab.graphics.shapes import Path
+
+    path = Path()
+    for i in range(0, len(xy), 2):
+        (path.lineTo if i else path.moveTo)(xy[i], xy[i + 1])
+    if closed and xy:
+        path.closePath()
+    return path
+
+
 def _colour(value, opacity):
     from reportlab.lib import colors
 
@@ -173,8 +184,8 @@ def _text(el, paint, font, font_bold):
 
     if len(el):
         raise ValueError("a preview SVG's <text> has child elements, which the sheet does not draw")
-    anchor = ANCHORS.get(paint["text-anchor"])
-    if anchor is None:
+    anchor = paint["text-anchor"]
+    if anchor not in ANCHORS:
         raise ValueError(f"a preview SVG has text-anchor {paint['text-anchor']!r}, which the sheet does not draw")
     bold = paint["font-weight"] in ("bold", "bolder", "600", "700", "800", "900")
     s = String(0, 0, el.text or "", fontName=font_bold if bold else font, fontSize=float(paint["font-size"]),
