@@ -1,4 +1,5 @@
-"""Arrangement and verify timings (``make bench``): the largest library fixtures.
+"""Arrangement and verify timings (``make bench``): the largest library fixtures, the
+stage table run in memory (:func:`pipeline.dag.compute`), each stage's wall time.
 
 Targets: the shoelace's six-piece fixture (12 tiles) is built in under 15 s and
 verified in under 30 s; the overhand's four pieces in under 1 s and 5 s.
@@ -6,16 +7,10 @@ verified in under 30 s; the overhand's four pieces in under 1 s and 5 s.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
-from pipeline.arrangement.stage import arrangement
-from pipeline.diagram import diagram
-from pipeline.layout.stage import layout
+from pipeline import dag
 from pipeline.loader import load_knot
-from pipeline.rods import rods
-from pipeline.export import encoded_parts
-from pipeline.verify.stage import verify
 
 KNOTS = Path(__file__).resolve().parent.parent / "knots"
 TARGETS = {"overhand": (1.0, 5.0), "shoelace": (15.0, 30.0)}
@@ -25,15 +20,11 @@ def main() -> bool:
     ok = True
     for name, (t_arr, t_ver) in TARGETS.items():
         spec = load_knot(name, KNOTS)
-        d = diagram(spec.drawing(), spec.tolerance)
-        r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-        lay = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-        start = time.perf_counter()
-        arr = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-        a = time.perf_counter() - start
-        start = time.perf_counter()
-        report = verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer, plates=False)
-        v = time.perf_counter() - start
+        seconds = {}
+        values = dag.compute(spec, "verify", keep=("arrangement",),
+                             progress=lambda _, run: seconds.__setitem__(run.stage, run.seconds))
+        arr, report = values["arrangement"], values["verify"]
+        a, v = seconds["arrangement"], seconds["verify"]
         good = a < t_arr and v < t_ver
         ok &= good
         print(f"{name}: {arr.variant}, {len(arr.parts)} parts: arrangement {a:.2f} s (target < {t_arr:g}), "

@@ -69,15 +69,14 @@ TARGET_RODS_S = 2.0  # issue #3: the cloverleaf's whole rods stage under 2 s
 
 
 def rods_stage_seconds(name: str = "cloverleaf") -> float:
-    from pipeline.diagram import diagram
+    """Wall time of the rods stage, the stage table run in memory (:func:`pipeline.dag.compute`)."""
+    from pipeline import dag
     from pipeline.loader import load_knot
-    from pipeline.rods import rods
 
     spec = load_knot(name, Path(__file__).resolve().parent.parent / "knots")
-    d = diagram(spec.drawing(), spec.tolerance)
-    t0 = time.perf_counter()
-    rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    return time.perf_counter() - t0
+    seconds = {}
+    dag.compute(spec, "rods", progress=lambda _, run: seconds.__setitem__(run.stage, run.seconds))
+    return seconds["rods"]
 
 
 def main() -> bool:

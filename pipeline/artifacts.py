@@ -900,7 +900,7 @@ class Sheet:
 
 @dataclass(frozen=True)
 class Verification:
-    """Stage ``verify``: the certificates the fixture passed (it raises when one fails).
+    """Stage ``verify``: the certificates the fixture passed (a :class:`Rejected` when one fails).
 
     ``checks`` holds (name, value, limit, unit) per check: each passed.
     """
@@ -909,6 +909,40 @@ class Verification:
     checks: tuple
     min_wall_mm: float
     min_axis_gap_mm: float
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """What the ``arrangement`` or ``verify`` stage returns for a candidate it turns down
+    (:mod:`pipeline.candidates`): the runner stops that candidate's chain there and
+    runs again with ``(variant, channel_mm, what)`` added to the ``rejected`` root, so
+    the layout plans the next candidate. Cached like any result, so a rebuild does not
+    design a turned-down candidate again.
+
+    Attributes
+    ----------
+    stage : str
+        The stage that turned it down.
+    variant : str
+    channel_mm : float
+        The candidate's arrangement (mm; 0.0 for the spool plan).
+    what : str
+        Why, in a user's words (the layout's candidate table and the final error quote it).
+    where, fix : str
+        The knot file's key and what to change, when no candidate is left.
+    """
+
+    stage: str
+    variant: str
+    channel_mm: float
+    what: str
+    where: str = "fixture.arrangement"
+    fix: str = ""
+
+    @property
+    def row(self) -> tuple:
+        """``(variant, channel_mm, what)``: the ``rejected`` root's entry for it."""
+        return (self.variant, float(self.channel_mm), self.what)
 
 
 @dataclass(frozen=True)

@@ -163,21 +163,15 @@ def cmd_build(args) -> int:
 
 
 def cmd_check(args) -> int:
-    import tempfile
-
     from pipeline import dag
     from pipeline.loader import load_knot
-    from pipeline.runner import _locate, run_stages
+    from pipeline.runner import _locate
 
     spec = load_knot(args.file, args.knots_dir)
-    # through the stage table, as a build runs them, into a throw-away cache: nothing is written here
-    with tempfile.TemporaryDirectory(prefix="knotfix-check-") as tmp:
-        ws = _workspace(args)
-        ws.cache = dag.Cache(Path(tmp), note=None)
-        try:  # everything first, so a bad file prints nothing but the error
-            values = run_stages(spec, ws, "layout", keep=("diagram", "rods")).values
-        except KnotError as exc:
-            raise _locate(exc, spec) from None
+    try:  # everything first, so a bad file prints nothing but the error; in memory: nothing is written
+        values = dag.compute(spec, "layout", keep=("diagram", "rods"))
+    except KnotError as exc:
+        raise _locate(exc, spec) from None
     d, r, lay = values["diagram"], values["rods"], values["layout"]
     print(f"{spec.file}: {spec.title}")
     print(f"  strands: {len(d.strands)} ({', '.join(f'{s.id} {s.length_mm:.1f} mm' for s in d.strands)})")

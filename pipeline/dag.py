@@ -4,9 +4,11 @@ The table :data:`STAGES` *is* the pipeline: each row names the artifact a stage
 returns, the function that computes it (imported lazily, so a fully cached build
 imports none of the heavy libraries), and the artifacts it takes. Root artifacts
 come from the knot file: ``knot`` (drawing, codes, constraints) and one artifact
-per parameter group (``material``, ``fixture``, ``printer``, ``tolerance``); the
-runner adds ``rejected``, the ``auto`` candidates that a later stage turned down, so
-each candidate runs layout, arrangement and verify under its own keys (DESIGN §2).
+per parameter group (``material``, ``fixture``, ``printer``, ``tolerance``). The runner
+adds ``candidates``, the fixture candidates in the order they are tried
+(:mod:`pipeline.candidates`), and ``rejected``, those a later stage returned a
+:class:`~pipeline.artifacts.Rejected` for, so each candidate runs layout, arrangement
+and verify under its own keys (DESIGN §2).
 
 A stage's key hashes: its name; its code version — the source of its module *and
 of every pipeline module that module imports, transitively*, docstrings stripped
@@ -40,7 +42,7 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 # Libraries whose versions can change a stage's result or bytes: those pipeline/ imports
 # (networkx and trimesh are pinned for the tests' cross-checks, but no stage uses them).
 KEY_LIBRARIES = ("numpy", "scipy", "shapely", "PyYAML", "Jinja2", "manifold3d", "reportlab")
-ROOTS = ("knot", "material", "fixture", "printer", "tolerance", "printing", "rejected")
+ROOTS = ("knot", "material", "fixture", "printer", "tolerance", "printing", "candidates", "rejected")
 
 
 class Stage(namedtuple("Stage", "name func inputs doc")):
@@ -79,13 +81,13 @@ STAGES = (
     Stage("curve", "pipeline.curve:curve", ("rods", "diagram", "material"),
           "the taut string among the rods: tangent segments and arcs, contacts, rope length (§4.2)"),
     Stage("layout", "pipeline.layout.stage:layout",
-          ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer", "rejected"),
+          ("diagram", "rods", "knot", "material", "fixture", "tolerance", "printer", "candidates", "rejected"),
           "loose and tight rods, occlusion removal, tracks, order, checked motion, pull schedule (§4.2, §4.4)"),
     Stage("arrangement", "pipeline.arrangement.stage:arrangement",
           ("diagram", "layout", "knot", "material", "fixture", "tolerance", "printer"),
           "3D string path and the four or six arrangement pieces, or the spool plan (§4.1, §4.2, §4.3.1)"),
     Stage("drive", "pipeline.drive.stage:drive",
-          ("layout", "arrangement", "rods", "diagram", "material", "fixture", "tolerance", "printer"),
+          ("layout", "arrangement", "rods", "diagram", "material", "fixture", "tolerance", "printer", "candidates"),
           "the tightening hardware: base plate, sliders, one-motor linkage or cam, or passive sliders (§4.3.2–§4.3.4)"),
     Stage("export", "pipeline.export:export",
           ("knot", "diagram", "rods", "curve", "layout", "arrangement", "drive", "material", "printer", "fixture",
@@ -104,6 +106,14 @@ STAGES = (
           "every output file of build/<name>/ as bytes: the encoded files, the sheet's and the manifest"),
 )
 STAGE_BY_NAME = {s.name: s for s in STAGES}
+
+
+def compute(spec, target: str, keep=(), progress=None) -> dict:
+    """The table run in memory for a loaded knot up to ``target``: ``{artifact: value}``
+    (:func:`pipeline.runner.compute`, which this names where the table is)."""
+    from pipeline.runner import compute as run
+
+    return run(spec, target, keep=keep, progress=progress)
 
 
 def upstream(name: str) -> list:
@@ -484,8 +494,10 @@ class Cache:
         except Exception as exc:  # a payload from an incompatible build
             raise KeyError(key) from exc
 
-    def store(self, stage: str, key: str, value) -> str:
-        """Store ``value``; return its fingerprint (sha256 of the pickled bytes)."""
+    def store(self, stage: str, key: str, value, rejected: bool = False) -> str:
+        """Store ``value``; return its fingerprint (sha256 of the pickled bytes). ``rejected``:
+        the value turns its candidate down, which the record says (``"rejected": true``), so
+        a run can stop there without reading the payload."""
         import pickle
 
         from pipeline import fsutil
@@ -499,8 +511,10 @@ class Cache:
                 self.note(f"{path} was a folder, not a cache entry; replaced it")
                 fsutil.remove_tree(path)
         atomic_write(payload, data)
-        atomic_write(meta, json.dumps({"key": key, "stage": stage, "sha256": digest, "size": len(data),
-                                       "fingerprint": digest}, sort_keys=True).encode())
+        record = {"key": key, "stage": stage, "sha256": digest, "size": len(data), "fingerprint": digest}
+        if rejected:
+            record["rejected"] = True
+        atomic_write(meta, json.dumps(record, sort_keys=True).encode())
         return digest
 
 

@@ -61,23 +61,3 @@ class KnotError(Exception):
 
 def _rebuild(what, file, line, where, fix):
     return KnotError(what, file=file, line=line, where=where, fix=fix)
-
-
-class CandidateRejected(KnotError):
-    """A fixture candidate that cannot be built or fails verify.
-
-    ``fixture.arrangement: auto`` moves on to its next candidate (DESIGN §2); with an
-    explicit variant it is the user's error like any other.
-    """
-
-    def __init__(self, what, *, variant: str, channel_mm: float, **kw):
-        super().__init__(what, **kw)
-        self.variant, self.channel_mm = variant, float(channel_mm)
-
-    def __reduce__(self):
-        return (_rebuild_rejected, (self.what, self.variant, self.channel_mm, self.file, self.line, self.where,
-                                    self.fix))
-
-
-def _rebuild_rejected(what, variant, channel_mm, file, line, where, fix):
-    return CandidateRejected(what, variant=variant, channel_mm=channel_mm, file=file, line=line, where=where, fix=fix)

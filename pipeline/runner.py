@@ -6,13 +6,9 @@ pure. One build of one knot:
 1. load the knot file (PyYAML only) and split it into root artifacts;
 2. walk the stage table; a stage whose key is in the cache is *not loaded* unless a
    later stage that misses needs it, so a fully cached build imports no heavy library;
-3. publish ``build/<name>/`` atomically: files are written to a staging folder, then,
-   under a per-knot lock, the staging folder and the old one swap places in one
-   ``renameat2(RENAME_EXCHANGE)`` (:func:`pipeline.fsutil.swap_in`; a safe two-rename
-   fallback elsewhere) and the old one is deleted. A failed build leaves the old
-   folder as it was; a failed write removes the staging folder at once. A cached
-   build republishes when the folder's files differ from its record in any way
-   (an edited, missing or extra file).
+3. publish ``build/<name>/`` atomically (:mod:`pipeline.publishing`): a failed build
+   leaves the old folder as it was, and a cached build republishes only when the folder
+   differs from its record.
 
 A fully cached build does not even load the knot file: :mod:`pipeline.knotmemo`
 remembers what its roots hash to, checked against the file's bytes on every build.
@@ -26,15 +22,13 @@ from __future__ import annotations
 
 import fcntl
 import json
-import os
-import stat
 import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from pipeline import dag, fsutil, knotmemo
-from pipeline.errors import CandidateRejected, KnotError
+from pipeline import dag, fsutil, knotmemo, publishing
+from pipeline.errors import KnotError
 
 
 # Plain classes, not dataclasses: importing dataclasses (and inspect) was a tenth of a fully cached build.
@@ -59,7 +53,8 @@ class StageRun:
 class BuildResult:
     """One knot's build: its ``runs`` (StageRun per stage), whether it ``published``,
     the artifacts asked for in ``values``, every stage's cache key in ``cache_keys`` and the
-    root fingerprints of the run that finished in ``roots``."""
+    root fingerprints of the run that finished in ``roots``; ``rejection``: the
+    :class:`~pipeline.artifacts.Rejected` a run stopped at, if any."""
 
     def __init__(self, name: str, out_dir: Path, runs=None, published: bool = False, values=None, cache_keys=None,
                  roots=None):
@@ -68,6 +63,7 @@ class BuildResult:
         self.values = {} if values is None else values
         self.cache_keys = {} if cache_keys is None else cache_keys  # stage → cache key
         self.roots = {} if roots is None else roots  # root → fingerprint
+        self.rejection = None  # the Rejected that stopped this run (run_stages runs again)
 
     def __repr__(self) -> str:
         return f"BuildResult(name={self.name!r}, out_dir={self.out_dir!r}, published={self.published!r})"
@@ -84,6 +80,57 @@ class Workspace:
 
     def out_dir(self, name: str) -> Path:
         return self.build_dir / name
+
+    def versions(self) -> tuple:
+        """(code versions, library versions) the cache keys hash (:mod:`pipeline.dag`)."""
+        return dag.CodeVersions(store=self.cache.root / "code"), dag.library_versions()
+
+
+class MemoryCache:
+    """What :func:`compute` keeps its results in: a :class:`pipeline.dag.Cache` of one
+    computation, in memory. A result's fingerprint is its stage and key (unique within
+    the computation), so nothing is pickled, hashed, read or written."""
+
+    def __init__(self):
+        self._entries: dict = {}
+
+    def meta(self, stage: str, key: str) -> dict | None:
+        entry = self._entries.get((stage, key))
+        return None if entry is None else entry[0]
+
+    def load(self, stage: str, key: str):
+        if (stage, key) not in self._entries:
+            raise KeyError(key)
+        return self._entries[(stage, key)][1]
+
+    def store(self, stage: str, key: str, value, rejected: bool = False) -> str:
+        meta = {"fingerprint": f"{stage}:{key}", "rejected": rejected}
+        self._entries[(stage, key)] = (meta, value)
+        return meta["fingerprint"]
+
+
+class MemoryWorkspace:
+    """A workspace with a :class:`MemoryCache`: :func:`compute` reads and writes no file."""
+
+    def __init__(self):
+        self.cache = MemoryCache()
+
+    def out_dir(self, name: str) -> Path:
+        return Path("build") / name
+
+    def versions(self) -> tuple:
+        """No code or library versions: a computation that outlives no process keys by its inputs."""
+        from types import SimpleNamespace
+
+        return SimpleNamespace(version=lambda module: ""), {}
+
+
+def compute(spec, target: str, keep=(), progress=None) -> dict:
+    """Run the stage table in memory for a loaded knot, up to artifact ``target``, as a
+    build runs it (candidates, rejections and all) but through no cache: ``{artifact:
+    value}`` for ``target`` and the artifacts in ``keep``. For ``knotfix check``, the
+    tests and the bench, so that none of them wires stages by hand."""
+    return run_stages(spec, MemoryWorkspace(), target, progress=progress, keep=keep).values
 
 
 def stderr_progress(name: str, run: StageRun) -> None:
@@ -107,21 +154,23 @@ def knot_lock(ws: Workspace, name: str):
 
 def roots_of(spec, rejected=()) -> dict:
     """Root artifacts of a loaded knot (see :data:`pipeline.dag.ROOTS`)."""
+    from pipeline.candidates import candidates
+
     return {"knot": spec.drawing(), "material": spec.material, "fixture": spec.fixture,
             "printer": spec.printer, "tolerance": spec.tolerance, "printing": spec.printing,
-            "rejected": tuple(rejected)}
+            "candidates": candidates(spec.fixture, spec.material), "rejected": tuple(rejected)}
 
 
 def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, keep=(),
                load_target=True) -> BuildResult:
     """Compute artifact ``target`` for a loaded knot through the cache.
 
-    A candidate that the arrangement or verify stage turns down
-    (:class:`CandidateRejected`) is added to the ``rejected`` root and the stages run
-    again: the layout then plans the next candidate (``auto``: default channel, smaller
-    channel, spool; an explicit variant: its two channels), and every candidate keeps
-    its own cache keys (DESIGN §2). When none is left, the layout's error lists why
-    each was turned down.
+    The candidates (:mod:`pipeline.candidates`) are data: a stage that turns its
+    candidate down returns a :class:`~pipeline.artifacts.Rejected` (cached like any
+    result), the run stops there, and the stages run again with it added to the
+    ``rejected`` root, so the layout plans the next candidate. Each candidate keeps its
+    own cache keys (DESIGN §2); at most one run per candidate and one more, in which,
+    when none is left, the layout's error lists why each was turned down.
 
     Parameters
     ----------
@@ -131,23 +180,23 @@ def run_stages(spec, ws: Workspace, target: str, *, force=False, progress=None, 
         Whether ``target`` itself is returned loaded (a cached one is read only if so).
     """
     rejected = ()
-    while True:
-        try:
-            result = _run_once(spec, ws, target, rejected, force=force, progress=progress,
-                               keep=set(keep) | ({target} if load_target else set()))
-        except CandidateRejected as exc:
-            if len(rejected) > 8:
-                raise
-            rejected = rejected + ((exc.variant, exc.channel_mm, exc.what),)
-            if progress:
-                print(f"[{spec.name}] candidate {exc.variant} {exc.channel_mm:g} mm turned down: {exc.what}; "
-                      f"trying the next", file=sys.stderr, flush=True)
-            continue
-        return result
+    keep = set(keep) | ({target} if load_target else set())
+    for _ in range(len(roots_of(spec)["candidates"]) + 1):
+        result = _run_once(spec, ws, target, rejected, force=force, progress=progress, keep=keep)
+        if result.rejection is None:
+            return result
+        rejected = rejected + (result.rejection.row,)
+        if progress:
+            r = result.rejection
+            print(f"[{spec.name}] candidate {r.variant} {r.channel_mm:g} mm turned down: {r.what}; trying the next",
+                  file=sys.stderr, flush=True)
+    raise RuntimeError(f"{spec.name}: the layout planned a candidate after all were turned down")
 
 
 def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progress=None, keep=()) -> BuildResult:
-    code, libs = dag.CodeVersions(store=ws.cache.root / "code"), dag.library_versions()
+    """One run of the stages ``target`` needs, for the candidate the layout plans; stops
+    at a stage whose result is a Rejected (``BuildResult.rejection``)."""
+    code, libs = ws.versions()
     roots = roots_of(spec, rejected)
     fingerprints = {name: dag.root_fingerprint(value) for name, value in roots.items()}
     values = dict(roots)
@@ -164,7 +213,7 @@ def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progre
                 values[name] = ws.cache.load(stage.name, keys[name])
             except KeyError:  # vanished or corrupt since the look-up: recompute and repair
                 values[name] = compute(stage)
-                ws.cache.store(stage.name, keys[name], values[name])
+                ws.cache.store(stage.name, keys[name], values[name], rejected=_is_rejection(values[name]))
         return values[name]
 
     def compute(stage):
@@ -181,20 +230,31 @@ def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progre
         if meta is not None:
             fingerprints[stage.name] = meta["fingerprint"]
             run = StageRun(stage.name, time.perf_counter() - start, True)
+            turned_down = meta.get("rejected") is True
         else:
             value = compute(stage)
             values[stage.name] = value
-            fingerprints[stage.name] = ws.cache.store(stage.name, keys[stage.name], value)
+            turned_down = _is_rejection(value)
+            fingerprints[stage.name] = ws.cache.store(stage.name, keys[stage.name], value, rejected=turned_down)
             run = StageRun(stage.name, time.perf_counter() - start, False)
         result.runs.append(run)
         if progress:
             progress(spec.name, run)
+        if turned_down:
+            result.rejection = value_of(stage.name)
+            result.cache_keys = dict(keys)
+            return result
     for name in needed:
         result.values[name] = value_of(name) if name not in dag.ROOTS else values[name]
     if target in values and target not in dag.ROOTS:  # computed here: returned without a cache read
         result.values[target] = values[target]
     result.cache_keys = dict(keys)
     return result
+
+
+def _is_rejection(value) -> bool:
+    """Whether a stage's result turns its candidate down (:class:`~pipeline.artifacts.Rejected`)."""
+    return type(value).__name__ == "Rejected" and type(value).__module__ == "pipeline.artifacts"
 
 
 def _locate(exc: KnotError, spec) -> KnotError:
@@ -221,17 +281,17 @@ def build_knot(name: str, ws: Workspace, *, force=False, progress=stderr_progres
     fsutil.makedirs(ws.build_dir)
     with knot_lock(ws, spec.name):
         fsutil.recover(ws.out_dir(spec.name), ws.build_dir / ".staging", spec.name, ws.cache.note)
-        _clean_staging(ws, spec.name)
+        publishing.clean_staging(ws, spec.name)
         result = run_stages(spec, ws, "files", force=force, progress=progress, load_target=False)
         if result.roots.get("rejected") == dag.root_fingerprint(()) and spec.name == name:
             code, libs = dag.CodeVersions(store=ws.cache.root / "code"), dag.library_versions()
             knotmemo.remember(ws.cache.root, name, ws.knots_dir, sources, _memo_version(code, libs), result.roots)
         files_key = result.cache_keys["files"]
-        if force or not _is_published(ws, spec.name, files_key):
+        if force or not publishing.is_published(ws, spec.name, files_key):
             files = result.values.get("files")
             if files is None:
                 files = ws.cache.load("files", files_key)
-            publish(ws, spec.name, files, files_key)
+            publishing.publish(ws, spec.name, files, files_key)
             result.published = True
     return result
 
@@ -257,7 +317,7 @@ def _remembered_build(name: str, ws: Workspace, progress) -> BuildResult | None:
         return None
     with knot_lock(ws, name):
         fsutil.recover(ws.out_dir(name), ws.build_dir / ".staging", name, ws.cache.note)
-        _clean_staging(ws, name)
+        publishing.clean_staging(ws, name)
         code, libs = dag.CodeVersions(store=ws.cache.root / "code"), dag.library_versions()
         quiet = dag.Cache(ws.cache.root, note=None)  # a bad entry is noted once, by the build that repairs it
         roots = knotmemo.recall(ws.cache.root, name, ws.knots_dir, _memo_version(code, libs))
@@ -273,115 +333,17 @@ def _remembered_build(name: str, ws: Workspace, progress) -> BuildResult | None:
             fingerprints[stage.name] = meta["fingerprint"]
             result.runs.append(StageRun(stage.name, time.perf_counter() - start, True))
         files_key = result.cache_keys["files"]
-        if not _is_published(ws, name, files_key):
+        if not publishing.is_published(ws, name, files_key):
             try:
                 files = quiet.load("files", files_key)
             except KeyError:
                 return None
-            publish(ws, name, files, files_key)
+            publishing.publish(ws, name, files, files_key)
             result.published = True
     if progress:
         for run in result.runs:
             progress(name, run)
     return result
-
-
-def _record_path(ws: Workspace, name: str) -> Path:
-    return ws.build_dir / ".cache" / "published" / f"{name}.json"
-
-
-def _is_published(ws: Workspace, name: str, files_key: str) -> bool:
-    """True when build/<name>/ holds exactly the files of ``files_key``, unmodified, and nothing else."""
-    path = _record_path(ws, name)
-    try:
-        record = json.loads(path.read_text())
-    except FileNotFoundError:
-        return False
-    except (OSError, ValueError):
-        record = None
-    if not _valid_record(record):
-        ws.cache.note(f"the publish record {path} is malformed; publishing build/{name}/ again")
-        return False
-    if record["key"] != files_key:
-        return False
-    out = ws.out_dir(name)
-    if _folder_files(out) != set(record["files"]):
-        return False
-    for rel, (digest, size) in record["files"].items():
-        try:
-            info = os.lstat(out / rel)
-            if not stat.S_ISREG(info.st_mode) or info.st_size != size or dag.sha256((out / rel).read_bytes()) != digest:
-                return False
-        except OSError:
-            return False
-    return True
-
-
-def _valid_record(record) -> bool:
-    """A publish record as :func:`publish` writes it: its key and, per file, [sha256, size]."""
-    if not isinstance(record, dict) or not isinstance(record.get("key"), str) or not isinstance(record.get("files"), dict):
-        return False
-    files = record["files"]
-    return bool(files) and all(
-        isinstance(rel, str) and isinstance(v, list) and len(v) == 2 and isinstance(v[0], str)
-        and isinstance(v[1], int) and not isinstance(v[1], bool) for rel, v in files.items())
-
-
-def _folder_files(out: Path) -> set | None:
-    """Every entry of ``out`` that is not a folder holding others, as POSIX relative paths
-    (an empty folder counts too, so that the set differs from any record)."""
-    found = set()
-    try:
-        if not os.path.isdir(out) or os.path.islink(out):
-            return None
-        for here, dirs, files in os.walk(out):
-            rel = Path(here).relative_to(out)
-            for d in list(dirs):
-                if os.path.islink(Path(here) / d):  # a link to a folder is an entry, not part of the tree
-                    files.append(d)
-                    dirs.remove(d)
-            if not dirs and not files and here != str(out):
-                found.add(rel.as_posix() + "/")
-            found.update((rel / f).as_posix() for f in files)
-    except OSError:
-        return None
-    return found
-
-
-def _clean_staging(ws: Workspace, name: str) -> Path:
-    """Remove what killed builds of this knot left in build/.staging/ (caller holds the lock)."""
-    staging_root = ws.build_dir / ".staging"
-    if staging_root.is_dir() or os.path.lexists(staging_root):
-        fsutil.repair_folders(ws.build_dir, staging_root, ws.cache.note)
-        for stale in staging_root.glob(f"{name}.*"):
-            fsutil.remove_tree(stale)
-    return staging_root
-
-
-def publish(ws: Workspace, name: str, files: dict, files_key: str) -> None:
-    """Write ``files`` (relative path → bytes) as build/<name>/, atomically. Caller holds the lock."""
-    import uuid  # only when publishing (a fully cached build of an unchanged folder does not)
-
-    staging_root = _clean_staging(ws, name)
-    fsutil.repair_folders(ws.build_dir, staging_root, ws.cache.note)
-    staging = staging_root / f"{name}.{os.getpid()}.{uuid.uuid4().hex[:8]}"
-    try:
-        for rel, data in sorted(files.items()):
-            path = staging / rel
-            fsutil.makedirs(path.parent)
-            fsutil.fault("stage", path)
-            path.write_bytes(data)
-        out = ws.out_dir(name)
-        old = fsutil.swap_in(staging, out, staging_root / f"{name}.old.{os.getpid()}.{uuid.uuid4().hex[:8]}")
-    except BaseException:
-        fsutil.remove_tree(staging)  # a full disk gets its space back at once
-        raise
-    if old is not None:
-        fsutil.remove_tree(old)
-    record = {"key": files_key, "files": {rel: [dag.sha256(d), len(d)] for rel, d in sorted(files.items())}}
-    record_path = _record_path(ws, name)
-    fsutil.repair_folders(record_path.parents[1], record_path.parent, ws.cache.note)  # build/.cache: the build's own
-    dag.atomic_write(record_path, json.dumps(record, sort_keys=True).encode())
 
 
 # --------------------------------------------------------------------- executors

@@ -12,7 +12,7 @@ import pytest
 
 from conftest import stage_values
 from pipeline.arrangement.stage import arrangement
-from pipeline.errors import CandidateRejected
+from pipeline.artifacts import Rejected
 from pipeline.geom import channel as ch
 from pipeline.geom import meshcheck as mc
 from pipeline.geom import solid as so
@@ -56,6 +56,15 @@ def _pieces(arr):
 def _verify(spec, d, arr):
     # the arrangement's own checks: encoded_parts holds its STLs, not the build's plates
     return verify(arr, encoded_parts(arr), d, spec.material, spec.tolerance, spec.printer, plates=False)
+
+
+def _turned_down(result, match=""):
+    """``result`` is verify's Rejected for this arrangement, its reason matching ``match``."""
+    import re
+
+    assert isinstance(result, Rejected), f"verify passed: {result}"
+    assert result.stage == "verify" and result.variant in ("four-piece", "six-piece")
+    assert re.search(match, result.what), result.what
 
 
 # ------------------------------------------------------------------ closed forms
@@ -293,8 +302,7 @@ def test_wrong_direction_is_caught(overhand):
     spec, d, _, arr = overhand
     (dx, dy, dz), = next(p.moves for p in arr.parts if p.piece == "middle-front")
     bad = _with_moves(arr, "middle-front", moves=((dx, -dy, dz),))
-    with pytest.raises(CandidateRejected, match="middle-front"):
-        _verify(spec, d, bad)
+    _turned_down(_verify(spec, d, bad), "middle-front")
 
 
 def test_wrong_order_is_caught(overhand):
@@ -303,16 +311,14 @@ def test_wrong_order_is_caught(overhand):
     spec, d, _, arr = overhand
     order = {p.piece: p.removal_order for p in arr.parts}
     bad = _with_moves(_with_moves(arr, "top", order=order["middle-front"]), "middle-front", order=order["top"])
-    with pytest.raises(CandidateRejected, match="meets top"):
-        _verify(spec, d, bad)
+    _turned_down(_verify(spec, d, bad), "meets top")
 
 
 def test_sideways_move_before_clearing_the_string_is_caught(shoelace):
     spec, d, _, arr = shoelace
     lift, slide = next(p.moves for p in arr.parts if p.piece == "top-front")
     bad = _with_moves(arr, "top-front", moves=(slide, lift))
-    with pytest.raises(CandidateRejected, match=r"top-front\): sweeps (the string|a rod)"):
-        _verify(spec, d, bad)
+    _turned_down(_verify(spec, d, bad), r"top-front\): sweeps (the string|a rod)")
 
 
 def test_a_cut_that_misses_a_vertical_hole_is_caught(overhand, monkeypatch):
@@ -330,8 +336,7 @@ def test_a_cut_that_misses_a_vertical_hole_is_caught(overhand, monkeypatch):
 
     monkeypatch.setattr(A, "staircase", shifted)
     bad = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    with pytest.raises(CandidateRejected, match="sweeps the string|thin|volumes"):
-        _verify(spec, d, bad)
+    _turned_down(_verify(spec, d, bad), "sweeps the string|thin|volumes")
 
 
 def test_a_piece_in_the_channel_is_caught(overhand):
@@ -345,8 +350,7 @@ def test_a_piece_in_the_channel_is_caught(overhand):
             t[2, 3] -= arr.channel_mm / 2
             p = dataclasses.replace(p, assembly_transform=tuple(tuple(r) for r in t))
         parts.append(p)
-    with pytest.raises(CandidateRejected):
-        _verify(spec, d, dataclasses.replace(arr, parts=tuple(parts)))
+    _turned_down(_verify(spec, d, dataclasses.replace(arr, parts=tuple(parts))))
 
 
 # ------------------------------------------------------------------- auto
@@ -374,6 +378,38 @@ def test_auto_moves_on_when_a_candidate_is_turned_down(workspace, monkeypatch):
     assert result.values["arrangement"].channel_mm == 4.5
     notes = {(v, c): n for v, c, _, _, n in result.values["layout"].candidates}
     assert "rejected for the test" in notes[("four-piece", 7.5)]
+
+
+def test_a_turned_down_candidate_is_a_cached_result(workspace, monkeypatch):
+    """A Rejected is a stage result like any other: cached, with its record saying so, so
+    the next build goes straight to the next candidate and designs nothing again; and the
+    in-memory run of the table (``dag.compute``) takes the same path to the same layout."""
+    import pipeline.arrangement.stage as A
+    from pipeline import dag
+    from pipeline.runner import run_stages
+
+    real, calls = A._fixture, []
+
+    def first_fails(diagram, layout, *args):
+        calls.append(layout.channel_mm)
+        if layout.channel_mm == 7.5:
+            raise ValueError("rejected for the test")
+        return real(diagram, layout, *args)
+
+    monkeypatch.setattr(A, "_fixture", first_fails)
+    spec = load_knot("overhand", workspace.knots_dir)
+    first = run_stages(spec, workspace, "arrangement", keep=("layout",))
+    assert calls == [7.5, 4.5]
+    again = run_stages(spec, workspace, "arrangement", keep=("layout",))
+    assert calls == [7.5, 4.5], "the rejection and the second candidate come from the cache"
+    assert all(run.cached for run in again.runs)
+    assert dag.canonical_json(again.values["layout"]) == dag.canonical_json(first.values["layout"])
+    rejected = [p for p in (workspace.cache.root / "arrangement").rglob("*.meta") if '"rejected": true' in p.read_text()]
+    assert len(rejected) == 1
+    memory = dag.compute(spec, "arrangement", keep=("layout",))
+    assert calls == [7.5, 4.5, 7.5, 4.5]
+    assert dag.canonical_json(memory["layout"]) == dag.canonical_json(first.values["layout"])
+    assert memory["arrangement"].channel_mm == 4.5
 
 
 def test_air_manifold_spurs_keep_a_wall_between_them():

@@ -237,16 +237,15 @@ def test_interrupted_write_leaves_no_entry(workspace, monkeypatch):
 
 KILL_SCRIPT = textwrap.dedent("""
     import os, signal, sys
-    from pipeline import runner
+    from pipeline import publishing
     from pipeline.runner import Workspace, build_knot
-    real = runner.publish
     def publish_then_die(ws, name, files, key):
         # die half-way through writing the staging folder
         staging = ws.build_dir / ".staging" / f"{name}.{os.getpid()}.dead"
         staging.mkdir(parents=True, exist_ok=True)
         (staging / "manifest.json").write_bytes(b"half")
         os.kill(os.getpid(), signal.SIGKILL)
-    runner.publish = publish_then_die
+    publishing.publish = publish_then_die
     build_knot(sys.argv[1], Workspace(sys.argv[2], sys.argv[2] + "/knots", sys.argv[2] + "/build"), progress=None)
 """)
 

@@ -20,7 +20,6 @@ from pipeline.geom.stack_order import pass_order
 from pipeline.geom.stacking import stacked_strands
 from pipeline.geom.taut.certify import certified_curves
 from pipeline.geom.topology import check_signed_code
-from pipeline.layout.stage import layout
 
 LAID_OUT = LIBRARY
 
@@ -261,10 +260,9 @@ def test_an_unreachable_constraint_is_a_user_error(tmp_path):
 def test_reduce_rope_length_moves_rods_and_keeps_the_knot(tmp_path):
     """``fixture.tight: reduce`` (ReduceRopeLength): moving rods slide towards the centre
     and the knot is kept."""
-    spec, d, r = _stages(tmp_path, "overhand")
-    traced = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    fixture = dataclasses.replace(spec.fixture, tight="reduce")
-    reduced = layout(d, r, spec.drawing(), spec.material, fixture, spec.tolerance, spec.printer)
+    spec, v = stage_values(tmp_path, "overhand", "layout", ("diagram", "rods"))
+    d, r, traced = v["diagram"], v["rods"], v["layout"]
+    reduced = stage_values(tmp_path, "overhand", "layout", fixture={"tight": "reduce"})[1]["layout"]
     assert reduced.tight_mode == "reduce"
     moved = [math.dist(a.tight, b.tight) for a, b in zip(traced.rods, reduced.rods)]
     assert max(moved) > 0.1

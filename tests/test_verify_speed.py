@@ -12,7 +12,6 @@ import math
 import numpy as np
 import pytest
 
-from conftest import KNOTS
 from pipeline.geom import clearance as cl
 from pipeline.geom import solid as so
 from pipeline.verify import measure as M, separation as S
@@ -175,18 +174,11 @@ def test_swept_hulls_are_the_union_swept_union_makes():
 
 
 @pytest.fixture(scope="module")
-def overhand():
-    from pipeline.arrangement.stage import arrangement
-    from pipeline.diagram import diagram
-    from pipeline.layout.stage import layout
-    from pipeline.loader import load_knot
-    from pipeline.rods import rods
+def overhand(tmp_path_factory):
+    from conftest import stage_values
 
-    spec = load_knot("overhand", KNOTS)
-    d = diagram(spec.drawing(), spec.tolerance)
-    r = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    lay = layout(d, r, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-    arr = arrangement(d, lay, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+    spec, values = stage_values(tmp_path_factory.mktemp("verify-speed"), "overhand", "arrangement")
+    arr = values["arrangement"]
     pieces = {}
     for part in arr.parts:
         pieces.setdefault(part.piece, []).append(

@@ -49,8 +49,7 @@ from pipeline.arrangement.parts import printed_parts, removal_notes
 from pipeline.arrangement.solids import block_solids, declared_voids
 from pipeline.arrangement.stairs import staircase, steps_clear_of_grooves
 from pipeline.arrangement.stats import channel_stats
-from pipeline.artifacts import Arrangement, BlockFrame, Heights, SliderFit
-from pipeline.errors import CandidateRejected
+from pipeline.artifacts import Arrangement, BlockFrame, Heights, Rejected, SliderFit
 from pipeline.geom.polyline import frozen
 
 
@@ -68,12 +67,9 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
 
     Returns
     -------
-    Arrangement
-
-    Raises
-    ------
-    CandidateRejected
-        When the fixture cannot be built for this candidate (``auto`` tries the next).
+    Arrangement, or Rejected
+        :class:`~pipeline.artifacts.Rejected` when the fixture cannot be built for this
+        candidate: the runner then has the layout plan the next (:mod:`pipeline.candidates`).
     """
     if layout.variant == "spool":
         from pipeline.arrangement.spool import spool_plan
@@ -88,10 +84,9 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
     try:
         return _fixture(diagram, layout, material, fixture, tolerance, printer)
     except ValueError as exc:
-        raise CandidateRejected(f"the {layout.variant} fixture ({layout.channel_mm:g} mm channel) cannot be "
-                                f"built: {exc}", where="fixture.arrangement", variant=layout.variant,
-                                channel_mm=layout.channel_mm,
-                                fix="use fixture.arrangement: auto or spool, or a different channel_mm") from None
+        return Rejected("arrangement", layout.variant, float(layout.channel_mm),
+                        f"the {layout.variant} fixture ({layout.channel_mm:g} mm channel) cannot be built: {exc}",
+                        fix="use fixture.arrangement: auto or spool, or a different channel_mm")
 
 
 # --------------------------------------------------------------------- fixture
@@ -212,7 +207,7 @@ def _cuts(route, dim, rods, rod_hole, X, Y, six):
     bottom halves' cut through the rods only (``cut`` again for four pieces):
     (cut, cut_outer), each [(x0, x1, y), ...] in mm (:mod:`pipeline.arrangement.stairs`)."""
     c, wall, clr = dim.c, dim.wall, dim.clr
-    # (half-widths as the layout's occlusion plan spaced them; see layout/candidates.py)
+    # (half-widths as the layout's occlusion plan spaced them; see layout/vertical_elements.py)
     inside = (dim.s / 2 + clr + c / 2) / 2  # a step through a section's hole: string-side clear
     elems = [(s.q[0], s.q[1], (c + wall + clr) / 2, s.key, inside) for s in route.sections]
     elems += [(float(p[0]), float(p[1]), rod_hole + wall, f"rod {i}", None) for i, p in rods]

@@ -47,7 +47,7 @@ MAX_LAYER_ORDERS = 120
 PLATE_MARGINS_MM = (15.0, 12.0, 10.0)  # the plate's margin around rods, shafts, columns and legs
 
 
-def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, printer) -> Drive:
+def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, printer, candidates) -> Drive:
     """The drive of one candidate (module docstring).
 
     Parameters
@@ -65,6 +65,9 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
         ``fixture.drive``, ``drive_shaft``, ``base_thickness_mm``, ``slider_carriage_mm``,
         ``slider_height_mm``, ``crank_pin_diameter_mm``, ``end_tension_n``,
         ``slider_friction_mu``, ``rod_height_mm``; ``printer.bed_mm``.
+    candidates : tuple of Candidate
+        The layout's candidate (its variant and channel) names the mechanisms to try, in
+        order (:mod:`pipeline.candidates`).
     """
     if fixture.tightening == "none" or not layout.tracks:
         return Drive.none("no moving rods: the string's ends are pulled (no tightening hardware)")
@@ -72,10 +75,7 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
     sliders = sy.sliders_of(layout)
     stationary = {r.id: tuple(r.tight) for r in layout.rods if all(r.id not in s.rods for s in sliders)}
     bed = sorted(float(b) for b in printer.bed_mm[:2])
-    wanted = fixture.drive
-    kinds = ("passive", "linkage", "cam") if wanted == "auto" else (wanted,)
-    if fixture.tightening == "tilted":
-        kinds = ("tilted",)
+    kinds = next(c.drives for c in candidates if c.arrangement == (layout.variant, float(layout.channel_mm)))
     reasons, memo = [], {}
     for kind in kinds:
         mech, note, extra = _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture,

@@ -23,7 +23,7 @@ from pipeline.geom.deform import UnitScaling, displacements
 from pipeline.geom.grid import snap
 from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
-from pipeline.layout.candidates import occlusion_for, vertical_elements
+from pipeline.layout.vertical_elements import occlusion_for, vertical_elements
 
 LOOSE_GROWTH = 1.04  # λ search: geometric growth, then bisection
 MAX_LOOSE_SCALE = 6.0

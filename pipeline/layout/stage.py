@@ -28,13 +28,12 @@ from __future__ import annotations
 
 from pipeline.artifacts import Layout
 from pipeline.errors import KnotError
-from pipeline.layout.candidates import arrangement_candidates
 from pipeline.layout.finish import Setting, finish
 from pipeline.layout.loose import LooseSetup, centred_on_rods, rod_units, unit_scalings
 from pipeline.layout.tight import WorkingFrame, certifier, tight_layout
 
 
-def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=()) -> Layout:
+def layout(diagram, rods, knot, material, fixture, tolerance, printer, candidates, rejected=()) -> Layout:
     """Loose and tight configurations, tracks, order, pull schedule (module docstring).
 
     Parameters
@@ -45,8 +44,11 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
         Its length constraints.
     material, fixture, printer : Material, Fixture, Printer (pipeline.params)
     tolerance : Tolerance
+    candidates : tuple of Candidate
+        The fixture candidates in the order they are tried (:mod:`pipeline.candidates`).
     rejected : tuple of (variant, channel mm, reason)
-        ``auto`` candidates a later stage (arrangement, verify) turned down: skipped here.
+        Candidates a later stage (arrangement, verify) returned a
+        :class:`~pipeline.artifacts.Rejected` for: skipped here, their reason recorded.
 
     Returns
     -------
@@ -71,7 +73,7 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     carriage = 0.0 if passive else float(fixture.slider_carriage_mm) + clearance
     setup = LooseSetup(diagram, rods, frame, units, rod_unit, tight.rods, tight.stationary, tight.strands, carriage,
                        certify, wall, clearance, string_d, printer, fixture)
-    chosen, candidates, laid = _lay(setup, fixture, string_d, rejected)
+    chosen, table, laid = _lay(setup, candidates, rejected)
 
     # Nothing may fit one plate: then the most compact layout is kept and said so; tiling
     # the parts or one module per knot unit is the arrangement stage's call (DESIGN §5, §2).
@@ -80,39 +82,39 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, rejected=
     order = [chosen] if chosen is not None else sorted(laid, key=lambda r: r.area_mm2)
     for n, chosen in enumerate(order):
         try:
-            return finish(setting, chosen, dict(tight.rods), list(tight.strands), candidates)
+            return finish(setting, chosen, dict(tight.rods), list(tight.strands), table)
         except KnotError as exc:
             if n == len(order) - 1:
                 raise
-            candidates = [c if (c[0], c[1]) != (chosen.variant, chosen.channel) else
-                          (c[0], c[1], c[2], False, f"{c[4]}; its tracks or motion fail: {exc.what}")
-                          for c in candidates]
+            table = [c if (c[0], c[1]) != (chosen.variant, chosen.channel) else
+                     (c[0], c[1], c[2], False, f"{c[4]}; its tracks or motion fail: {exc.what}")
+                     for c in table]
 
 
-def _lay(setup, fixture, string_d, rejected):
-    """The loose layout of each arrangement candidate, in the candidates' order, until one
-    fits the bed: (the first that fits or None, every candidate's
+def _lay(setup, candidates, rejected):
+    """The loose layout of each candidate's arrangement, in the candidates' order, until
+    one fits the bed: (the first that fits or None, every candidate's
     ``(variant, channel mm, block mm or None, fits or None, note)``, the laid ones)."""
-    chosen, candidates, laid = None, [], []
+    chosen, table, laid = None, [], []
     turned_down = {(v, float(c)): why for v, c, why in rejected}
-    for variant, chan in arrangement_candidates(fixture, string_d):
+    for variant, chan in (c.arrangement for c in candidates):
         if (variant, float(chan)) in turned_down:
-            candidates.append((variant, chan, None, False, turned_down[(variant, float(chan))]))
+            table.append((variant, chan, None, False, turned_down[(variant, float(chan))]))
             continue
         if chosen is not None:
-            candidates.append((variant, chan, None, None, "not needed: an earlier candidate fits"))
+            table.append((variant, chan, None, None, "not needed: an earlier candidate fits"))
             continue
         try:
             result = setup.loose_for(variant, chan)
         except KnotError as exc:
-            candidates.append((variant, chan, None, False, exc.what))
+            table.append((variant, chan, None, False, exc.what))
             continue
-        candidates.append((variant, chan, result.block_mm, result.fits, result.note))
+        table.append((variant, chan, result.block_mm, result.fits, result.note))
         laid.append(result)
         if result.fits:
             chosen = result
     if chosen is None and not laid:
         raise KnotError("no arrangement variant works for this knot: " + "; ".join(
-            f"{v} {c:g} mm: {note}" for v, c, _, _, note in candidates), where="fixture.arrangement",
+            f"{v} {c:g} mm: {note}" for v, c, _, _, note in table), where="fixture.arrangement",
             fix="use thinner rods, a smaller channel_mm, or trace the knot with rounder cells")
-    return chosen, candidates, laid
+    return chosen, table, laid

@@ -33,13 +33,13 @@ axis-parallel move's whole sweep (the piece and the prisms its front faces sweep
 overlaps the other piece by far less than ``VOLUME_EPS_MM3``, so does every sample.
 Otherwise the boolean runs as before, so every recorded number is the boolean's own.
 
-A failed check raises :class:`~pipeline.errors.CandidateRejected` naming it.
+A failed check makes the stage return a :class:`~pipeline.artifacts.Rejected` naming it
+(the runner then has the layout plan the next candidate, :mod:`pipeline.candidates`).
 """
 
 from __future__ import annotations
 
-from pipeline.artifacts import Verification
-from pipeline.errors import CandidateRejected
+from pipeline.artifacts import Rejected, Verification
 from pipeline.verify.assembled import assembled
 from pipeline.verify.measure import Checks, rod_bodies, rounded, string_capsules
 from pipeline.verify.printable import coupon_checks, printable_parts
@@ -48,7 +48,8 @@ from pipeline.verify.spool import verify_spool
 from pipeline.verify.string_in_place import string_in_place
 
 
-def verify(arrangement, export, diagram, material, tolerance, printer, drive=None, plates=True) -> Verification:
+def verify(arrangement, export, diagram, material, tolerance, printer, drive=None,
+           plates=True) -> Verification | Rejected:
     """Run every check (module docstring) on an arrangement and its encoded parts.
 
     Parameters
@@ -69,15 +70,11 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
 
     Returns
     -------
-    Verification
+    Verification, or Rejected
         Every check as (name, value, limit, unit) — the arrangement's, then the
         drive's, the coupon's and the plates' — with the thinnest wall and the least
-        gap between vertical elements along x (mm).
-
-    Raises
-    ------
-    CandidateRejected
-        With the first check that fails.
+        gap between vertical elements along x (mm); or the
+        :class:`~pipeline.artifacts.Rejected` that names the first check that fails.
     """
     arr = arrangement
     if drive is not None or plates:
@@ -91,22 +88,32 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
 
             rows = tuple(verify_drive(drive, export, printer, tolerance))
         done = verify(arrangement, export, diagram, material, tolerance, printer, plates=False)
+        if isinstance(done, Rejected):
+            return done
         rows += tuple(coupon_checks(export, tolerance, printer))
         return replace(done, checks=tuple(done.checks) + rows + tuple(check_plates(export, printer)))
     if arr.variant == "spool":
         return verify_spool(arr, export, diagram, material)
 
-    def fail(what, fix="report this knot; try another fixture.arrangement or channel_mm"):
-        raise CandidateRejected(f"the {arr.variant} fixture fails verify: {what}", where="fixture.arrangement",
-                                variant=arr.variant, channel_mm=arr.channel_mm, fix=fix)
-
     s = float(material.string_diameter_mm)
-    checks = Checks(fail)
-    placed = printable_parts(arr, export, tolerance.min_wall_mm, printer, checks)
-    pieces = assembled(arr, placed, checks)
-    capsules, rods = string_capsules(arr, s), rod_bodies(arr)
-    string_in_place(arr, pieces, capsules, rods, export, diagram, tolerance, checks)
-    separation(arr, pieces, capsules, rods, s, checks)
+    checks = Checks(_stop)
+    try:
+        placed = printable_parts(arr, export, tolerance.min_wall_mm, printer, checks)
+        pieces = assembled(arr, placed, checks)
+        capsules, rods = string_capsules(arr, s), rod_bodies(arr)
+        string_in_place(arr, pieces, capsules, rods, export, diagram, tolerance, checks)
+        separation(arr, pieces, capsules, rods, s, checks)
+    except _Failed as exc:  # the first failed check ends the checks of this candidate
+        return Rejected("verify", arr.variant, float(arr.channel_mm), f"the {arr.variant} fixture fails verify: {exc}",
+                        fix="report this knot; try another fixture.arrangement or channel_mm")
     thinnest = min(c[1] for c in checks.rows if c[0].endswith("thinnest wall"))
     return Verification(variant=arr.variant, checks=tuple(checks.rows), min_wall_mm=rounded(thinnest),
                         min_axis_gap_mm=rounded(min_axis_gap(arr)))
+
+
+class _Failed(Exception):
+    """A failed check (its row's text): ends the checks, caught in :func:`verify`."""
+
+
+def _stop(what):
+    raise _Failed(what)

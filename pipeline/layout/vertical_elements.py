@@ -1,4 +1,4 @@
-"""The vertical elements of the arrangement fixture and the channel candidates.
+"""The vertical elements of the arrangement fixture and their occlusion plan.
 
 DESIGN §5 "one workable scheme for separation": the middle slab holds only straight
 vertical holes, and the cut between the middle halves is a wall y = f(x) through the
@@ -16,10 +16,10 @@ and a wall on either side. The staircase cut steps inside a
 section's hole (between the string and the hole's edge), or midway between two rods,
 so each half keeps at least a wall between a step and the next hole.
 
-``auto``'s candidates (DESIGN §2) are the default channel, a smaller one down to
-max(4 mm, string diameter + slider margin), and the spool plan; the layout tries
-them in turn and reports the elements' forced block length (the span of the placed
-intervals along the axis, at least the sum of their widths) against the bed.
+The candidates (:mod:`pipeline.candidates`: the default channel, a smaller one, the
+spool plan) are tried in turn by the layout, which reports the elements' forced block
+length (the span of the placed intervals along the axis, at least the sum of their
+widths) against the bed.
 """
 
 from __future__ import annotations
@@ -32,10 +32,6 @@ import numpy as np
 from pipeline.geom.occlusion import Element, lower_bound_block_length, plan_occlusion
 from pipeline.geom.polyline import cumulative_length, sub_polyline
 from pipeline.geom.topology import plane_crossings
-
-MIN_CHANNEL_MM = 4.0  # the thesis' Carrick fixture (it filled 81 % of the time)
-SLIDER_MARGIN_MM = 1.0  # the leading slider must be this much wider than the string
-
 
 @dataclass(frozen=True)
 class Elements:
@@ -75,30 +71,6 @@ def vertical_elements(diagram, loose_strands, loose, stationary, rods, channel, 
     rod_elements = tuple(Element(key=f"rod {i}", width_mm=rod_width, path=np.asarray([p], dtype=np.float64))
                          for i, p in sorted(loose.items()))
     return Elements(tuple(sections), tuple(info), rod_elements)
-
-
-def variant_of(fixture) -> str:
-    """The arrangement variant the layout plans for: six-piece closes around rods."""
-    arrangement = fixture.arrangement
-    if arrangement in ("four-piece", "six-piece", "spool"):
-        return arrangement
-    return "four-piece" if fixture.tightening == "none" else "six-piece"
-
-
-def arrangement_candidates(fixture, string_d) -> list:
-    """(variant, channel mm) pairs to try, in order (DESIGN §2 ``auto``): the default
-    channel, a smaller one, then the spool plan (``auto`` only)."""
-    arrangement = fixture.arrangement
-    default = float(fixture.channel_mm)
-    if arrangement == "spool":
-        return [("spool", 0.0)]
-    pieces = variant_of(fixture)
-    smallest = max(MIN_CHANNEL_MM, string_d + SLIDER_MARGIN_MM)
-    out = [(pieces, default)]
-    if smallest < default - 1e-9:
-        out.append((pieces, smallest))
-    # an explicit four- or six-piece fixture may still use the smaller channel
-    return out if arrangement in ("four-piece", "six-piece") else out + [("spool", 0.0)]
 
 
 def occlusion_for(elements: Elements, loose_strands, with_rods: bool):
