@@ -805,13 +805,13 @@ class Drive:
         ``passive``, ``linkage``, ``cam``, or ``none`` (no moving rods, or nothing passed).
     reasons : tuple of (kind, passed, note)
         The mechanisms tried, in order, and why each was taken or not.
-    mech : pipeline.drive.synthesis.Mechanism or None
+    mech : pipeline.geom.mechanism.synthesis.Mechanism or None
         Shafts, input range (degrees), turning sense and per slider its track, group,
         layer and crank/coupler/cam numbers.
-    stack : pipeline.drive.check.Stack or None
+    stack : pipeline.geom.mechanism.check.Stack or None
         The parts' sizes and heights.
     report : dict
-        The kinematic certificate (:func:`pipeline.drive.check.kinematic_report`).
+        The kinematic certificate (:func:`pipeline.geom.mechanism.check.kinematic_report`).
     fixed : tuple of (name, (x, y), radius)
         Mount columns and legs under the plate.
     schedule : tuple of (θ degrees, rope length mm)

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from conftest import assert_drive_motion, built_manifest
-from pipeline.drive import check as ck
-from pipeline.drive import kinematics as kin
-from pipeline.drive import synthesis as sy
+from pipeline.geom.mechanism import check as ck
+from pipeline.geom.mechanism import kinematics as kin
+from pipeline.geom.mechanism import synthesis as sy
 from pipeline.params import Fixture, Material, Tolerance
 
 FIXTURE = Fixture(rod_diameter_mm=6.0, slider_carriage_mm=9.0, slider_height_mm=8.0, base_thickness_mm=6.0,
@@ -217,7 +217,7 @@ def test_stacked_search_names_a_pair_too_close_to_stack():
 
 
 def test_segment_distance_closed_forms():
-    from pipeline.drive.tilted import segment_distance
+    from pipeline.geom.mechanism.tilted import segment_distance
 
     assert segment_distance((0, 0, 0), (10, 0, 0), (0, 3, 0), (10, 3, 0)) == pytest.approx(3.0)  # parallel
     assert segment_distance((0, 0, 0), (10, 0, 0), (5, -5, 4), (5, 5, 4)) == pytest.approx(4.0)  # skew, crossing
@@ -241,10 +241,11 @@ def _tilted(sliders):
 
 def test_tilted_rods_lean_no_steeper_than_45_degrees_and_cross_the_deck_in_their_slots():
     from pipeline.drive import tilted
+    from pipeline.geom.mechanism.tilted import report
 
     mech = _tilted(_star(3, d_tight=30.0, stroke=40.0))
     assert mech.lean_mm == pytest.approx(40.0)  # the longest track over tan 45°
-    rep = tilted.report(mech, STACK)
+    rep = report(mech, STACK)
     assert not rep["failures"] and rep["pressure_deg"] == pytest.approx(45.0) and rep["slot_offset_mm"] < 1e-9
     for s in mech.sliders:  # the lowering's kinematics: still, then linear from loose to tight
         sv = sy.slider_s_at(mech, s, np.array([0.0, mech.straight_mm, mech.straight_mm + mech.lean_mm / 2,
@@ -252,18 +253,18 @@ def test_tilted_rods_lean_no_steeper_than_45_degrees_and_cross_the_deck_in_their
         assert sv.tolist() == pytest.approx([s.stroke_mm, s.stroke_mm, s.stroke_mm / 2, 0.0])
     fixed = tilted.fixed_parts(mech, STACK, {})
     assert fixed is not None and [n for n, _, _ in fixed][0] == "lead screw" and len(fixed) == 5
-    assert not tilted.report(mech, STACK, fixed)["failures"]
+    assert not report(mech, STACK, fixed)["failures"]
 
 
 def test_tilted_certificate_rejects_leans_that_meet_though_the_tracks_look_apart_in_y():
-    from pipeline.drive import tilted
+    from pipeline.geom.mechanism.tilted import report
 
     # two tracks crossing in plan: at the same lowering both crossings pass the same point
     crossing = (_slider(1, (40.0, 40.0), (-1.0, -1.0), 56.0), _slider(2, (0.0, 40.0), (1.0, -1.0), 56.0))
-    rep = tilted.report(_tilted(crossing), STACK)
+    rep = report(_tilted(crossing), STACK)
     assert any("Theorem 2" in f for f in rep["failures"])
     apart = (_slider(1, (0.0, 40.0), (0.0, 1.0), 30.0), _slider(2, (0.0, -40.0), (0.0, -1.0), 30.0))
-    assert not tilted.report(_tilted(apart), STACK)["failures"]
+    assert not report(_tilted(apart), STACK)["failures"]
 
 
 # ---------------------------------------------------------------- the block's seat

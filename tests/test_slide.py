@@ -1,7 +1,8 @@
-"""The sliding cam (pipeline/drive/slide*.py): its profile, pressure angle, rack and
-pinion against closed forms; its synthesis on side-by-side tracks where a turning cam
-cannot work; its certificate catching slots that meet; and the sounding line's built
-drive read back from its files (DESIGN §5 "The drive works")."""
+"""The sliding cam (pipeline/geom/mechanism/slide*.py, pipeline/drive/slide_*.py): its
+profile, pressure angle, rack and pinion against closed forms; its synthesis on
+side-by-side tracks where a turning cam cannot work; its certificate catching slots
+that meet; and the sounding line's built drive read back from its files (DESIGN §5
+"The drive works")."""
 
 from __future__ import annotations
 
@@ -11,12 +12,12 @@ import numpy as np
 import pytest
 
 from conftest import assert_drive_motion, built_manifest
-from pipeline.drive import check as ck
-from pipeline.drive import kinematics as kin
-from pipeline.drive import slide as sl
-from pipeline.drive import slide_check as sc
+from pipeline.geom.mechanism import check as ck
+from pipeline.geom.mechanism import kinematics as kin
+from pipeline.geom.mechanism import slide as sl
+from pipeline.geom.mechanism import slide_check as sc
 from pipeline.drive import slide_parts as sp
-from pipeline.drive import synthesis as sy
+from pipeline.geom.mechanism import synthesis as sy
 from pipeline.params import Fixture, Tolerance
 
 FIXTURE = Fixture(rod_diameter_mm=6.0, slider_carriage_mm=9.0, slider_height_mm=8.0, base_thickness_mm=6.0,

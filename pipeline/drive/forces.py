@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from pipeline.drive import check as ck
-from pipeline.drive import synthesis as sy
+from pipeline.geom.mechanism import check as ck
+from pipeline.geom.mechanism import synthesis as sy
 from pipeline.drive.hardware import TORQUE_MARGIN
 
 PASSIVE_MARGIN = 2.0

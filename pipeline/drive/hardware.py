@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import math
 
-from pipeline.drive import check as ck
-from pipeline.drive import slide
+from pipeline.geom.mechanism import check as ck
+from pipeline.geom.mechanism import slide
 
 TORQUE_MARGIN = 2.0
 NEMA17_TORQUE_NM = 0.40  # a 48 mm NEMA 17's holding torque

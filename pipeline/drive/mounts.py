@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.drive import check as ck
+from pipeline.geom.mechanism import check as ck
 from pipeline.drive import parts as pp
-from pipeline.drive import slide
+from pipeline.geom.mechanism import slide
 from pipeline.geom.grid import at_least, least_on_grid
 
 COLUMN_GRID_MM = 5.0  # column positions are searched on this grid

@@ -17,7 +17,7 @@ Assembly frame: the layout's plan frame, z = 0 on the base plate's top.
 * **coupler** — a flat link, an eye for the rod's lower end and one for the crank pin.
 * **crank** — a disc on the shaft holding every crank pin at its radius and phase.
 * **cam plate** — a disc with one slot per slider (the pin's path seen from the
-  plate, :func:`pipeline.drive.check.cam_slot`), one per shaft.
+  plate, :func:`pipeline.geom.mechanism.check.cam_slot`), one per shaft.
 * **motor mount** — a plate under the crank with the motor's bolt pattern, standing on
   columns screwed to the base plate; **legs** carry the plate above the table.
 """
@@ -262,7 +262,7 @@ def coupler_region(a, b, stack, pin_b: float):
 
 def linkage_parts(mech, stack, shaft_kind: str):
     """Couplers (at the loose position, θ = 0) and the crank disc."""
-    from pipeline.drive.check import crank_pins, is_stacked
+    from pipeline.geom.mechanism.check import crank_pins, is_stacked
 
     stacked = is_stacked(mech)
     out = []
@@ -276,7 +276,7 @@ def linkage_parts(mech, stack, shaft_kind: str):
         out.append(placed_part(f"coupler-{s.index}", "coupler",
                                 coupler_region(pin, loose, stack, stack.pin_r if s.arm_mm else stack.rod_r),
                                 stack.link_t, top - stack.link_t))
-    from pipeline.drive.check import crank_discs
+    from pipeline.geom.mechanism.check import crank_discs
 
     z = stack.disc_top(len(mech.sliders)) - stack.disc_t
     discs = crank_discs(mech, stack)
@@ -316,7 +316,7 @@ def cam_parts(mech, stack, shaft_kind: str, th, table, bed):
     from shapely.geometry import LineString
     from shapely.ops import unary_union
 
-    from pipeline.drive.check import cam_slot
+    from pipeline.geom.mechanism.check import cam_slot
 
     out, joints_all = [], []
     for k, shaft in enumerate(mech.shafts):

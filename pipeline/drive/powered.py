@@ -8,7 +8,7 @@ the plate a rigid coupler joins its lower end to an N20 gear motor's shaft, and 
 printed bracket — a disc holding the motor's face, on two columns screwed to the
 plate's underside — holds the motor on the rod's axis. The bracket is a fixed part
 under the plate like a mount's column: the mechanism's moving parts must clear it
-(:func:`pipeline.drive.check.fixed_clearance`), and so must the columns and legs.
+(:func:`pipeline.geom.mechanism.check.fixed_clearance`), and so must the columns and legs.
 
 A rod on a slider cannot carry its motor along the track here: such a rod is named in
 the drive's notes (turn it by hand, or change the layout so that a stationary rod
@@ -54,7 +54,7 @@ def fixed_items(powered) -> list:
 def clash(fixed, mech, stack):
     """What keeps the brackets from their places, or None: a column or leg (or another
     bracket) standing on one, or a bracket's screw hole in a track's slot."""
-    from pipeline.drive.check import _seg_point
+    from pipeline.geom.mechanism.check import _seg_point
     from pipeline.drive.mounts import screw_reach
 
     brackets = [(n, np.asarray(p), r) for n, p, r in fixed if n.startswith(FIXED_PREFIX)]

@@ -1,4 +1,4 @@
-"""Where the sliding cam's fixed parts stand (:mod:`pipeline.drive.slide`): the guide
+"""Where the sliding cam's fixed parts stand (:mod:`pipeline.geom.mechanism.slide`): the guide
 columns inside the plate, on paths through it clear of every slot, and the motor
 mount's columns and the legs outside the plate's sweep, clear of the arms and tracks."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.drive.mounts import grid_points, screw_reach
-from pipeline.drive.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
+from pipeline.geom.mechanism.slide import (GUIDE_FLANGE_R_MM, GUIDE_GRID_MM, GUIDE_R_MM, GUIDES, PINION_MODULE_MM, STAND_PREFIX,
                                   frame_of,
                                   guide_paths, plate_polygon, plate_rects, slot_regions, sweep_polygon)
 from pipeline.geom.grid import at_least, least_on_grid
@@ -17,7 +17,7 @@ def fixed_parts(mech, stack, stationary):
     """Guide columns (in the plate's guide slots), the motor mount's three columns around
     the pinion and four legs, all as (name, (x, y), radius mm); the mount columns and the
     legs stand outside the plate's sweep. None when there is no room."""
-    from pipeline.drive import check as ck
+    from pipeline.geom.mechanism import check as ck
 
     th = ck.thetas(mech, 10.0)
     table = ck.motion_table(mech, th)
@@ -61,7 +61,7 @@ def _guides(mech, stack, rects, th, table, fine):
     import shapely
     from shapely.ops import unary_union
 
-    from pipeline.drive import check as ck
+    from pipeline.geom.mechanism import check as ck
 
     e1, _ = frame_of(mech.slide)
     plate = plate_polygon(rects, mech.slide)
@@ -95,7 +95,7 @@ def _mount_and_legs(mech, stack, stationary, rects, th, table):
     import shapely
     from shapely.geometry import MultiPoint
 
-    from pipeline.drive import check as ck
+    from pipeline.geom.mechanism import check as ck
     from pipeline.drive import parts as pp
     from pipeline.drive.mounts import COLUMN_GRID_MM, three_around
 

@@ -1,4 +1,4 @@
-"""The sliding cam's printed parts (:mod:`pipeline.drive.slide`), in print pose, mm.
+"""The sliding cam's printed parts (:mod:`pipeline.geom.mechanism.slide`), in print pose, mm.
 
 * **cam plate** — the plate's rectangles at θ = 0 with the pin slots and the guide
   slots cut through and a rack along the pinion's edge; tiled in the plate's own axes
@@ -24,7 +24,7 @@ import numpy as np
 from pipeline.artifacts import Part
 from pipeline.drive import parts as pp
 from pipeline.drive import prisms
-from pipeline.drive import slide as sl
+from pipeline.geom.mechanism import slide as sl
 from pipeline.geom.grid import snap_region
 
 
@@ -134,7 +134,7 @@ def pinion_part(mech, stack, shaft_kind: str) -> Part:
 
 
 def _fine(mech):
-    from pipeline.drive import check as ck
+    from pipeline.geom.mechanism import check as ck
 
     th = ck.thetas(mech)
     return th, ck.motion_table(mech, th)

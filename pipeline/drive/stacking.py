@@ -5,7 +5,7 @@ Each slider's crank–slider is in-line (the shaft on the track's line, ``l − 
 of the arm's pin at tight), turns half a turn (r = S/2) and has l = 2r (pressure angle
 asin ½ = 30°). What is free is the arm's length ``b`` — it slides the shaft along the
 track — and the order of the levels. Level collisions are pairwise
-(:func:`pipeline.drive.check.stacked_pair_gap`: the higher slider's shaft in the lower
+(:func:`pipeline.geom.mechanism.check.stacked_pair_gap`: the higher slider's shaft in the lower
 level, the lower slider's arm pin in the higher one), so the search precomputes every
 pair's gap for every pair of arm lengths and both orders, then places the sliders level
 by level from the top, backtracking, taking at each level the first slider and arm that
@@ -19,8 +19,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from pipeline.drive import check as ck
-from pipeline.drive import synthesis as sy
+from pipeline.geom.mechanism import check as ck
+from pipeline.geom.mechanism import synthesis as sy
 
 ARMS_MM = (30.0, -30.0, 0.0, 55.0, -55.0, 80.0, -80.0, 110.0, 140.0)  # signed: along the track outward (+) or in
 RATIO = 2.0

@@ -11,13 +11,13 @@ order of simplicity, and keeps the first that passes every check:
    beats the slider's friction (``slider_friction_mu``) by ``PASSIVE_MARGIN``, and the
    layout has one tightening group (passive sliders keep no order).
 2. **linkage** — a crank–slider per slider, all ending at their folded dead centres at
-   the end of the input; on one shaft (:mod:`pipeline.drive.synthesis`), or each on its
+   the end of the input; on one shaft (:mod:`pipeline.geom.mechanism.synthesis`), or each on its
    own shaft and level, the shafts belted 1:1 (:mod:`pipeline.drive.stacking`); one
    group only.
 3. **cam** — a slotted plate per shaft, with dwells for the earlier groups; shafts
    turned together by a timing belt when one plate cannot hold every slot.
 
-Every candidate is simulated by :func:`pipeline.drive.check.kinematic_report`. The one
+Every candidate is simulated by :func:`pipeline.geom.mechanism.check.kinematic_report`. The one
 kept is then followed by the taut string at its own schedule (the rope never
 lengthens, the signed Gauss code holds; :mod:`pipeline.drive.forces`),
 which also gives the pull length against the input angle and the motor's torque.
@@ -35,13 +35,11 @@ import math
 import numpy as np
 
 from pipeline.artifacts import Drive
-from pipeline.drive import check as ck
-from pipeline.drive import mounts, powered, prisms, slide
-from pipeline.drive.mounts import SCREEN_DEG
-from pipeline.drive import parts as pp
+from pipeline.drive import mounts, parts as pp, powered, prisms
 from pipeline.drive.forces import follow, passive_certificate, torque
 from pipeline.drive.hardware import hardware as bought
-from pipeline.drive import synthesis as sy
+from pipeline.drive.mounts import SCREEN_DEG
+from pipeline.geom.mechanism import check as ck, slide, synthesis as sy, tilted as tilted_model
 
 MAX_LAYER_ORDERS = 120
 PLATE_MARGINS_MM = (15.0, 12.0, 10.0)  # the plate's margin around rods, shafts, columns and legs
@@ -124,7 +122,7 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
         fixed = tilted.fixed_parts(mech, stack, stationary)
         if fixed is None:
             return None, "no room for the lead screw and the guides clear of the rods", None
-        report = tilted.report(mech, stack, fixed)
+        report = tilted_model.report(mech, stack, fixed)  # the certificate verify re-runs
         if report["failures"]:
             return None, report["failures"][0], None
         try:

@@ -93,11 +93,11 @@ def _plan(frame, drive, stroke, font) -> None:
 
 
 def _sliding_plate(frame, drive, stroke, font) -> None:
-    """A sliding cam (:mod:`pipeline.drive.slide`): the plate's sweep, and the plate with
+    """A sliding cam (:mod:`pipeline.geom.mechanism.slide`): the plate's sweep, and the plate with
     its pin slots and guide slots at the start, moving through its travel (SMIL); the
     pinion's pitch circle."""
-    from pipeline.drive import check as ck
-    from pipeline.drive import slide as sl
+    from pipeline.geom.mechanism import check as ck
+    from pipeline.geom.mechanism import slide as sl
 
     mech, st = drive.mech, drive.stack
     th = ck.thetas(mech)
@@ -132,8 +132,8 @@ def _sliding_plate(frame, drive, stroke, font) -> None:
 
 
 def _sweep_points(drive):
-    from pipeline.drive import check as ck
-    from pipeline.drive import slide as sl
+    from pipeline.geom.mechanism import check as ck
+    from pipeline.geom.mechanism import slide as sl
 
     th = ck.thetas(drive.mech)
     sweep = sl.sweep_polygon(drive.mech, sl.plate_rects(drive.mech, drive.stack, th, ck.motion_table(drive.mech, th)))

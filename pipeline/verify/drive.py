@@ -7,19 +7,17 @@ Takes the :class:`~pipeline.artifacts.Drive` (``mech``, ``stack``, ``stationary`
 export's bytes, the printer (``bed_mm``) and the tolerance; gives check rows
 (:mod:`pipeline.verify.measure`).
 
-The certificate itself is the drive stage's own (:func:`pipeline.drive.check.kinematic_report`,
-:func:`pipeline.drive.tilted.report`): the stage chooses a mechanism by it, verify runs it
-again on what is written. It is the drive's whole motion model (``check``,
-``kinematics``, ``synthesis``, ``slide``, ``slide_check``), so verify imports it from
-``pipeline.drive`` (allowlisted in pyproject.toml ``[tool.knotfix.stage_imports]``).
+The certificate itself is the one the drive stage chooses a mechanism by: the motion
+model's (:func:`pipeline.geom.mechanism.check.kinematic_report`,
+:func:`pipeline.geom.mechanism.tilted.report`), run again here on what is written.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from pipeline.drive.check import END_MM, kinematic_report
-from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG
+from pipeline.geom.mechanism.check import END_MM, kinematic_report
+from pipeline.geom.mechanism.synthesis import PRESSURE_LIMIT_DEG
 from pipeline.verify.measure import Checks
 
 
@@ -40,7 +38,7 @@ def verify_drive(drive, export, printer, tolerance) -> list:
     need = checks.record
     bed = sorted(float(b) for b in printer.bed_mm[:2]) + [float(printer.bed_mm[2])]
     if drive.mechanism == "tilted":
-        from pipeline.drive.tilted import MAX_LEAN_DEG, report as tilted_report
+        from pipeline.geom.mechanism.tilted import MAX_LEAN_DEG, report as tilted_report
 
         report = tilted_report(drive.mech, drive.stack, drive.fixed)
         limit = MAX_LEAN_DEG

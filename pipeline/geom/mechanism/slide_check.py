@@ -1,5 +1,5 @@
-"""The sliding cam's certificate (:mod:`pipeline.drive.slide`), run by
-:func:`pipeline.drive.check.kinematic_report` for the drive stage and for verify:
+"""The sliding cam's certificate (:mod:`pipeline.geom.mechanism.slide`), run by
+:func:`pipeline.geom.mechanism.check.kinematic_report` for the drive stage and for verify:
 pressure angles, slots apart, arms apart, guides inside their paths, columns and legs
 outside the sweep, the pinion in mesh."""
 
@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
-from pipeline.drive import kinematics as kin
-from pipeline.drive.slide import (GUIDE_R_MM, PINION_MODULE_MM, STAND_PREFIX, frame_of, guide_paths, pitch_radius, plate_polygon,
+from pipeline.geom.mechanism import kinematics as kin
+from pipeline.geom.mechanism.slide import (GUIDE_R_MM, PINION_MODULE_MM, STAND_PREFIX, frame_of, guide_paths, pitch_radius, plate_polygon,
                                   plate_rects, rack_rect, slot_line, slot_need, slot_regions, sweep_polygon, travel_mm)
 
 
@@ -100,7 +100,7 @@ def certificate(mech, stack, th, table, fixed):
 def arm_gaps(mech, stack, table):
     """[(gap per step, what)]: every two arms (capsules of the carriage's radius from rod
     to pin) less their widths; pairs of two collars are left to the carriages' check."""
-    from pipeline.drive.check import _seg_seg
+    from pipeline.geom.mechanism.check import _seg_seg
 
     out, sl = [], list(mech.sliders)
     for k, s in enumerate(sl):
@@ -115,7 +115,7 @@ def arm_gaps(mech, stack, table):
 
 def arm_outlines(mech, stack, table):
     """The arms as moving outlines (name, (rod path, pin path), radius) for the fixed
-    parts' clearance (:func:`pipeline.drive.check.moving_outlines`)."""
+    parts' clearance (:func:`pipeline.geom.mechanism.check.moving_outlines`)."""
     out = []
     for s in mech.sliders:
         if s.arm_mm:

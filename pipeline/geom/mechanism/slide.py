@@ -11,7 +11,7 @@ its track ``u`` at ``ds/dD`` per mm of plate travel, the slot runs along
 ``(ds/dD)·u − m`` in the plate's frame; for ``u ⟂ m`` the pressure angle is
 ``atan |ds/dD|``, so the 50° limit asks ``|ds/dD| ≤ tan 50° = 1.19``.
 
-**Profile.** Modified constant velocity (:func:`pipeline.drive.kinematics.ramped`):
+**Profile.** Modified constant velocity (:func:`pipeline.geom.mechanism.kinematics.ramped`):
 cosine ramps over ``RAMP`` of the window at each end and a constant speed between, a
 peak speed of ``1/(1 − RAMP)`` times the mean (cycloidal motion peaks at 2×). A
 slider of a group finishing at ``t_g`` moves over ``[0, Θ·t_g]`` and dwells after.
@@ -30,7 +30,7 @@ cuts keep clear of the slots. One long edge is a rack; the motor's pinion meshes
 from outside the plate's sweep, so the motor mount's columns and the legs stand
 clear of the plate (:mod:`pipeline.drive.slide_fixed`). Guide columns hang from the base plate
 through straight guide slots in the cam plate, which rests on their flanges: the
-plate can only slide along ``m``. Its certificate is :mod:`pipeline.drive.slide_check`,
+plate can only slide along ``m``. Its certificate is :mod:`pipeline.geom.mechanism.slide_check`,
 its parts :mod:`pipeline.drive.slide_parts`.
 """
 
@@ -41,8 +41,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from pipeline.drive import kinematics as kin
-from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG, Mechanism
+from pipeline.geom.mechanism import kinematics as kin
+from pipeline.geom.mechanism.synthesis import PRESSURE_LIMIT_DEG, Mechanism
 from pipeline.geom.grid import GRID_MM, snap, snap_float, snap_region
 
 TRAVELS_MM = (140.0, 160.0, 180.0, 200.0)  # plate travels tried, shortest first
@@ -224,7 +224,7 @@ def candidates(sliders, stack):
     search): every travel in ``TRAVELS_MM`` and both senses of travel, each with the
     first set of arms that keeps the slots apart (module docstring), the pinion on
     either outer edge. The kinematic certificate decides among them."""
-    from pipeline.drive.slide_check import pressure_deg
+    from pipeline.geom.mechanism.slide_check import pressure_deg
 
     m0 = direction(sliders)
     last = max(s.finish_t for s in sliders)
@@ -244,7 +244,7 @@ def candidates(sliders, stack):
                 continue
             made = tuple(replace(s, arm_mm=a) for s, a in zip(made, arms))
             probe = replace(probe, sliders=made)
-            from pipeline.drive.check import motion_table, thetas
+            from pipeline.geom.mechanism.check import motion_table, thetas
 
             th = thetas(probe)
             rects = plate_rects(probe, stack, th, motion_table(probe, th))
@@ -269,7 +269,7 @@ def _arms(mech, stack):
     search finds none within ``MAX_NODES``."""
     from scipy.spatial import cKDTree
 
-    from pipeline.drive.check import _seg_seg
+    from pipeline.geom.mechanism.check import _seg_seg
 
     sl = list(mech.sliders)
     th, _ = _search_profile(mech, sl[0])

@@ -2,9 +2,9 @@
 
 Each candidate turns the layout's tracks and groups into a :class:`Mechanism`: where
 the shaft stands, the input range, and per slider the numbers its kinematics need
-(:mod:`pipeline.drive.kinematics`). Whether a mechanism *works* — reaches its targets,
+(:mod:`pipeline.geom.mechanism.kinematics`). Whether a mechanism *works* — reaches its targets,
 monotonically, within the pressure-angle limit, touching nothing — is decided by
-:func:`pipeline.drive.check.kinematic_report`, the same code verify runs.
+:func:`pipeline.geom.mechanism.check.kinematic_report`, the same code verify runs.
 
 * **linkage** (one tightening group): for a shaft ``O`` and an input range ``Θ``, each
   slider gets the crank radius ``r`` and coupler ``l`` that put its tight pin at the
@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pipeline.drive import kinematics as kin
+from pipeline.geom.mechanism import kinematics as kin
 
 PRESSURE_LIMIT_DEG = 50.0
 INPUT_RANGES_DEG = (180.0, 150.0, 120.0)
@@ -69,7 +69,7 @@ class Mechanism:
     """A drive candidate: ``kind`` (passive, linkage, cam, tilted), the shafts (plan, mm),
     the input range (degrees; for ``tilted`` the carrier's lowering in mm), the turning
     sense (+1 ccw seen from above) and the sliders. ``slide`` and ``pitch_mm`` (a cam
-    whose plate slides, :mod:`pipeline.drive.slide`): the plate's travel direction and
+    whose plate slides, :mod:`pipeline.geom.mechanism.slide`): the plate's travel direction and
     the pinion's pitch radius; ``shafts`` then holds the pinion's axis. ``straight_mm`` and ``lean_mm``
     (tilted): how far the carrier lowers before the leans reach the deck, and the leans'
     height, over which every rod's deck crossing runs from loose to tight."""
@@ -81,7 +81,7 @@ class Mechanism:
     sliders: tuple
     straight_mm: float = 0.0
     lean_mm: float = 0.0
-    slide: tuple = ()  # a sliding cam (pipeline.drive.slide): the plate's travel direction
+    slide: tuple = ()  # a sliding cam (pipeline.geom.mechanism.slide): the plate's travel direction
     pitch_mm: float = 0.0  # ... and its pinion's pitch radius: travel = pitch · θ (rad)
 
 

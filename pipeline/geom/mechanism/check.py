@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.drive import kinematics as kin
+from pipeline.geom.mechanism import kinematics as kin
 from pipeline import fits
-from pipeline.drive.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
+from pipeline.geom.mechanism.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
 
 STEP_DEG = 1.0
 END_MM = 0.2
@@ -189,7 +189,7 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
         fails.append(f"{clash} come {gap:.2f} mm close (need {stack.clearance:g} mm)")
     size, plate = None, {}
     if mech.kind == "cam" and mech.slide:
-        from pipeline.drive.slide_check import certificate
+        from pipeline.geom.mechanism.slide_check import certificate
 
         more, plate = certificate(mech, stack, th, table, fixed)
         fails += more
@@ -213,7 +213,7 @@ def _pressure(mech, th, table) -> float:
     for s in mech.sliders:
         sv, x = table[s.index]
         if mech.kind == "cam" and mech.slide:
-            from pipeline.drive.slide_check import pressure_deg
+            from pipeline.geom.mechanism.slide_check import pressure_deg
 
             worst = max(worst, pressure_deg(mech, s, th, sv))
             continue
@@ -257,7 +257,7 @@ def _clearances(mech, st: Stack, th, table, stationary, fixed):
             note(np.hypot(*(rods[a][2] - np.asarray(p)[None, :]).T) - st.carriage_r - st.rod_r,
                  f"the carriage of {rods[a][0]} and stationary rod {sid}")
     if mech.kind == "cam" and mech.slide:  # the cam pins' arms, one band under the plate
-        from pipeline.drive.slide_check import arm_gaps
+        from pipeline.geom.mechanism.slide_check import arm_gaps
 
         for gap, what in arm_gaps(mech, st, table):
             note(gap, what)
@@ -317,7 +317,7 @@ def moving_outlines(mech, st, th, table) -> list:
         for rod, off in zip(s.rods[1:], s.offsets):
             out.append((f"rod {rod}", x + np.asarray(off)[None, :], st.carriage_r))
     if mech.kind == "cam" and mech.slide:
-        from pipeline.drive.slide_check import arm_outlines
+        from pipeline.geom.mechanism.slide_check import arm_outlines
 
         out += arm_outlines(mech, st, table)
     if mech.kind != "linkage":
