@@ -82,6 +82,9 @@ def test_functions_and_modules_stay_short_or_are_allowlisted_and_do_not_grow():
             assert name in allowed, f"{kind} {name} has {lines} lines (limit: split it, or allowlist it with a reason)"
             assert lines <= allowed[name][0], f"{kind} {name} grew to {lines} lines (allowlisted at {allowed[name][0]})"
             assert allowed[name][1].strip(), f"{kind} {name}: the allowlist entry needs its reason"
+        # an entry says today's size of something still too long: one that shrank or went is updated
+        stale = {name: (entry[0], found.get(name)) for name, entry in allowed.items() if found.get(name) != entry[0]}
+        assert not stale, f"{kind} allowlist entries not at today's size (allowlisted, found): {stale}"
 
 
 def test_parameter_defaults_live_only_in_defaults_yaml():
