@@ -7,11 +7,9 @@ drawn triangles, not markers.
 
 from __future__ import annotations
 
-from xml.sax.saxutils import escape
-
 import numpy as np
 
-from pipeline.svg import ROW, STRAND_COLOURS, Frame, nice_length, num
+from pipeline.svg import ROW, STRAND_COLOURS, Frame, escape, nice_length, num
 from pipeline.svg_labels import TEXT_EM
 
 INK = "#333333"
