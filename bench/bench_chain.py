@@ -1,5 +1,7 @@
 """How the costs grow with size (issue #11): chains of K overhand units (tools/chain.py,
-3K crossings) run cold through the stage table to ``drive``, CPU seconds per stage.
+3K crossings, the bed sized to the chain) run cold through the stage table to ``drive``
+(``BENCH_CHAIN_THROUGH=layout``: to the layout, as the issue's scaling table asks), CPU
+seconds per stage.
 
 Measured, not asserted: the issue asks that costs grow gently, and the 64-crossing Ruyi
 (#15) is out of reach while they grow as the rods stage did (7.7, 13.6, 31.8, 200.9 s
@@ -19,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-STAGES = ("diagram", "rods", "curve", "layout", "arrangement", "drive")
+ALL_STAGES = ("diagram", "rods", "curve", "layout", "arrangement", "drive")
 
 DRIVER = """
 import json, sys, time
@@ -36,7 +38,7 @@ def progress(name, run):
     now = time.process_time()
     times[run.stage] = now - last[0]
     last[0] = now
-run_stages(spec, ws, "drive", progress=progress)
+run_stages(spec, ws, sys.argv[5], progress=progress)
 print(json.dumps(times))
 """
 
@@ -54,16 +56,18 @@ def chain_file(k: int, folder: Path) -> str:
 
 def main() -> int:
     ks = [int(x) for x in os.environ.get("BENCH_CHAIN", "1,2,4,8").split(",") if x.strip()]
-    print("== chains of K overhand units, cold, through drive (CPU s per stage)")
-    print("| K | crossings | " + " | ".join(STAGES) + " | total |")
-    print("|---:|---:|" + "---:|" * (len(STAGES) + 1))
+    through = os.environ.get("BENCH_CHAIN_THROUGH", "drive")
+    stages = ALL_STAGES[:ALL_STAGES.index(through) + 1]
+    print(f"== chains of K overhand units, cold, through {through} (CPU s per stage)")
+    print("| K | crossings | " + " | ".join(stages) + " | total |")
+    print("|---:|---:|" + "---:|" * (len(stages) + 1))
     measured = {}
     for k in ks:
         with tempfile.TemporaryDirectory(prefix="knotfix-chain-") as tmp:
             knots = Path(tmp) / "knots"
             knots.mkdir()
             name = chain_file(k, knots)
-            run = subprocess.run([sys.executable, "-c", DRIVER, str(REPO), name, str(knots), tmp],
+            run = subprocess.run([sys.executable, "-c", DRIVER, str(REPO), name, str(knots), tmp, through],
                                  cwd=REPO, capture_output=True, text=True)
             if run.returncode != 0:
                 why = (run.stderr.strip().splitlines() or ["?"])[-1]
@@ -71,21 +75,21 @@ def main() -> int:
                 continue
             times = json.loads(run.stdout.strip().splitlines()[-1])
             measured[k] = times
-            cells = " | ".join(f"{times.get(s, 0.0):.2f}" for s in STAGES)
+            cells = " | ".join(f"{times.get(s, 0.0):.2f}" for s in stages)
             print(f"| {k} | {3 * k} | {cells} | {sum(times.values()):.2f} |", flush=True)
     if len(measured) >= 2:
-        print("\n" + exponent_row(measured))
+        print("\n" + exponent_row(measured, stages))
     return 0
 
 
-def exponent_row(measured) -> str:
+def exponent_row(measured, stages=ALL_STAGES) -> str:
     """The fitted growth exponent per stage: the least-squares slope of log CPU time
     against log K over the chains measured (a stage under 0.05 s at some K is left out:
     its time is interpreter noise there)."""
     import math
 
     cells = []
-    for stage in STAGES + ("total",):
+    for stage in stages + ("total",):
         pts = [(k, sum(t.values()) if stage == "total" else t.get(stage, 0.0)) for k, t in sorted(measured.items())]
         if len(pts) < 2 or min(v for _, v in pts) < 0.05:
             cells.append("—")
@@ -95,7 +99,7 @@ def exponent_row(measured) -> str:
         slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
         cells.append(f"{slope:.2f}")
     ks = ", ".join(str(k) for k in sorted(measured))
-    return f"growth exponent (CPU ∝ K^e, K = {ks}): " + " | ".join(f"{s} {c}" for s, c in zip(STAGES + ("total",), cells))
+    return f"growth exponent (CPU ∝ K^e, K = {ks}): " + " | ".join(f"{s} {c}" for s, c in zip(stages + ("total",), cells))
 
 
 if __name__ == "__main__":
