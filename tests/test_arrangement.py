@@ -356,34 +356,12 @@ def test_a_piece_in_the_channel_is_caught(overhand):
 # ------------------------------------------------------------------- auto
 
 
-def test_auto_moves_on_when_a_candidate_is_turned_down(workspace, monkeypatch):
+def test_auto_moves_on_when_a_candidate_is_turned_down_and_the_rejection_is_cached(workspace, monkeypatch):
     """An arrangement the later stages reject sends auto to its next candidate, each
-    under its own cache keys, and the layout records why."""
-    import pipeline.arrangement.stage as A
-    from pipeline.runner import run_stages
-
-    real = A._fixture
-    calls = []
-
-    def first_fails(diagram, layout, *args):
-        calls.append((layout.variant, layout.channel_mm))
-        if len(calls) == 1:
-            raise ValueError("rejected for the test")
-        return real(diagram, layout, *args)
-
-    monkeypatch.setattr(A, "_fixture", first_fails)
-    spec = load_knot("overhand", workspace.knots_dir)
-    result = run_stages(spec, workspace, "arrangement", keep=("arrangement", "layout"))
-    assert calls[0] == ("four-piece", 7.5) and calls[1] == ("four-piece", 4.5)
-    assert result.values["arrangement"].channel_mm == 4.5
-    notes = {(v, c): n for v, c, _, _, n in result.values["layout"].candidates}
-    assert "rejected for the test" in notes[("four-piece", 7.5)]
-
-
-def test_a_turned_down_candidate_is_a_cached_result(workspace, monkeypatch):
-    """A Rejected is a stage result like any other: cached, with its record saying so, so
-    the next build goes straight to the next candidate and designs nothing again; and the
-    in-memory run of the table (``dag.compute``) takes the same path to the same layout."""
+    under its own cache keys, and the layout records why. The Rejected is a stage result
+    like any other: cached, its record saying so, so the next build goes straight to the
+    next candidate and designs nothing again; and the table run in memory
+    (``dag.compute``) takes the same path to the same layout."""
     import pipeline.arrangement.stage as A
     from pipeline import dag
     from pipeline.runner import run_stages
@@ -391,26 +369,28 @@ def test_a_turned_down_candidate_is_a_cached_result(workspace, monkeypatch):
     real, calls = A._fixture, []
 
     def first_fails(diagram, layout, *args):
-        calls.append(layout.channel_mm)
+        calls.append((layout.variant, layout.channel_mm))
         if layout.channel_mm == 7.5:
             raise ValueError("rejected for the test")
         return real(diagram, layout, *args)
 
     monkeypatch.setattr(A, "_fixture", first_fails)
     spec = load_knot("overhand", workspace.knots_dir)
-    first = run_stages(spec, workspace, "arrangement", keep=("layout",))
-    assert calls == [7.5, 4.5]
+    result = run_stages(spec, workspace, "arrangement", keep=("arrangement", "layout"))
+    assert calls == [("four-piece", 7.5), ("four-piece", 4.5)]
+    assert result.values["arrangement"].channel_mm == 4.5
+    notes = {(v, c): n for v, c, _, _, n in result.values["layout"].candidates}
+    assert "rejected for the test" in notes[("four-piece", 7.5)]
     again = run_stages(spec, workspace, "arrangement", keep=("layout",))
-    assert calls == [7.5, 4.5], "the rejection and the second candidate come from the cache"
+    assert len(calls) == 2, "the rejection and the second candidate come from the cache"
     assert all(run.cached for run in again.runs)
-    assert dag.canonical_json(again.values["layout"]) == dag.canonical_json(first.values["layout"])
+    assert dag.canonical_json(again.values["layout"]) == dag.canonical_json(result.values["layout"])
     rejected = [p for p in (workspace.cache.root / "arrangement").rglob("*.meta") if '"rejected": true' in p.read_text()]
     assert len(rejected) == 1
     memory = dag.compute(spec, "arrangement", keep=("layout",))
-    assert calls == [7.5, 4.5, 7.5, 4.5]
-    assert dag.canonical_json(memory["layout"]) == dag.canonical_json(first.values["layout"])
+    assert calls[2:] == calls[:2]
+    assert dag.canonical_json(memory["layout"]) == dag.canonical_json(result.values["layout"])
     assert memory["arrangement"].channel_mm == 4.5
-
 
 def test_air_manifold_spurs_keep_a_wall_between_them():
     """Two air inlets 3.47 mm apart in x, both straight to the header, gave 3 mm grooves a
