@@ -794,6 +794,79 @@ class Arrangement:
 
 
 @dataclass(frozen=True)
+class DriveCheck:
+    """The drive's kinematic certificate as the stage recorded it (``Drive.report``):
+    :func:`pipeline.geom.mechanism.check.kinematic_report` (or the tilted rods'
+    :func:`pipeline.geom.mechanism.tilted.report`) with the assembly's measures, every
+    float rounded to 1e-6. The manifest's ``drive.check`` is :meth:`to_dict` without
+    ``failures``.
+
+    Attributes
+    ----------
+    end_error_mm : float
+        Largest distance of a slider's end from its tight position.
+    monotone : float
+        Largest step of a slider back towards loose, mm (0 for a monotone motion).
+    hold_mm : float
+        Largest move of a slider after its group finished.
+    order_ok : bool
+        The sliders finish in the layout's group order.
+    pressure_deg : float
+        Worst pressure angle (the tilted rods: steepest lean).
+    clearance_mm : float
+        Least clearance between moving parts, and ``clash``: which (or None).
+    cam_radius_mm : float or None
+        A turning cam plate's radius.
+    steps : int
+        Input steps simulated (1°; the tilted rods: 0.5 mm of lowering).
+    failures : tuple of str
+        Why it fails; empty when it passes.
+    cam_slot_margin_mm, cam_guide_margin_mm, cam_sweep_gap_mm, cam_mesh_margin_mm, cam_travel_mm : float or None
+        A sliding cam plate's margins (:mod:`pipeline.geom.mechanism.slide_check`).
+    slot_offset_mm : float or None
+        The tilted rods: farthest a rod leaves its slot at the deck.
+    seat_mm, seat_drop_clearance_mm : float or None
+        The six-piece block's seat height, and how far its bottom halves clear the
+        carriages after their drop.
+
+    The fields after ``failures`` are measured only for some mechanisms: None means not
+    measured, and the manifest leaves them out.
+    """
+
+    end_error_mm: float
+    monotone: float
+    hold_mm: float
+    order_ok: bool
+    pressure_deg: float
+    clearance_mm: float
+    clash: Any
+    cam_radius_mm: Any
+    steps: int
+    failures: tuple = ()
+    cam_slot_margin_mm: Any = None
+    cam_guide_margin_mm: Any = None
+    cam_sweep_gap_mm: Any = None
+    cam_mesh_margin_mm: Any = None
+    cam_travel_mm: Any = None
+    slot_offset_mm: Any = None
+    seat_mm: Any = None
+    seat_drop_clearance_mm: Any = None
+
+    @classmethod
+    def of(cls, report: dict) -> "DriveCheck":
+        """From a certificate's dict (its keys are the fields; floats rounded to 1e-6)."""
+        return cls(**{k: (round(v, 6) if isinstance(v, float) else tuple(v) if k == "failures" else v)
+                      for k, v in report.items()})
+
+    def to_dict(self) -> dict:
+        """Every field measured: the first nine always, the later ones when not None."""
+        fields = dataclasses.fields(self)
+        always = {f.name for f in fields[:10]}
+        return {f.name: getattr(self, f.name) for f in fields
+                if f.name in always or getattr(self, f.name) is not None}
+
+
+@dataclass(frozen=True)
 class Drive:
     """Stage ``drive``: the tightening fixture's hardware (:mod:`pipeline.drive.stage`).
 
@@ -810,8 +883,8 @@ class Drive:
         layer and crank/coupler/cam numbers.
     stack : pipeline.geom.mechanism.check.Stack or None
         The parts' sizes and heights.
-    report : dict
-        The kinematic certificate (:func:`pipeline.geom.mechanism.check.kinematic_report`).
+    report : DriveCheck or None
+        The kinematic certificate as recorded (None: no drive).
     fixed : tuple of (name, (x, y), radius)
         Mount columns and legs under the plate.
     schedule : tuple of (θ degrees, rope length mm)
@@ -836,7 +909,7 @@ class Drive:
     reasons: tuple
     mech: Any
     stack: Any
-    report: dict
+    report: Any
     fixed: tuple
     schedule: tuple
     pull_length_mm: float
@@ -855,7 +928,7 @@ class Drive:
     @classmethod
     def none(cls, why: str, reasons=()) -> "Drive":
         """No drive: ``why`` says so."""
-        return cls(mechanism="none", reasons=tuple(reasons), mech=None, stack=None, report={}, fixed=(),
+        return cls(mechanism="none", reasons=tuple(reasons), mech=None, stack=None, report=None, fixed=(),
                    schedule=(), pull_length_mm=0.0, torque_nm=0.0, torque_at_deg=0.0, parts=(), joints=(),
                    hardware=(), kinematics=(), rod_length_mm=(), stationary=(), plate_outline=(), notes=(why,))
 

@@ -126,7 +126,7 @@ def _drive_manifest(drive) -> dict:
                      "track_mm": round(s.stroke_mm, 3), "group": s.group, "shaft": s.shaft, "layer": s.layer,
                      "crank_mm": round(s.crank_mm, 3), "coupler_mm": round(s.coupler_mm, 3),
                      "arm_mm": round(s.arm_mm, 3), "finish_deg": round(s.finish_deg, 3)} for s in mech.sliders],
-        "check": {k: v for k, v in drive.report.items() if k != "failures"},
+        "check": {k: v for k, v in drive.report.to_dict().items() if k != "failures"},
         "pull_length_mm": round(drive.pull_length_mm, 3),
         "motor_torque_nm": round(drive.torque_nm, 4),
         "pull_schedule": [[round(t, 3), round(length, 3)] for t, length in drive.schedule],

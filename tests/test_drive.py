@@ -157,6 +157,25 @@ def test_the_report_catches_a_collision_and_a_short_stroke():
     assert rep["failures"]
 
 
+def test_the_recorded_certificate_is_typed_and_declares_every_measure():
+    """Drive.report is a DriveCheck: a report's keys are its fields (a new measure must be
+    declared), floats are rounded to 1e-6, and the manifest's entry (to_dict) leaves out
+    what this mechanism does not measure but keeps the always-present ones, None too."""
+    from pipeline.artifacts import DriveCheck
+    from pipeline.drive.stacking import stacked_linkage
+
+    mech, _ = stacked_linkage(_star(3, d_tight=30.0, stroke=40.0), STACK)
+    report = ck.kinematic_report(mech, STACK, {})
+    check = DriveCheck.of(dict(report, seat_mm=12.3456789))
+    assert check.seat_mm == 12.345679 and check.failures == tuple(report["failures"])
+    assert check.clearance_mm == round(report["clearance_mm"], 6)
+    out = check.to_dict()
+    assert set(out) == set(report) | {"seat_mm"}
+    assert "cam_radius_mm" in out and out["cam_radius_mm"] is None and "slot_offset_mm" not in out
+    with pytest.raises(TypeError):
+        DriveCheck.of(dict(report, an_undeclared_measure_mm=1.0))
+
+
 # ---------------------------------------------------------- the cloverleaf built
 
 

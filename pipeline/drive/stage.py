@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from pipeline.artifacts import Drive
+from pipeline.artifacts import Drive, DriveCheck
 from pipeline.drive import mounts, parts as pp, powered, prisms
 from pipeline.drive.forces import follow, passive_certificate, torque
 from pipeline.drive.hardware import hardware as bought
@@ -282,7 +282,7 @@ def _assemble(mech, report, fixed, schedule, forces, reasons, stack, stationary,
         parts += _spacer_parts(seat, stack)
         for r in rod_len:  # the rods stand straight up to the seat, the block and the top halves' lift
             rod_len[r] = max(rod_len[r], rod_len[r] - height + _straight_needed(seat, arrangement))
-    return Drive(mechanism=mech.kind, reasons=tuple(reasons), mech=mech, stack=stack, report=_plain(report),
+    return Drive(mechanism=mech.kind, reasons=tuple(reasons), mech=mech, stack=stack, report=DriveCheck.of(report),
                  fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=float(tq),
                  torque_at_deg=float(at), parts=tuple(parts), joints=tuple(joints), hardware=tuple(hardware),
                  kinematics=tuple(kin_rows), rod_length_mm=tuple(sorted(rod_len.items())), seat_notes=tuple(seat_notes),
@@ -368,7 +368,7 @@ def _assemble_tilted(mech, report, fixed, schedule, forces, reasons, stack, stat
     for d in np.linspace(0.0, mech.input_deg, 19):
         rows.append(tuple([round(float(d), 3)] + [round(float(sy.slider_s_at(mech, s, np.array([d]))[0]), 4)
                                                    for s in mech.sliders]))
-    return Drive(mechanism="tilted", reasons=tuple(reasons), mech=mech, stack=stack, report=_plain(report),
+    return Drive(mechanism="tilted", reasons=tuple(reasons), mech=mech, stack=stack, report=DriveCheck.of(report),
                  fixed=tuple(fixed), schedule=tuple(schedule), pull_length_mm=float(pull), torque_nm=0.0,
                  torque_at_deg=0.0, parts=tuple(parts), joints=tuple(joints), hardware=hardware,
                  kinematics=tuple(rows), rod_length_mm=tuple(sorted(rod_len.items())),
@@ -396,7 +396,3 @@ def _seat_notes(seat, arrangement, rod_height):
         out.append(f"the rods must stand straight {need:.1f} mm above the plate (rod_height_mm is {rod_height:g}): "
                    "the rods listed are that much longer")
     return out
-
-
-def _plain(report):
-    return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in report.items()}

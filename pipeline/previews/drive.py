@@ -208,11 +208,11 @@ def drive_svg(drive, title: str) -> bytes:
     guides = sum(name.startswith("guide") for name, _, _ in drive.fixed)
     if mech.kind == "tilted":
         caption = (f"{title} — tilted rods: {len(mech.sliders)} rods lean over {mech.lean_mm:.0f} mm (steepest "
-                   f"{drive.report.get('pressure_deg', 0):.1f}°) after {mech.straight_mm:.0f} mm straight; the carrier "
+                   f"{drive.report.pressure_deg:.1f}°) after {mech.straight_mm:.0f} mm straight; the carrier "
                    f"lowers {mech.input_deg:.0f} mm on a lead screw and {guides} guides; pull "
                    f"{drive.pull_length_mm:.0f} mm")
     else:
         caption = (f"{title} — drive: {drive.mechanism}, {len(mech.sliders)} sliders, {len(mech.shafts)} shaft(s); "
-                   f"input {mech.input_deg:g}°, worst pressure angle {drive.report.get('pressure_deg', 0):.1f}°, "
+                   f"input {mech.input_deg:g}°, worst pressure angle {drive.report.pressure_deg:.1f}°, "
                    f"pull {drive.pull_length_mm:.0f} mm; motor {drive.torque_nm:.2f} N·m")
     return frame.render(f"{title}: drive", caption, font)

@@ -210,7 +210,7 @@ def drive_section(ctx, st) -> list:
         out.append(_para("Motion chart", st, "h2"))
         out.append(P.line_chart(series, f"input ({'mm' if dr.mechanism == 'tilted' else 'degrees'})",
                                 "slider offset from its tight end (mm)", w, 200))
-    rep = {k: v for k, v in dr.report.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    rep = {k: v for k, v in dr.report.to_dict().items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     if rep:
         out.append(_para("Certificate: " + ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in sorted(rep.items())),
                          st, "small"))

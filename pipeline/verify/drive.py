@@ -52,8 +52,8 @@ def verify_drive(drive, export, printer, tolerance) -> list:
          report["pressure_deg"] <= limit + 1e-9)
     need("drive: least clearance between moving parts", report["clearance_mm"], drive.stack.clearance, "mm",
          report["clearance_mm"] >= drive.stack.clearance)
-    if "seat_drop_clearance_mm" in drive.report:  # the six-piece block's bottom halves drop clear of the plate's parts
-        gap = drive.report["seat_drop_clearance_mm"]
+    if drive.report.seat_drop_clearance_mm is not None:  # the six-piece block's bottom halves drop clear of the plate's parts
+        gap = drive.report.seat_drop_clearance_mm
         need("six-piece seat: bottom halves above the carriages after their drop", gap, drive.stack.clearance, "mm",
              gap >= drive.stack.clearance - 1e-9)
     lengths = [length for _, length in drive.schedule]
