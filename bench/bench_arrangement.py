@@ -1,5 +1,7 @@
 """Arrangement and verify timings (``make bench``): the largest library fixtures, the
-stage table run in memory (:func:`pipeline.dag.compute`), each stage's wall time.
+stage table run in memory (:func:`pipeline.dag.compute`), each stage's wall time. The
+verify stage is all of it: the arrangement's checks, then the drive's, the coupon's and
+the plates'. (Were a candidate turned down, the times would be its successor's.)
 
 Targets: the shoelace's six-piece fixture (12 tiles) is built in under 15 s and
 verified in under 30 s; the overhand's four pieces in under 1 s and 5 s.

@@ -28,8 +28,8 @@ def capture(*args, **kw):
     calls.append(dt)
     with open(OUT / f"{name}-{i}.pkl", "wb") as f:
         pickle.dump({"args": args, "kwargs": kw, "result": res, "error": repr(err) if err else None, "cpu": dt}, f)
-    print(f"[capture] {name} verify call {i}: {dt:.2f} s cpu, {'rejected: ' + repr(err) if err else 'ok'}",
-          file=sys.stderr, flush=True)
+    state = (f"error: {err!r}" if err else f"rejected: {res.what}" if type(res).__name__ == "Rejected" else "ok")
+    print(f"[capture] {name} verify call {i}: {dt:.2f} s cpu, {state}", file=sys.stderr, flush=True)
     if err:
         raise err
     return res

@@ -1,5 +1,6 @@
 """Replay captured verify calls (bench/verify_capture.py) and compare: the result (every
-check's name and numbers) or the rejection must equal the captured one exactly.
+check's name and numbers, or the Rejected and its reason) or the error must equal the
+captured one exactly.
 
     .venv/bin/python bench/verify_replay.py [knot-prefix ...] [--profile] [--old=<commit>]
 
@@ -57,6 +58,8 @@ for f in files:
     if not same:
         if err or d["error"]:
             print("  error now:", err, "\n  captured:", d["error"])
+        elif not hasattr(res, "checks") or not hasattr(d["result"], "checks"):  # a Rejected on either side
+            print("  now", res, "\n  was", d["result"])
         else:
             for a, b in zip(res.checks, d["result"].checks):
                 if a != b:

@@ -859,7 +859,8 @@ class DriveCheck:
                       for k, v in report.items()})
 
     def to_dict(self) -> dict:
-        """Every field measured: the first nine always, the later ones when not None."""
+        """Every field measured: the first ten (``failures`` the tenth) always, the later
+        ones when not None."""
         fields = dataclasses.fields(self)
         always = {f.name for f in fields[:10]}
         return {f.name: getattr(self, f.name) for f in fields
@@ -973,7 +974,8 @@ class Sheet:
 
 @dataclass(frozen=True)
 class Verification:
-    """Stage ``verify``: the certificates the fixture passed (a :class:`Rejected` when one fails).
+    """Stage ``verify``: the certificates the fixture passed (a :class:`Rejected` when one
+    of the arrangement's fails; a failed drive, coupon or plate check is an error).
 
     ``checks`` holds (name, value, limit, unit) per check: each passed.
     """
@@ -1000,17 +1002,14 @@ class Rejected:
     channel_mm : float
         The candidate's arrangement (mm; 0.0 for the spool plan).
     what : str
-        Why, in a user's words (the layout's candidate table and the final error quote it).
-    where, fix : str
-        The knot file's key and what to change, when no candidate is left.
+        Why, in a user's words (the layout's candidate table and, when no candidate is
+        left, its error quote it).
     """
 
     stage: str
     variant: str
     channel_mm: float
     what: str
-    where: str = "fixture.arrangement"
-    fix: str = ""
 
     @property
     def row(self) -> tuple:

@@ -497,7 +497,7 @@ class Cache:
     def store(self, stage: str, key: str, value, rejected: bool = False) -> str:
         """Store ``value``; return its fingerprint (sha256 of the pickled bytes). ``rejected``:
         the value turns its candidate down, which the record says (``"rejected": true``), so
-        a run can stop there without reading the payload."""
+        a run knows to stop there from the record alone."""
         import pickle
 
         from pipeline import fsutil

@@ -5,7 +5,8 @@ pure. One build of one knot:
 
 1. load the knot file (PyYAML only) and split it into root artifacts;
 2. walk the stage table; a stage whose key is in the cache is *not loaded* unless a
-   later stage that misses needs it, so a fully cached build imports no heavy library;
+   later stage that misses needs it or it turned its candidate down (a small Rejected),
+   so a fully cached build imports no heavy library;
 3. publish ``build/<name>/`` atomically (:mod:`pipeline.publishing`): a failed build
    leaves the old folder as it was, and a cached build republishes only when the folder
    differs from its record.
@@ -126,10 +127,11 @@ class MemoryWorkspace:
 
 
 def compute(spec, target: str, keep=(), progress=None) -> dict:
-    """Run the stage table in memory for a loaded knot, up to artifact ``target``, as a
-    build runs it (candidates, rejections and all) but through no cache: ``{artifact:
-    value}`` for ``target`` and the artifacts in ``keep``. For ``knotfix check``, the
-    tests and the bench, so that none of them wires stages by hand."""
+    """Run the stage table in memory for a loaded knot up to artifact ``target``, as a
+    build runs it but through no cache: ``{artifact: value}`` for ``target`` and ``keep``.
+    For ``knotfix check``, the tests and the bench: none of them wires stages by hand.
+    Like :func:`run_stages`, it passes the candidates turned down *up to* ``target`` (one
+    verify would turn down can be returned for ``arrangement`` or ``drive``)."""
     return run_stages(spec, MemoryWorkspace(), target, progress=progress, keep=keep).values
 
 
@@ -240,8 +242,8 @@ def _run_once(spec, ws: Workspace, target: str, rejected, *, force=False, progre
         result.runs.append(run)
         if progress:
             progress(spec.name, run)
-        if turned_down:
-            result.rejection = value_of(stage.name)
+        if turned_down and _is_rejection(value_of(stage.name)):  # a repaired entry may no longer be one
+            result.rejection = values[stage.name]
             result.cache_keys = dict(keys)
             return result
     for name in needed:
@@ -328,7 +330,7 @@ def _remembered_build(name: str, ws: Workspace, progress) -> BuildResult | None:
             start = time.perf_counter()
             result.cache_keys[stage.name] = dag.stage_key(stage, fingerprints, code, libs)
             meta = quiet.meta(stage.name, result.cache_keys[stage.name])
-            if meta is None:
+            if meta is None or meta.get("rejected"):  # a turned-down candidate: the candidate loop decides
                 return None
             fingerprints[stage.name] = meta["fingerprint"]
             result.runs.append(StageRun(stage.name, time.perf_counter() - start, True))

@@ -85,8 +85,7 @@ def arrangement(diagram, layout, knot, material, fixture, tolerance, printer) ->
         return _fixture(diagram, layout, material, fixture, tolerance, printer)
     except ValueError as exc:
         return Rejected("arrangement", layout.variant, float(layout.channel_mm),
-                        f"the {layout.variant} fixture ({layout.channel_mm:g} mm channel) cannot be built: {exc}",
-                        fix="use fixture.arrangement: auto or spool, or a different channel_mm")
+                        f"the {layout.variant} fixture ({layout.channel_mm:g} mm channel) cannot be built: {exc}")
 
 
 # --------------------------------------------------------------------- fixture

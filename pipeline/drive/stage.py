@@ -73,7 +73,9 @@ def drive(layout, arrangement, rods, diagram, material, fixture, tolerance, prin
     sliders = sy.sliders_of(layout)
     stationary = {r.id: tuple(r.tight) for r in layout.rods if all(r.id not in s.rods for s in sliders)}
     bed = sorted(float(b) for b in printer.bed_mm[:2])
-    kinds = next(c.drives for c in candidates if c.arrangement == (layout.variant, float(layout.channel_mm)))
+    kinds = next((c.drives for c in candidates if c.arrangement == (layout.variant, float(layout.channel_mm))), None)
+    if kinds is None:  # the layout plans only listed candidates: a bug, said as one
+        raise RuntimeError(f"the layout's {layout.variant} {layout.channel_mm:g} mm is not among the candidates")
     reasons, memo = [], {}
     for kind in kinds:
         mech, note, extra = _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material, fixture,

@@ -25,8 +25,8 @@ def rounded(x):
 
 class Checks:
     """The check rows recorded so far (``rows``: list of (name, value, limit, unit)) and
-    what a failed one calls (``fail(what)``, which must raise: the verify stage turns it
-    into a :class:`~pipeline.artifacts.Rejected`)."""
+    what a failed one calls (``fail(what)``, which must raise: for the arrangement's
+    checks the verify stage turns it into a :class:`~pipeline.artifacts.Rejected`)."""
 
     def __init__(self, fail):
         self.rows = []

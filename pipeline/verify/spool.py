@@ -24,7 +24,7 @@ def verify_spool(arr, export=None, diagram=None, material=None) -> Verification 
     plan = arr.spool
     checks = (("threading steps", len(getattr(plan, "steps", ())), 1, "steps"),)
     if not getattr(plan, "steps", ()):
-        return Rejected("verify", "spool", 0.0, "the spool plan has no steps", fix="report this knot")
+        return Rejected("verify", "spool", 0.0, "the spool plan has no steps")
     if export is not None and diagram is not None:
         from pipeline.geom.channel import top_view_fault
         from pipeline.spool_path import layer_heights
@@ -34,6 +34,6 @@ def verify_spool(arr, export=None, diagram=None, material=None) -> Verification 
         fault = top_view_fault(paths, diagram.signed_code(), [st.visits for st in diagram.strands],
                                layer_heights(float(material.string_diameter_mm)), [st.id for st in diagram.strands])
         if fault:
-            return Rejected("verify", "spool", 0.0, f"the spool plan's string path: {fault}", fix="report this knot")
+            return Rejected("verify", "spool", 0.0, f"the spool plan's string path: {fault}")
         checks += (("string path's top view keeps the signed Gauss code, over passes raised", 1, 1, "bool"),)
     return Verification(variant="spool", checks=checks, min_wall_mm=0.0, min_axis_gap_mm=0.0)

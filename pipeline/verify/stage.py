@@ -33,8 +33,10 @@ axis-parallel move's whole sweep (the piece and the prisms its front faces sweep
 overlaps the other piece by far less than ``VOLUME_EPS_MM3``, so does every sample.
 Otherwise the boolean runs as before, so every recorded number is the boolean's own.
 
-A failed check makes the stage return a :class:`~pipeline.artifacts.Rejected` naming it
-(the runner then has the layout plan the next candidate, :mod:`pipeline.candidates`).
+A failed check of the arrangement makes the stage return a
+:class:`~pipeline.artifacts.Rejected` naming it (the runner then has the layout plan the
+next candidate, :mod:`pipeline.candidates`); a failed drive, coupon or plate check is a
+:class:`~pipeline.errors.KnotError` (no other candidate would do better).
 """
 
 from __future__ import annotations
@@ -104,8 +106,7 @@ def verify(arrangement, export, diagram, material, tolerance, printer, drive=Non
         string_in_place(arr, pieces, capsules, rods, export, diagram, tolerance, checks)
         separation(arr, pieces, capsules, rods, s, checks)
     except _Failed as exc:  # the first failed check ends the checks of this candidate
-        return Rejected("verify", arr.variant, float(arr.channel_mm), f"the {arr.variant} fixture fails verify: {exc}",
-                        fix="report this knot; try another fixture.arrangement or channel_mm")
+        return Rejected("verify", arr.variant, float(arr.channel_mm), f"the {arr.variant} fixture fails verify: {exc}")
     thinnest = min(c[1] for c in checks.rows if c[0].endswith("thinnest wall"))
     return Verification(variant=arr.variant, checks=tuple(checks.rows), min_wall_mm=rounded(thinnest),
                         min_axis_gap_mm=rounded(min_axis_gap(arr)))
