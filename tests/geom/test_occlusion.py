@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.geom.occlusion import (Element, element_window, lower_bound_block_length,
-                                     plan_occlusion, schedule_on_axis)
+from pipeline.geom.occlusion import Element, element_window, lower_bound_block_length, plan_occlusion
+from pipeline.geom.schedule import schedule_on_axis
 
 TOL = 1e-9
 
@@ -313,7 +313,7 @@ def test_instance_sets_exercise_each_stage():
     """Guard the two tests above against trivial sets: both outcomes occur, plain EDF fails on some
     feasible equal-width instances (so the forbidden regions matter), and the greedy fails on some
     feasible unequal ones (so the MILP matters)."""
-    from pipeline.geom.occlusion import _edf, _merge
+    from pipeline.geom.schedule import _edf, _merge
 
     feas = plain_fails = 0
     for seed in range(60):
@@ -396,3 +396,79 @@ def test_determinism_and_dict():
     b = plan_occlusion(copies, c)
     assert a == b
     assert json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+
+
+# ---------------------------------------------------------------- forbidden regions
+
+
+def _old_gjst_regions(r, d, p):
+    """Reference: ``_gjst_regions`` as it was before the regions became sorted components
+    (a list, and passes over it), to compare float for float."""
+    from pipeline.geom.schedule import _outside
+
+    regions = []
+    tol = 1e-12 * (1.0 + np.max(np.abs(d)))
+    for ri in np.unique(r)[::-1]:
+        ds = np.sort(d[r >= ri])
+        cmin = np.inf
+        for m, dj in enumerate(ds, start=1):
+            if m < len(ds) and ds[m] == dj:
+                continue
+            sigma = dj
+            for _ in range(m):
+                sigma = _outside(sigma - p, regions, forward=False)
+            cmin = min(cmin, sigma)
+        if cmin < ri - tol:
+            return None
+        if cmin < ri + p:
+            regions.append((cmin - p, ri))
+    return regions
+
+
+@pytest.mark.parametrize("seed", range(200))
+def test_regions_push_a_point_out_as_passes_over_the_intervals_do(seed):
+    """_Regions (the union's components, a binary search) gives the float that repeated
+    passes over the intervals give, for every prefix of the intervals, at random points
+    and at every interval's ends; with overlapping, nested, touching, repeated and
+    empty intervals on a coarse grid, so that ties happen."""
+    from pipeline.geom.schedule import _outside, _Regions
+
+    rng = np.random.default_rng(seed)
+    grid = rng.choice([0.5, 1.0, 0.1])
+    intervals = []
+    for _ in range(int(rng.integers(1, 25))):
+        a = float(rng.integers(-20, 20)) * grid
+        intervals.append((a, a + float(rng.integers(-1, 8)) * grid))
+    if seed % 5 == 0:
+        intervals += intervals[: len(intervals) // 2]
+    regions = _Regions()
+    for n, interval in enumerate(intervals, start=1):
+        regions.append(interval)
+        assert len(regions) == n
+        ends = [v for ab in intervals[:n] for v in ab]
+        points = ends + [e + t for e in ends for t in (-grid / 2, grid / 2)] + list(rng.uniform(-30, 30, 20))
+        for x in points:
+            for forward in (False, True):
+                assert regions.outside(x, forward) == _outside(x, intervals[:n], forward), (intervals[:n], x)
+        lo, hi = np.array(regions.lo), np.array(regions.hi)
+        assert np.all(lo < hi) and np.all(hi[:-1] <= lo[1:])  # sorted, disjoint components
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_forbidden_regions_and_the_schedule_are_as_before(seed):
+    """The GJST regions from the components decide every equal-width instance as the
+    list did: the same None, and the same EDF placement, float for float."""
+    from pipeline.geom.schedule import _edf, _gjst_regions, _merge
+
+    windows, widths = equal_width_instance(seed)
+    wins = [_merge(v) for v in windows]
+    p = float(max(widths))
+    lo = np.array([w[0, 0] for w in wins]) - p / 2
+    hi = np.array([w[-1, 1] for w in wins]) + p / 2
+    new, old = _gjst_regions(lo, hi, p), _old_gjst_regions(lo, hi, p)
+    assert (new is None) == (old is None)
+    if new is not None:
+        assert bool(new) == bool(old)
+        a = _edf(wins, np.full(len(wins), p), new)
+        b = _edf(wins, np.full(len(wins), p), old)
+        assert (a is None) == (b is None) and (a is None or a.tolist() == b.tolist())
