@@ -13,6 +13,7 @@ components of their union), and a MILP only below the bound.
 
 from __future__ import annotations
 
+from bisect import bisect_left, bisect_right
 
 import numpy as np
 
@@ -69,8 +70,6 @@ class _Regions:
         return iter(zip(self.lo, self.hi))
 
     def append(self, interval) -> None:
-        from bisect import bisect_left, bisect_right
-
         a, b = interval
         self.count += 1
         if not a < b:
@@ -83,8 +82,6 @@ class _Regions:
         self.hi[first:last + 1] = [b]
 
     def outside(self, x, forward: bool):
-        from bisect import bisect_left
-
         k = bisect_left(self.lo, x) - 1        # the last component starting before x
         if k >= 0 and x < self.hi[k]:
             return self.hi[k] if forward else self.lo[k]
@@ -138,6 +135,7 @@ def _gjst_regions(r, d, p):
     intervals (:class:`_Regions`), or None if some set of jobs cannot fit.  O(n³ log ρ) as
     written (each back-scheduling step a binary search)."""
     regions = _Regions()
+    push = regions.outside
     tol = 1e-12 * (1.0 + np.max(np.abs(d)))
     for ri in np.unique(r)[::-1]:
         ds = np.sort(d[r >= ri])
@@ -147,7 +145,7 @@ def _gjst_regions(r, d, p):
                 continue   # the largest set with this deadline is the binding one
             sigma = dj
             for _ in range(m):   # back-schedule m jobs from dj, never starting in a region
-                sigma = _outside(sigma - p, regions, forward=False)
+                sigma = push(sigma - p, False)
             cmin = min(cmin, sigma)
         if cmin < ri - tol:
             return None
