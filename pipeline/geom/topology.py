@@ -51,17 +51,113 @@ def plane_crossings(polylines, *, vertex_gap: float, eps: float) -> PlaneCrossin
     """
     table = planar.segment_table(polylines)
     hits = planar.decide_pairs(table, planar.candidate_pairs(table), vertex_gap=vertex_gap, eps=eps)
+    return PlaneCrossings(table, hits, _passes(table, hits, polylines))
+
+
+def _passes(table, hits, polylines, directions=None) -> list:
+    """Per polyline, its passes (s, crossing index, unit direction) sorted by s; a crossing's
+    direction on a segment is the segment's, or ``directions[(hit, side)]`` where given."""
     cums = [cumulative_length(p) for p in polylines]
     passes = [[] for _ in polylines]
     for c, h in enumerate(h for h in hits if h.kind == "cross"):
-        for seg, t in ((h.i, h.t), (h.j, h.u)):
+        for side, (seg, t) in enumerate(((h.i, h.t), (h.j, h.u))):
             k, i = int(table.strand[seg]), int(table.index[seg])
             s = cums[k][i] + t * (cums[k][i + 1] - cums[k][i])
-            d = table.ends[seg] - table.starts[seg]
+            d = (directions or {}).get((h, side))
+            if d is None:
+                d = table.ends[seg] - table.starts[seg]
             passes[k].append((float(s), c, d / np.hypot(*d)))
     for lst in passes:
         lst.sort(key=lambda e: e[0])
-    return PlaneCrossings(table, hits, passes)
+    return passes
+
+
+def resolve_vertex_crossings(pc: PlaneCrossings, polylines, vertex_gap: float) -> PlaneCrossings:
+    """``pc`` with every transversal crossing that falls on sample vertices made one crossing.
+
+    Two sampled curves that cross exactly where one or both have a vertex (two straight
+    tangent segments of equal length, crossing at their midpoints, sampled at a fixed
+    spacing: a chain of overhands does it) meet in a cluster of ``"vertex"`` hits, which
+    :func:`check_signed_code` rejects as a degenerate contact. Each cluster of hits between
+    one point of curve A and one of curve B (a vertex, or a segment's interior) is decided
+    exactly from the four rays leaving the point along A and B: when they alternate
+    around it (A, B, A, B) and no two are collinear, the curves cross there, once, and the
+    cluster becomes one ``"cross"`` hit at the vertex (arc length the vertex's own), with
+    each curve's direction its chord through the point. Anything else (a curve's end, a
+    point where three curves meet, a tangency, collinear rays) stays degenerate. A curve
+    set without vertex hits is returned as it is."""
+    if not any(h.kind == "vertex" for h in pc.hits):
+        return pc
+    table, pts = pc.table, [np.asarray(p, dtype=np.float64) for p in polylines]
+    first = {}
+    for seg in range(len(table.strand)):
+        first.setdefault(int(table.strand[seg]), seg)
+
+    def side_of(seg, t):
+        k, i = int(table.strand[seg]), int(table.index[seg])
+        length = float(np.hypot(*(table.ends[seg] - table.starts[seg])))
+        if abs(t) * length < vertex_gap:
+            return ("v", k, i)
+        if abs(1.0 - t) * length < vertex_gap:
+            return ("v", k, i + 1)
+        return ("s", k, i)
+
+    clusters: dict = {}
+    for h in pc.hits:
+        if h.kind == "vertex":
+            clusters.setdefault((side_of(h.i, h.t), side_of(h.j, h.u)), []).append(h)
+    used: dict = {}
+    for a, b in clusters:
+        for x in (a, b):
+            used[x] = used.get(x, 0) + 1
+    keep = [h for h in pc.hits if h.kind != "vertex"]
+    directions = {}
+    for (a, b), hs in clusters.items():
+        found = _transversal(a, b, hs, pts, first) if used[a] == 1 and used[b] == 1 and a != b else None
+        if found is None:
+            keep += hs
+            continue
+        hit, da, db = found
+        keep.append(hit)
+        directions[(hit, 0)], directions[(hit, 1)] = da, db
+    keep.sort(key=lambda h: (h.i, h.j))
+    return PlaneCrossings(table, keep, _passes(table, keep, polylines, directions))
+
+
+def _transversal(a, b, hs, pts, first):
+    """The one crossing hit of a vertex cluster between points ``a`` and ``b`` (see
+    :func:`resolve_vertex_crossings`) and each side's direction, or None."""
+    vertices = [pts[k][i] for kind, k, i in (a, b) if kind == "v"]
+    centre = vertices[0]
+    rays, where = [], []
+    for kind, k, i in (a, b):
+        p = pts[k]
+        if kind == "v":
+            if i == 0 or i == len(p) - 1:
+                return None  # a curve's end
+            prev, nxt, seg, t = p[i - 1], p[i + 1], first[k] + i, 0.0
+        else:
+            prev, nxt, seg = p[i], p[i + 1], first[k] + i
+            d = nxt - prev
+            t = float((centre - prev) @ d / (d @ d))
+        rays += [prev - centre, nxt - centre]
+        where.append((seg, t, nxt - prev))
+    if any(not np.any(v) for v in rays):
+        return None
+    for m in range(4):
+        for n in range(m + 1, 4):
+            if rays[m][0] * rays[n][1] - rays[m][1] * rays[n][0] == 0.0 and rays[m] @ rays[n] > 0:
+                return None  # two rays along one line: a tangency or an overlap
+    order = sorted(range(4), key=lambda m: float(np.arctan2(rays[m][1], rays[m][0])))
+    if [m // 2 for m in order] not in ([0, 1, 0, 1], [1, 0, 1, 0]):
+        return None  # B stays on one side of A: they touch, not cross
+    (sa, ta, da), (sb, tb, db) = where
+    if sa > sb:
+        (sa, ta, da), (sb, tb, db) = (sb, tb, db), (sa, ta, da)
+    sine = abs(da[0] * db[1] - da[1] * db[0]) / max(float(np.hypot(*da) * np.hypot(*db)), 1e-300)
+    hit = planar.Hit("cross", int(sa), int(sb), float(ta), float(tb), (float(centre[0]), float(centre[1])),
+                     float(np.degrees(np.arcsin(min(1.0, sine)))))
+    return hit, da, db
 
 
 @dataclass(frozen=True)
@@ -80,7 +176,8 @@ class CodeCheck:
     positions: dict = None
 
 
-def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: float = 1e-9) -> CodeCheck:
+def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: float = 1e-9,
+                      resolve_vertices: bool = False) -> CodeCheck:
     """Do these curves have the reference's signed Gauss code (up to relabelling)?
 
     Parameters
@@ -95,6 +192,8 @@ def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: fl
     CodeCheck
     """
     pc = plane_crossings(polylines, vertex_gap=vertex_gap, eps=eps)
+    if resolve_vertices:
+        pc = resolve_vertex_crossings(pc, polylines, vertex_gap)
     if pc.degenerate:
         h = pc.degenerate[0]
         return CodeCheck(False, f"degenerate contact ({h.kind}) at ({h.point[0]:.3f}, {h.point[1]:.3f}) mm")

@@ -69,7 +69,7 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
         curves = [lifted_samples(p, SAMPLE_MM, {n: lift.get((k, n), 0.0) for n in range(len(p.pieces))})
                   for k, p in enumerate(paths)]
-        check = check_signed_code(curves, reference)
+        check = check_signed_code(curves, reference, resolve_vertices=True)
         if not check.ok:
             continue
         faces = planar.bounded_faces(curves)
