@@ -29,7 +29,7 @@ def _two_strands_round(n: int):
 def _count_checks(monkeypatch, paths, strands):
     calls = []
 
-    def never(curves, reference):
+    def never(curves, reference, **kw):
         calls.append(1)
         return type("Check", (), {"ok": False})()
 
