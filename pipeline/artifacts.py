@@ -859,12 +859,10 @@ class DriveCheck:
                       for k, v in report.items()})
 
     def to_dict(self) -> dict:
-        """Every field measured: the first ten (``failures`` the tenth) always, the later
-        ones when not None."""
-        fields = dataclasses.fields(self)
-        always = {f.name for f in fields[:10]}
-        return {f.name: getattr(self, f.name) for f in fields
-                if f.name in always or getattr(self, f.name) is not None}
+        """Every field measured: those every certificate has always (None too), the
+        optional ones (default None) when not None."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if f.default is not None or getattr(self, f.name) is not None}
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,8 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     disc_radius_mm : float
     test : callable
         The cell test (:func:`pipeline.geom.taut.certify.cell_test`): the certificate,
-        ``test(paths, strands=None)``; given the carried loose curve first (:func:`_certified`).
+        ``test(paths, strands=None, plain_too=False)``: each step is searched from the
+        carried loose curve's stacking order, then the plain search (``plain_too``).
     what : str
         What the times are, for messages (``motion parameter``, ``input angle``).
     on_step : callable, optional
@@ -74,7 +75,11 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
             raise KnotError(f"at {what} {t:.3f} the taut string cannot be followed ({exc})",
                             where="fixture", fix="report this knot") from None
         previous = current
-        ok = _certified(test, paths, carried)
+        # From the carried loose curve's own order on every shared rod (the order the passes
+        # physically keep), then the plain search (beyond 64 orders it reaches only the first
+        # 256, which flip the last 8 shared rods: a chain of 30 overhands failed its first
+        # step that way), so every step the plain search certifies still passes.
+        ok = test(paths, carried, plain_too=True) is not None
         length = float(sum(p.length for p in paths))
         if not ok:
             raise KnotError(f"at {what} {t:.3f} the taut string loses the knot's crossings",
@@ -87,27 +92,6 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
         if on_step is not None:
             on_step(t, paths, current)
     return schedule, paths
-
-
-def _certified(test, paths, carried) -> bool:
-    """Whether some stacking order certifies the step (:func:`pipeline.geom.taut.certify.
-    certified_curves`): first searched from the carried loose curve's own order on every
-    shared rod (the order the passes physically keep), then, where that finds none, the
-    plain search over the first orderings.
-
-    Up to 64 orderings both are the same exhaustive search, tried once. Beyond, the plain
-    search alone reaches only the first 256 orderings, which flip the last 8 shared rods;
-    a chain of 30 overhands failed its first motion step that way. Every step the plain
-    search certified is still certified, so no result it decided changes."""
-    import math
-
-    from pipeline.geom.stack_order import passes_by_disc
-    from pipeline.geom.taut.certify import EXHAUSTIVE_ORDERS
-
-    if test(paths, carried) is not None:
-        return True
-    shared = [len(v) for v in passes_by_disc(paths).values() if len(v) > 1]
-    return math.prod(math.factorial(n) for n in shared) > EXHAUSTIVE_ORDERS and test(paths) is not None
 
 
 def carry_curve(points, before, after, power: int = 4) -> np.ndarray:

@@ -89,9 +89,7 @@ def resolve_vertex_crossings(pc: PlaneCrossings, polylines, vertex_gap: float) -
     if not any(h.kind == "vertex" for h in pc.hits):
         return pc
     table, pts = pc.table, [np.asarray(p, dtype=np.float64) for p in polylines]
-    first = {}
-    for seg in range(len(table.strand)):
-        first.setdefault(int(table.strand[seg]), seg)
+    first = {int(table.strand[seg]): int(seg) for seg in np.flatnonzero(table.index == 0)}  # strand → its first segment
 
     def side_of(seg, t):
         k, i = int(table.strand[seg]), int(table.index[seg])

@@ -26,7 +26,7 @@ def _two_strands_round(n: int):
     return paths, out
 
 
-def _count_checks(monkeypatch, paths, strands):
+def _count_checks(monkeypatch, paths, strands, plain_too=False):
     calls = []
 
     def never(curves, reference, **kw):
@@ -34,7 +34,7 @@ def _count_checks(monkeypatch, paths, strands):
         return type("Check", (), {"ok": False})()
 
     monkeypatch.setattr(certify, "check_signed_code", never)
-    assert certify.certified_curves(paths, (), 0, 1.0, strands) is None
+    assert certify.certified_curves(paths, (), 0, 1.0, strands, plain_too) is None
     return len(calls)
 
 
@@ -58,28 +58,11 @@ def test_the_first_order_tried_is_the_loose_strings():
     assert all([k for k, _ in stack] == [1, 0] for stack in flipped)
 
 
-def test_a_motion_step_is_searched_from_the_carried_curve_first_and_the_plain_search_still_counts():
-    """follow_motion certifies a step with the carried loose curve's own stacking order
-    first; where that finds none and the orders are more than the exhaustive bound, the
-    plain search (the first 256 orders) is tried too, so every step it certified before
-    still passes; up to the bound the two are the same search, tried once."""
-    from pipeline.geom.follow import _certified
-
-    def recording(answers):
-        calls = []
-
-        def test(paths, strands=None):
-            calls.append("hinted" if strands is not None else "plain")
-            return answers[calls[-1]]
-        return test, calls
-
+def test_plain_too_searches_the_loose_order_first_and_the_plain_orders_after(monkeypatch):
+    """What follow_motion asks for (``plain_too``): beyond the exhaustive bound, the loose order
+    and its flips, then the plain search's first 256 orders, so every step the plain
+    search certified still passes; up to the bound it is the one exhaustive search."""
     many, many_strands = _two_strands_round(8)      # 2⁸ orders, beyond the exhaustive 64
     few, few_strands = _two_strands_round(5)        # 2⁵ = 32 orders: one exhaustive search
-    test, calls = recording({"hinted": None, "plain": "certified"})
-    assert _certified(test, many, many_strands) and calls == ["hinted", "plain"]
-    test, calls = recording({"hinted": "certified", "plain": None})
-    assert _certified(test, many, many_strands) and calls == ["hinted"]
-    test, calls = recording({"hinted": None, "plain": None})
-    assert not _certified(test, many, many_strands) and calls == ["hinted", "plain"]
-    test, calls = recording({"hinted": None, "plain": "certified"})
-    assert not _certified(test, few, few_strands) and calls == ["hinted"]
+    assert _count_checks(monkeypatch, many, many_strands, plain_too=True) == (1 + 8) + 2 ** 8
+    assert _count_checks(monkeypatch, few, few_strands, plain_too=True) == 2 ** 5

@@ -35,7 +35,7 @@ MAX_PERTURBATION_ORDERS = 256  # orderings tried (2 passes on 8 shared rods)
 EXHAUSTIVE_ORDERS = 64  # up to this many orderings all are tried; beyond, the loose string's and its flips
 
 
-def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None):
+def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None, plain_too=False):
     """Sampled curves that certify the taut paths, with their CodeCheck; or None.
 
     Parameters
@@ -51,20 +51,27 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         The strands' plan curves (homotopy representatives) the paths were solved from:
         with them, many shared rods are searched in the loose string's order first and
         no further than single-rod flips (module docstring).
+    plain_too : bool
+        With ``strands`` and many shared rods: where their order and its flips certify
+        nothing, then also the first :data:`MAX_PERTURBATION_ORDERS` orders (what the
+        search is without ``strands``), so that nothing that search certifies is lost.
 
     Returns
     -------
     (list of (n, 2) float, CodeCheck) or None
         Cost: one code check per ordering tried: ∏ passes! over shared rods up to
-        :data:`EXHAUSTIVE_ORDERS`, beyond 1 + Σ(passes! − 1) with ``strands``.
+        :data:`EXHAUSTIVE_ORDERS`, beyond 1 + Σ(passes! − 1) with ``strands`` (and
+        :data:`MAX_PERTURBATION_ORDERS` more with ``plain_too``).
     """
     by_disc = passes_by_disc(paths)
     shared = {d: v for d, v in sorted(by_disc.items()) if len(v) > 1}
+    plain = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared.values())),
+                             MAX_PERTURBATION_ORDERS)
     if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared.values()) > EXHAUSTIVE_ORDERS:
-        orders = _hinted_orders(paths, strands, shared)
+        hinted = _hinted_orders(paths, strands, shared)
+        orders = itertools.chain(hinted, plain) if plain_too else hinted
     else:
-        orders = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared.values())),
-                                  MAX_PERTURBATION_ORDERS)
+        orders = plain
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
         curves = [lifted_samples(p, SAMPLE_MM, {n: lift.get((k, n), 0.0) for n in range(len(p.pieces))})
@@ -94,14 +101,15 @@ def _hinted_orders(paths, strands, shared):
 
 
 def cell_test(diagram, string_diameter_mm: float):
-    """The cell test of one knot: ``test(paths, strands=None)`` → :func:`certified_curves` for its
-    signed code, k − s + 1 cells and a collapse area of one string cross-section (d²)."""
+    """The cell test of one knot: ``test(paths, strands=None, plain_too=False)`` →
+    :func:`certified_curves` for its signed code, k − s + 1 cells and a collapse area of
+    one string cross-section (d²)."""
     reference = diagram.signed_code()
     expected = len(diagram.crossings) - len(diagram.strands) + 1
     min_area = string_diameter_mm ** 2
 
-    def test(paths, strands=None):
-        return certified_curves(paths, reference, expected, min_area, strands)
+    def test(paths, strands=None, plain_too=False):
+        return certified_curves(paths, reference, expected, min_area, strands, plain_too)
 
     return test
 
