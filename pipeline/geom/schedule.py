@@ -132,21 +132,31 @@ def _density_ok(lo, hi, w):
 
 def _gjst_regions(r, d, p):
     """Forbidden start regions of Garey–Johnson–Simons–Tarjan for equal lengths p: open
-    intervals (:class:`_Regions`), or None if some set of jobs cannot fit.  O(n³ log ρ) as
-    written (each back-scheduling step a binary search)."""
+    intervals (:class:`_Regions`), or None if some set of jobs cannot fit.
+
+    For each release time r_i (latest first) and each deadline d_j, the jobs released at
+    or after r_i and due by d_j are back-scheduled from d_j, never starting in a region;
+    the earliest such start bounds a new region. The back-schedules of one r_i share the
+    regions, so they run side by side: one step of every chain at a time (a subtraction and
+    a binary search, elementwise: each chain's floats are the ones it gives alone), which
+    makes the O(n³) steps O(n²) vector operations. Cost O(n³ log ρ) arithmetic."""
     regions = _Regions()
-    push = regions.outside
     tol = 1e-12 * (1.0 + np.max(np.abs(d)))
     for ri in np.unique(r)[::-1]:
         ds = np.sort(d[r >= ri])
-        cmin = np.inf
-        for m, dj in enumerate(ds, start=1):
-            if m < len(ds) and ds[m] == dj:
-                continue   # the largest set with this deadline is the binding one
-            sigma = dj
-            for _ in range(m):   # back-schedule m jobs from dj, never starting in a region
-                sigma = push(sigma - p, False)
-            cmin = min(cmin, sigma)
+        last = np.r_[ds[1:] != ds[:-1], True]   # the largest set with a deadline is the binding one
+        count = np.flatnonzero(last) + 1        # jobs back-scheduled from each distinct deadline
+        sigma = ds[last]
+        lo, hi = np.array(regions.lo, dtype=np.float64), np.array(regions.hi, dtype=np.float64)
+        for step in range(int(count[-1])):
+            first = int(np.searchsorted(count, step, side="right"))   # chains with steps left: a suffix
+            x = sigma[first:] - p
+            if len(lo):
+                k = np.searchsorted(lo, x, side="left") - 1           # the last component starting below x
+                kk = np.maximum(k, 0)
+                x = np.where((k >= 0) & (x < hi[kk]), lo[kk], x)
+            sigma[first:] = x
+        cmin = sigma.min()
         if cmin < ri - tol:
             return None
         if cmin < ri + p:

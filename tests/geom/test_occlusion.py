@@ -456,9 +456,10 @@ def test_regions_push_a_point_out_as_passes_over_the_intervals_do(seed):
 
 @pytest.mark.parametrize("seed", range(60))
 def test_forbidden_regions_and_the_schedule_are_as_before(seed):
-    """The GJST regions from the components decide every equal-width instance as the
-    list did: the same None, and the same EDF placement, float for float."""
-    from pipeline.geom.schedule import _edf, _gjst_regions, _merge
+    """The GJST regions (the back-schedules run side by side, the regions kept as their
+    union's components) decide every equal-width instance as the list did: the same None,
+    the same regions and the same EDF placement, float for float."""
+    from pipeline.geom.schedule import _edf, _gjst_regions, _merge, _Regions
 
     windows, widths = equal_width_instance(seed)
     wins = [_merge(v) for v in windows]
@@ -469,6 +470,30 @@ def test_forbidden_regions_and_the_schedule_are_as_before(seed):
     assert (new is None) == (old is None)
     if new is not None:
         assert bool(new) == bool(old)
+        components = _Regions()
+        for interval in old:
+            components.append(interval)
+        assert list(new) == list(components) and len(new) == len(old)   # float for float
         a = _edf(wins, np.full(len(wins), p), new)
         b = _edf(wins, np.full(len(wins), p), old)
         assert (a is None) == (b is None) and (a is None or a.tolist() == b.tolist())
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_forbidden_regions_of_larger_instances_are_as_before(seed):
+    """Larger and tighter instances (10 to 60 jobs, releases and deadlines on a coarse
+    grid, so that back-schedules meet regions and tie): the regions, float for float, or
+    the same refusal."""
+    from pipeline.geom.schedule import _gjst_regions, _Regions
+
+    rng = np.random.default_rng(1000 + seed)
+    n, p = int(rng.integers(10, 61)), float(rng.choice([1.0, 2.5, 3.0]))
+    r = rng.integers(0, 6 * n, n).astype(float) * (p / 2)      # 26 of the 40 have regions, 14 refuse
+    d = r + p + rng.integers(0, 8, n).astype(float) * (p / 2)
+    new, old = _gjst_regions(r, d, p), _old_gjst_regions(r, d, p)
+    assert (new is None) == (old is None)
+    if new is not None:
+        components = _Regions()
+        for interval in old:
+            components.append(interval)
+        assert list(new) == list(components) and len(new) == len(old)
