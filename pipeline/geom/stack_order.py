@@ -40,42 +40,69 @@ def shared_angle(a, b) -> tuple[float, float]:
 
 # -- the pass order ------------------------------------------------------------------
 
-def _unwrapped_at_arc(path, piece, centre) -> float:
-    """Polar angle around ``centre`` (unwrapped from the path's start) at the start of
-    arc ``piece``, rad."""
-    c = np.asarray(centre, dtype=float)
-    u = math.atan2(path.pieces[0].start[1] - c[1], path.pieces[0].start[0] - c[0])
-    for n, pc in enumerate(path.pieces[:piece]):
-        if hasattr(pc, "sweep") and math.hypot(pc.centre[0] - c[0], pc.centre[1] - c[1]) < 1e-9:
-            u += pc.sweep
-            continue
-        a, b = (pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)) if hasattr(pc, "sweep") \
-            else (pc.start, pc.end)
-        va, vb = np.asarray(a) - c, np.asarray(b) - c
-        u += math.atan2(va[0] * vb[1] - va[1] * vb[0], va[0] * vb[0] + va[1] * vb[1])
-    return u
+class _Views:
+    """What :func:`pass_order` needs of the paths and strands, each computed once per call:
+    a strand's arc lengths, its polar angles (unwrapped) and radii about a rod, and a path's
+    unwrapped polar angle at the start of each of its pieces about a rod. Every value is the
+    one the per-pass computation gives (the same operations on the same numbers), so the
+    order is the same; passes of one rod share the work instead of repeating it over the
+    whole strand, which made the hint cost O(rods × samples) per pass."""
 
+    def __init__(self, paths, strands):
+        self.paths, self.strands = paths, strands
+        self._cum, self._polar, self._pieces = {}, {}, {}
 
-def _ray_radius(strand, centre, u_target, u_start, sign: float, fraction: float) -> float:
-    """Distance from ``centre`` (mm) at which ``strand`` crosses polar angle ``u_target``
-    (unwrapped like the path, from the same start) turning the pass's way (``sign``
-    +1 ccw, −1 cw), at the crossing nearest ``fraction`` of its length; inf if none.
+    def cum(self, k) -> np.ndarray:
+        if k not in self._cum:
+            p = np.asarray(self.strands[k], dtype=float)
+            self._cum[k] = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+        return self._cum[k]
 
-    One strand may pass a rod several times at the same unwrapped angle (there and
-    back); the turning direction and the place along the string tell the passes apart."""
-    p = np.asarray(strand, dtype=float) - np.asarray(centre, dtype=float)[None, :]
-    u = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
-    u += u_start - u[0]
-    r = np.hypot(p[:, 0], p[:, 1])
-    a, b = u[:-1] - u_target, u[1:] - u_target
-    hit = np.flatnonzero(((a < 0) & (b >= 0) if sign > 0 else (a > 0) & (b <= 0)))
-    if not len(hit):
-        return math.inf
-    w = a[hit] / (a[hit] - b[hit])
-    cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
-    at = cum[hit] + w * (cum[hit + 1] - cum[hit])
-    j = int(np.argmin(np.abs(at / max(cum[-1], 1e-12) - fraction)))
-    return float(r[hit[j]] + w[j] * (r[hit[j] + 1] - r[hit[j]]))
+    def polar(self, k, disc, centre):
+        """(unwrapped polar angle from the strand's own start, radius) per sample about ``centre``."""
+        if (k, disc) not in self._polar:
+            p = np.asarray(self.strands[k], dtype=float) - np.asarray(centre, dtype=float)[None, :]
+            self._polar[(k, disc)] = (np.unwrap(np.arctan2(p[:, 1], p[:, 0])), np.hypot(p[:, 0], p[:, 1]))
+        return self._polar[(k, disc)]
+
+    def piece_angles(self, k, disc, centre) -> list:
+        """Unwrapped polar angle about ``centre`` at the start of each piece of path ``k``
+        (and after its last), from the path's start, rad."""
+        if (k, disc) not in self._pieces:
+            path = self.paths[k]
+            c = np.asarray(centre, dtype=float)
+            u = math.atan2(path.pieces[0].start[1] - c[1], path.pieces[0].start[0] - c[0])
+            out = [u]
+            for pc in path.pieces:
+                if hasattr(pc, "sweep") and math.hypot(pc.centre[0] - c[0], pc.centre[1] - c[1]) < 1e-9:
+                    u += pc.sweep
+                else:
+                    a, b = (pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)) \
+                        if hasattr(pc, "sweep") else (pc.start, pc.end)
+                    va, vb = np.asarray(a) - c, np.asarray(b) - c
+                    u += math.atan2(va[0] * vb[1] - va[1] * vb[0], va[0] * vb[0] + va[1] * vb[1])
+                out.append(u)
+            self._pieces[(k, disc)] = out
+        return self._pieces[(k, disc)]
+
+    def ray_radius(self, k, disc, centre, u_target, u_start, sign: float, fraction: float) -> float:
+        """Distance from ``centre`` (mm) at which strand ``k`` crosses polar angle ``u_target``
+        (unwrapped like the path, from the same start) turning the pass's way (``sign``
+        +1 ccw, −1 cw), at the crossing nearest ``fraction`` of its length; inf if none.
+
+        One strand may pass a rod several times at the same unwrapped angle (there and
+        back); the turning direction and the place along the string tell the passes apart."""
+        raw, r = self.polar(k, disc, centre)
+        u = raw + (u_start - raw[0])
+        a, b = u[:-1] - u_target, u[1:] - u_target
+        hit = np.flatnonzero(((a < 0) & (b >= 0) if sign > 0 else (a > 0) & (b <= 0)))
+        if not len(hit):
+            return math.inf
+        w = a[hit] / (a[hit] - b[hit])
+        cum = self.cum(k)
+        at = cum[hit] + w * (cum[hit + 1] - cum[hit])
+        j = int(np.argmin(np.abs(at / max(cum[-1], 1e-12) - fraction)))
+        return float(r[hit[j]] + w[j] * (r[hit[j] + 1] - r[hit[j]]))
 
 
 def passes_by_disc(paths) -> dict:
@@ -102,7 +129,7 @@ def pass_order(paths, strands) -> dict:
     whose curve crosses the ray through the middle of their shared angle nearer the
     rod is inner (ties: path order).
     """
-    order = {}
+    order, views = {}, _Views(paths, strands)
     for disc, passes in sorted(passes_by_disc(paths).items()):
         if len(passes) < 2:
             continue
@@ -115,7 +142,7 @@ def pass_order(paths, strands) -> dict:
                 mid, measure = shared_angle(arcs[p], arcs[q])
                 if measure <= OVERLAP_MIN_RAD:
                     continue
-                rp, rq = (_pass_radius(paths, strands, x, arcs[x], centre, mid) for x in (p, q))
+                rp, rq = (_pass_radius(views, x, disc, arcs[x], centre, mid) for x in (p, q))
                 inner, outer = (p, q) if rp <= rq else (q, p)
                 below[outer].add(inner)
                 stacked |= {p, q}
@@ -124,16 +151,17 @@ def pass_order(paths, strands) -> dict:
     return order
 
 
-def _pass_radius(paths, strands, p, arc, centre, mid) -> float:
+def _pass_radius(views, p, disc, arc, centre, mid) -> float:
     k, piece = p
+    paths = views.paths
     lo = arc.start_angle
     alpha = lo + ((mid - lo) % TWO_PI if arc.sweep >= 0 else -((lo - mid) % TWO_PI))
-    u = _unwrapped_at_arc(paths[k], piece, centre) + (alpha - lo)
+    u = views.piece_angles(k, disc, centre)[piece] + (alpha - lo)
     start = paths[k].pieces[0].start
     u0 = math.atan2(start[1] - centre[1], start[0] - centre[0])
     contact = next(c for c in paths[k].contacts if c.piece == piece)
     s_mid = contact.s_start + arc.radius * abs(alpha - lo)
-    return _ray_radius(strands[k], centre, u, u0, 1.0 if arc.sweep >= 0 else -1.0, s_mid / paths[k].length)
+    return views.ray_radius(k, disc, centre, u, u0, 1.0 if arc.sweep >= 0 else -1.0, s_mid / paths[k].length)
 
 
 def _ranked(passes, below) -> list:
