@@ -50,7 +50,7 @@ class _Views:
 
     def __init__(self, paths, strands):
         self.paths, self.strands = paths, strands
-        self._cum, self._polar, self._pieces = {}, {}, {}
+        self._cum, self._polar, self._pieces, self._ends = {}, {}, {}, {}
 
     def cum(self, k) -> np.ndarray:
         if k not in self._cum:
@@ -67,23 +67,34 @@ class _Views:
 
     def piece_angles(self, k, disc, centre) -> list:
         """Unwrapped polar angle about ``centre`` at the start of each piece of path ``k``
-        (and after its last), from the path's start, rad."""
+        (and after its last), from the path's start, rad. (Python floats: the same
+        products and differences as on numpy scalars, at a fraction of the cost.)"""
         if (k, disc) not in self._pieces:
-            path = self.paths[k]
-            c = np.asarray(centre, dtype=float)
-            u = math.atan2(path.pieces[0].start[1] - c[1], path.pieces[0].start[0] - c[0])
+            cx, cy = float(centre[0]), float(centre[1])
+            first = self.paths[k].pieces[0].start
+            u = math.atan2(first[1] - cy, first[0] - cx)
             out = [u]
-            for pc in path.pieces:
-                if hasattr(pc, "sweep") and math.hypot(pc.centre[0] - c[0], pc.centre[1] - c[1]) < 1e-9:
-                    u += pc.sweep
+            for arc_centre, sweep, (ax, ay), (bx, by) in self.ends(k):
+                if arc_centre is not None and math.hypot(arc_centre[0] - cx, arc_centre[1] - cy) < 1e-9:
+                    u += sweep
                 else:
-                    a, b = (pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)) \
-                        if hasattr(pc, "sweep") else (pc.start, pc.end)
-                    va, vb = np.asarray(a) - c, np.asarray(b) - c
-                    u += math.atan2(va[0] * vb[1] - va[1] * vb[0], va[0] * vb[0] + va[1] * vb[1])
+                    vax, vay, vbx, vby = ax - cx, ay - cy, bx - cx, by - cy
+                    u += math.atan2(vax * vby - vay * vbx, vax * vbx + vay * vby)
                 out.append(u)
             self._pieces[(k, disc)] = out
         return self._pieces[(k, disc)]
+
+    def ends(self, k) -> list:
+        """Per piece of path ``k``: (arc centre or None, sweep, start point, end point)."""
+        if k not in self._ends:
+            rows = []
+            for pc in self.paths[k].pieces:
+                if hasattr(pc, "sweep"):
+                    rows.append((pc.centre, pc.sweep, pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)))
+                else:
+                    rows.append((None, 0.0, pc.start, pc.end))
+            self._ends[k] = [(c, sw, (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for c, sw, a, b in rows]
+        return self._ends[k]
 
     def ray_radius(self, k, disc, centre, u_target, u_start, sign: float, fraction: float) -> float:
         """Distance from ``centre`` (mm) at which strand ``k`` crosses polar angle ``u_target``
