@@ -96,6 +96,37 @@ def polyline_distance(points, point) -> float:
     return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
 
 
+class Segments:
+    """The segments of several polylines, for many distance tests near given points.
+
+    ``within(lo, hi, reach)`` picks the segments whose bounding boxes come within ``reach``
+    (mm, per axis) of the box [lo, hi]; every other segment is farther than ``reach`` from
+    any point of that box. ``distance(point, picked)`` is then the least distance to the
+    picked segments (inf if none), each segment's the one :func:`polyline_distance` computes,
+    so a test ``distance ≥ d`` with ``reach`` above ``d`` decides as over all the segments
+    does, at the cost of the segments near the box."""
+
+    def __init__(self, polylines):
+        pts = [np.asarray(p, dtype=np.float64) for p in polylines]
+        self.a = np.vstack([p[:-1] for p in pts])
+        b = np.vstack([p[1:] for p in pts])
+        self.ab = b - self.a
+        self.denom = np.einsum("ij,ij->i", self.ab, self.ab)
+        self.lo, self.hi = np.minimum(self.a, b), np.maximum(self.a, b)
+
+    def within(self, lo, hi, reach: float) -> np.ndarray:
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        return np.flatnonzero(np.all((self.lo <= hi + reach) & (self.hi >= lo - reach), axis=1))
+
+    def distance(self, point, picked) -> float:
+        if not len(picked):
+            return math.inf
+        p = np.asarray(point, dtype=np.float64)
+        a, ab, denom = self.a[picked], self.ab[picked], self.denom[picked]
+        t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+        return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
+
+
 def resample(points, spacing: float) -> np.ndarray:
     """(k, 2) the polyline with points inserted so no two neighbours are more than
     ``spacing`` apart (the original vertices kept)."""

@@ -30,6 +30,7 @@ MAX_LOOSE_SCALE = 6.0
 CARRY_STEPS = 8  # stationary rods return to their place in this many pushes of the string
 UNIT_REACH = 0.3  # share of each neighbouring bridge that scales with a knot unit
 TRACE_SAMPLE_MM = 1.0  # sampling of strands for the channel-gap test
+NEAR_MARGIN_MM = 1e-3  # a distance test at d mm measures only the segments within d + this: the rest are farther
 
 
 @dataclass(frozen=True)
@@ -215,11 +216,15 @@ def return_stationary(strands, positions, home, stationary):
 
 def _clear_towards(p, home, strands, gap, others, spacing):
     """``p``, or the first point on the way to ``home`` that is ``gap`` clear of the
-    strands; only points ``spacing`` clear of the other rods count."""
-    from pipeline.geom.polyline import polyline_distance
+    strands; only points ``spacing`` clear of the other rods count. (Only the strands'
+    segments near the way are measured: the others are farther than ``gap``.)"""
+    from pipeline.geom.polyline import Segments
+
+    segments = Segments(strands)
+    near = segments.within(np.minimum(p, home), np.maximum(p, home), gap + NEAR_MARGIN_MM)
 
     def clear(x):
-        return min(polyline_distance(s, x) for s in strands) >= gap
+        return segments.distance(x, near) >= gap
 
     def free(x):
         return all(np.hypot(*(x - q)) >= spacing for q in others)
@@ -334,9 +339,11 @@ def discs_overlap(centres, disc_r) -> bool:
 
 
 def _rods_clear(strands, centres, disc_r) -> bool:
-    from pipeline.geom.polyline import polyline_distance
+    from pipeline.geom.polyline import Segments
 
-    return all(polyline_distance(s, p) >= disc_r for p in centres.values() for s in strands)
+    segments = Segments(strands)
+    return all(segments.distance(p, segments.within(p, p, disc_r + NEAR_MARGIN_MM)) >= disc_r
+               for p in centres.values())
 
 
 def _min_channel_gap(diagram, strands, spacing) -> float:

@@ -472,3 +472,31 @@ def test_two_step_stairs_give_the_pair_of_the_whole_table(seed):
                 continue
             got = _best_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth, first)
             assert got == reference_two_steps(ha, hb, ph, pv, corner, ia, ib, m, g, tooth), (seed, trial, m)
+
+
+# ------------------------------------------------------------------ distances near a box
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_segments_near_a_box_decide_as_the_whole_polylines(seed):
+    """polyline.Segments (only the segments whose boxes come near the query box) decides
+    every ``distance ≥ d`` as the least polyline_distance over whole polylines does, and
+    gives its very float whenever the nearest segment is within reach; points on the
+    query box's segment, at rods' distances from wiggly strands, ties on a grid."""
+    from pipeline.geom.polyline import Segments, polyline_distance
+
+    rng = np.random.default_rng(seed)
+    grid = float(rng.choice([0.5, 1.0]))
+    strands = [np.cumsum(np.round(rng.normal(0, 3, (int(rng.integers(2, 80)), 2)) / grid) * grid, axis=0)
+               for _ in range(int(rng.integers(1, 4)))]
+    segments = Segments(strands)
+    for _ in range(20):
+        p, q = np.round(rng.uniform(-20, 20, (2, 2)) / grid) * grid
+        d = float(rng.choice([0.5, 2.0, 5.0, 10.0]))
+        near = segments.within(np.minimum(p, q), np.maximum(p, q), d + 1e-3)
+        for x in [p, q] + [p + f * (q - p) for f in rng.uniform(0, 1, 5)]:
+            whole = min(polyline_distance(s, x) for s in strands)
+            got = segments.distance(x, near)
+            assert (got >= d) == (whole >= d)
+            if whole <= d:
+                assert got == whole
