@@ -175,7 +175,7 @@ class CodeCheck:
 
 
 def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: float = 1e-9,
-                      resolve_vertices: bool = False) -> CodeCheck:
+                      resolve_vertices: bool = False, crossings: PlaneCrossings | None = None) -> CodeCheck:
     """Do these curves have the reference's signed Gauss code (up to relabelling)?
 
     Parameters
@@ -184,12 +184,15 @@ def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: fl
         The curves, one per strand, oriented like the reference strands.
     reference : tuple of tuple of (label, over, handedness)
         Per strand, as :meth:`pipeline.artifacts.Diagram.signed_code` gives.
+    crossings : PlaneCrossings, optional
+        The curves' :func:`plane_crossings` (same ``vertex_gap`` and ``eps``), where the
+        caller has them (:func:`pipeline.geom.crossing_update.updated_crossings`).
 
     Returns
     -------
     CodeCheck
     """
-    pc = plane_crossings(polylines, vertex_gap=vertex_gap, eps=eps)
+    pc = plane_crossings(polylines, vertex_gap=vertex_gap, eps=eps) if crossings is None else crossings
     if resolve_vertices:
         pc = resolve_vertex_crossings(pc, polylines, vertex_gap)
     if pc.degenerate:

@@ -27,11 +27,13 @@ import numpy as np
 
 from pipeline.geom import planar
 from pipeline.geom.stack_order import pass_order, passes_by_disc
-from pipeline.geom.topology import check_signed_code
+from pipeline.geom.crossing_update import updated_crossings
+from pipeline.geom.topology import check_signed_code, plane_crossings
 
 SAMPLE_MM = 0.5  # arc sampling: chord sagitta 0.5²/(8·5 mm) ≈ 0.006 mm
 PERTURB_MM = 0.05  # lift of stacked passes: ≫ the sagitta, ≪ any clearance
 MAX_PERTURBATION_ORDERS = 256  # orderings tried (2 passes on 8 shared rods)
+VERTEX_GAP_MM = 1e-9  # the code check's vertex gap and collinearity tolerance (its defaults)
 EXHAUSTIVE_ORDERS = 64  # up to this many orderings all are tried; beyond, the loose string's and its flips
 
 
@@ -72,11 +74,23 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         orders = itertools.chain(hinted, plain) if plain_too else hinted
     else:
         orders = plain
+    base = None   # the first order's lifts, sample owners and crossings: later orders update them
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
-        curves = [lifted_samples(p, SAMPLE_MM, {n: lift.get((k, n), 0.0) for n in range(len(p.pieces))})
-                  for k, p in enumerate(paths)]
-        check = check_signed_code(curves, reference, resolve_vertices=True)
+        lifts = [{n: lift.get((k, n), 0.0) for n in range(len(p.pieces))} for k, p in enumerate(paths)]
+        sampled = [lifted_samples(p, SAMPLE_MM, lifts[k], owners=True) for k, p in enumerate(paths)]
+        curves, owners = [c for c, _ in sampled], [o for _, o in sampled]
+        pc = None
+        if base is not None:
+            changed = [{n for n in lk if lk[n] != bk[n]} for lk, bk in zip(lifts, base[0])]
+            pc = updated_crossings(base[2], base[1], curves, owners, changed, vertex_gap=VERTEX_GAP_MM,
+                                   eps=VERTEX_GAP_MM)
+        if pc is None:
+            pc = plane_crossings(curves, vertex_gap=VERTEX_GAP_MM, eps=VERTEX_GAP_MM)
+            if base is None:
+                base = (lifts, owners, pc)
+        check = check_signed_code(curves, reference, vertex_gap=VERTEX_GAP_MM, eps=VERTEX_GAP_MM,
+                                  resolve_vertices=True, crossings=pc)
         if not check.ok:
             continue
         faces = planar.bounded_faces(curves)
@@ -120,8 +134,9 @@ def shared_passes(paths) -> list:
     return [by_disc[d] for d in sorted(by_disc)]
 
 
-def lifted_samples(path, spacing, lift) -> np.ndarray:
-    """(k, 2) polyline of a TautPath with arc ``piece`` lifted to radius + ``lift[piece]``.
+def lifted_samples(path, spacing, lift, owners: bool = False):
+    """(k, 2) polyline of a TautPath with arc ``piece`` lifted to radius + ``lift[piece]``;
+    with ``owners``, also (k,) int: the piece each sample came from.
 
     The tangent segments' ends move out with their arcs, so a lifted pass stays a
     hair outside the pass below it and crosses it cleanly where it leaves the stack.
@@ -150,6 +165,8 @@ def lifted_samples(path, spacing, lift) -> np.ndarray:
             rows.append((steps, 1.0, False, a[0], a[1], d[0], d[1]))
     pts = _linspace_samples(rows)
     keep = np.concatenate(([True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9))
+    if owners:
+        return pts[keep], np.repeat(np.arange(len(rows)), [r[0] for r in rows])[keep]
     return pts[keep]
 
 
