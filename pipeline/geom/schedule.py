@@ -69,17 +69,20 @@ class _Regions:
     def __iter__(self):
         return iter(zip(self.lo, self.hi))
 
-    def append(self, interval) -> None:
+    def append(self, interval):
+        """Add an open interval; returns the component it is now part of, (lo, hi), or None
+        when it is empty. Only points inside that component are pushed differently."""
         a, b = interval
         self.count += 1
         if not a < b:
-            return
+            return None
         first = bisect_right(self.hi, a)       # the first component ending after a
         last = bisect_left(self.lo, b) - 1     # the last one starting before b
         if first <= last:
             a, b = min(a, self.lo[first]), max(b, self.hi[last])
         self.lo[first:last + 1] = [a]
         self.hi[first:last + 1] = [b]
+        return a, b
 
     def outside(self, x, forward: bool):
         k = bisect_left(self.lo, x) - 1        # the last component starting before x
@@ -134,34 +137,61 @@ def _gjst_regions(r, d, p):
     """Forbidden start regions of Garey–Johnson–Simons–Tarjan for equal lengths p: open
     intervals (:class:`_Regions`), or None if some set of jobs cannot fit.
 
-    For each release time r_i (latest first) and each deadline d_j, the jobs released at
-    or after r_i and due by d_j are back-scheduled from d_j, never starting in a region;
-    the earliest such start bounds a new region. The back-schedules of one r_i share the
-    regions, so they run side by side: one step of every chain at a time (a subtraction and
-    a binary search, elementwise: each chain's floats are the ones it gives alone), which
-    makes the O(n³) steps O(n²) vector operations. Cost O(n³ log ρ) arithmetic."""
+    For each release time r_i (latest first) and each deadline d_j, the m jobs released at
+    or after r_i and due by d_j are back-scheduled from d_j, never starting in a region
+    (m steps x ← push(x − p)); the earliest such start bounds a new region. As r_i falls,
+    a deadline's m only grows and the regions change only inside the component a new one
+    joins, so each deadline's chain of starts is kept (:class:`_Chain`): it is cut back to
+    its first step that lands in the changed component and then run on to its m. Every
+    step is the one the chain from scratch takes, so the floats are the same; the steps
+    are O(n²) in all where the chains rarely reach the changed component (they end near
+    the latest release, where the new region lies), O(n³) at worst. Each step a binary
+    search over the regions' components."""
     regions = _Regions()
+    push = regions.outside
     tol = 1e-12 * (1.0 + np.max(np.abs(d)))
+    chains: dict = {}
+    changed = None
     for ri in np.unique(r)[::-1]:
+        if changed is not None:   # every chain so far is met again: the job sets only grow
+            for chain in chains.values():
+                chain.cut(*changed)
         ds = np.sort(d[r >= ri])
         last = np.r_[ds[1:] != ds[:-1], True]   # the largest set with a deadline is the binding one
-        count = np.flatnonzero(last) + 1        # jobs back-scheduled from each distinct deadline
-        sigma = ds[last]
-        lo, hi = np.array(regions.lo, dtype=np.float64), np.array(regions.hi, dtype=np.float64)
-        for step in range(int(count[-1])):
-            first = int(np.searchsorted(count, step, side="right"))   # chains with steps left: a suffix
-            x = sigma[first:] - p
-            if len(lo):
-                k = np.searchsorted(lo, x, side="left") - 1           # the last component starting below x
-                kk = np.maximum(k, 0)
-                x = np.where((k >= 0) & (x < hi[kk]), lo[kk], x)
-            sigma[first:] = x
-        cmin = sigma.min()
+        cmin = np.inf
+        for dj, m in zip(ds[last], np.flatnonzero(last) + 1):
+            chain = chains.get(dj)
+            if chain is None:
+                chain = chains[dj] = _Chain(dj)
+            cmin = min(cmin, chain.run(int(m), p, push))
         if cmin < ri - tol:
             return None
-        if cmin < ri + p:
-            regions.append((cmin - p, ri))
+        changed = regions.append((cmin - p, ri)) if cmin < ri + p else None
     return regions
+
+
+class _Chain:
+    """One deadline's back-schedule: ``starts[t]`` after t steps (``starts[0]`` the deadline),
+    ``below[t]`` minus the value step t + 1 pushed (its start before the push), which falls
+    with t."""
+
+    def __init__(self, deadline):
+        self.starts, self.below = [deadline], []
+
+    def cut(self, lo, hi) -> None:
+        """Forget every step from the first whose value before its push lies in (lo, hi)."""
+        t = bisect_right(self.below, -hi)   # the first step whose value is below hi
+        if t < len(self.below) and -self.below[t] > lo:
+            del self.starts[t + 1:], self.below[t:]
+
+    def run(self, m: int, p, push):
+        """The start after ``m`` steps (taking the steps not yet taken)."""
+        starts, below = self.starts, self.below
+        while len(starts) <= m:
+            y = starts[-1] - p
+            below.append(-y)
+            starts.append(push(y, False))
+        return starts[m]
 
 
 def _milp(wins, w):

@@ -497,3 +497,30 @@ def test_forbidden_regions_of_larger_instances_are_as_before(seed):
         for interval in old:
             components.append(interval)
         assert list(new) == list(components) and len(new) == len(old)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_a_kept_chain_cut_at_each_change_is_the_chain_from_scratch(seed):
+    """schedule._Chain, the kept back-schedule of one deadline: with regions appended
+    between runs anywhere (also across the chain's earlier steps, which the GJST regions
+    themselves rarely do), cutting it at each changed component and running it on gives
+    the starts that the chain run from scratch with today's regions gives, float for float."""
+    from pipeline.geom.schedule import _Chain, _Regions
+
+    rng = np.random.default_rng(2000 + seed)
+    p = float(rng.choice([1.0, 2.5, 0.7]))
+    regions = _Regions()
+    chains = {float(d): _Chain(float(d)) for d in rng.integers(20, 60, 4) * 0.5}
+    m = 0
+    for _ in range(12):
+        a = float(rng.integers(-20, 60)) * 0.5
+        changed = regions.append((a, a + float(rng.integers(0, 12)) * 0.5))
+        m += int(rng.integers(0, 4))
+        for d, chain in chains.items():
+            if changed is not None:
+                chain.cut(*changed)
+            got = chain.run(m, p, regions.outside)
+            x = d
+            for _ in range(m):
+                x = regions.outside(x - p, False)
+            assert got == x and chain.starts[m] == x
