@@ -39,8 +39,9 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     disc_radius_mm : float
     test : callable
         The cell test (:func:`pipeline.geom.taut.certify.cell_test`): the certificate,
-        ``test(paths, strands=None, plain_too=False)``: each step is searched from the
-        carried loose curve's stacking order, then the plain search (``plain_too``).
+        ``test(paths, strands=None, plain_too=False, memo=None)``: each step is searched
+        from the order that certified the step before (``memo``), then from the carried
+        loose curve's stacking order, then the plain search (``plain_too``).
     what : str
         What the times are, for messages (``motion parameter``, ``input angle``).
     on_step : callable, optional
@@ -56,10 +57,12 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     KnotError
         When rods collide, the string cannot be followed, loses a crossing or lengthens.
     """
+    from pipeline.geom.taut.certify import OrderMemo
     from pipeline.geom.taut.strings import taut_strings
 
     schedule = [(float(start), float(sum(p.length for p in paths)))]
     previous = centres_at(start)
+    memo = OrderMemo()   # each step first tries the order that certified the step before
     for t in times:
         current = centres_at(t)
         carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
@@ -75,11 +78,12 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
             raise KnotError(f"at {what} {t:.3f} the taut string cannot be followed ({exc})",
                             where="fixture", fix="report this knot") from None
         previous = current
-        # From the carried loose curve's own order on every shared rod (the order the passes
-        # physically keep), then the plain search (beyond 64 orders it reaches only the first
+        # From the order that certified the step before (the passes cannot slip past each
+        # other on a rod in one small step), then the carried loose curve's own order on every
+        # shared rod (the order the passes physically keep), then the plain search (beyond 64 orders it reaches only the first
         # 256, which flip the last 8 shared rods: a chain of 30 overhands failed its first
         # step that way), so every step the plain search certifies still passes.
-        ok = test(paths, carried, plain_too=True) is not None
+        ok = test(paths, carried, plain_too=True, memo=memo) is not None
         length = float(sum(p.length for p in paths))
         if not ok:
             raise KnotError(f"at {what} {t:.3f} the taut string loses the knot's crossings",

@@ -66,3 +66,37 @@ def test_plain_too_searches_the_loose_order_first_and_the_plain_orders_after(mon
     few, few_strands = _two_strands_round(5)        # 2⁵ = 32 orders: one exhaustive search
     assert _count_checks(monkeypatch, many, many_strands, plain_too=True) == (1 + 8) + 2 ** 8
     assert _count_checks(monkeypatch, few, few_strands, plain_too=True) == 2 ** 5
+
+
+def test_a_remembered_order_is_tried_first_and_only_where_it_fits(monkeypatch):
+    """OrderMemo (the motion's steps): the order that certified is remembered and tried
+    first next time, so a configuration whose certifying order is deep in the search
+    takes one check the second time; a memo of other rods is ignored."""
+    from test_crossing_update import _code_of, _crossed_strands, _sampled
+
+    from pipeline.geom import planar
+
+    paths = _crossed_strands(8, 11)
+    strands = [p.sample(1.0) for p in paths]
+    shared = {d: v for d, v in sorted(certify.passes_by_disc(paths).items()) if len(v) > 1}
+    ref = _sampled(paths, list(certify._hinted_orders(paths, strands, shared))[3])[1]
+    reference, cells = _code_of(ref), len(planar.bounded_faces(ref))
+    calls, real = [], certify.check_signed_code
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(certify, "check_signed_code", counted)
+    memo = certify.OrderMemo()
+    first = certify.certified_curves(paths, reference, cells, 0.0, strands, memo=memo)
+    searched = len(calls)
+    assert first is not None and searched == 4 and set(memo.order) == set(shared)
+    calls.clear()
+    again = certify.certified_curves(paths, reference, cells, 0.0, strands, memo=memo)
+    assert len(calls) == 1 and all(np.array_equal(a, b) for a, b in zip(again[0], first[0]))
+    calls.clear()
+    other = certify.OrderMemo()
+    other.order = {d + 100: v for d, v in memo.order.items()}   # rods these paths do not share
+    assert certify.certified_curves(paths, reference, cells, 0.0, strands, memo=other) is not None
+    assert len(calls) == searched

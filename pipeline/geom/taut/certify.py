@@ -37,7 +37,27 @@ VERTEX_GAP_MM = 1e-9  # the code check's vertex gap and collinearity tolerance (
 EXHAUSTIVE_ORDERS = 64  # up to this many orderings all are tried; beyond, the loose string's and its flips
 
 
-def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None, plain_too=False):
+class OrderMemo:
+    """The stacking order that last certified, for a run of nearby configurations (the
+    steps of a motion): ``order`` maps each shared rod's disc to its passes, inner first.
+    Over a small step the passes keep their order on a rod (none can slip past another),
+    so :func:`certified_curves` tries it first, before its own search; the certificate
+    is any order that certifies, so this only saves the search (the loose-order hint
+    alone was 19 % of a chain of 20 overhands' layout)."""
+
+    def __init__(self):
+        self.order = None
+
+    def first(self, shared):
+        """The remembered order for these shared rods, as a search order, or None."""
+        if self.order is None or list(self.order) != list(shared) or any(
+                set(self.order[d]) != set(v) for d, v in shared.items()):
+            return None
+        return tuple(tuple(self.order[d]) for d in shared)
+
+
+def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None, plain_too=False,
+                     memo: OrderMemo | None = None):
     """Sampled curves that certify the taut paths, with their CodeCheck; or None.
 
     Parameters
@@ -57,6 +77,9 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         With ``strands`` and many shared rods: where their order and its flips certify
         nothing, then also the first :data:`MAX_PERTURBATION_ORDERS` orders (what the
         search is without ``strands``), so that nothing that search certifies is lost.
+    memo : OrderMemo, optional
+        Its order is tried first (where it fits these shared rods); the order that
+        certifies is remembered in it.
 
     Returns
     -------
@@ -74,6 +97,9 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         orders = itertools.chain(hinted, plain) if plain_too else hinted
     else:
         orders = plain
+    remembered = memo.first(shared) if memo is not None else None
+    if remembered is not None:
+        orders = itertools.chain([remembered], orders)
     base = None   # the first order's lifts, sample owners and crossings: later orders update them
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
@@ -95,6 +121,8 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
             continue
         faces = planar.bounded_faces(curves)
         if len(faces) == expected_cells and min(f.area for f in faces) >= min_area:
+            if memo is not None:
+                memo.order = dict(zip(shared, order))
             return curves, check
     return None
 
@@ -115,15 +143,15 @@ def _hinted_orders(paths, strands, shared):
 
 
 def cell_test(diagram, string_diameter_mm: float):
-    """The cell test of one knot: ``test(paths, strands=None, plain_too=False)`` →
+    """The cell test of one knot: ``test(paths, strands=None, plain_too=False, memo=None)`` →
     :func:`certified_curves` for its signed code, k − s + 1 cells and a collapse area of
     one string cross-section (d²)."""
     reference = diagram.signed_code()
     expected = len(diagram.crossings) - len(diagram.strands) + 1
     min_area = string_diameter_mm ** 2
 
-    def test(paths, strands=None, plain_too=False):
-        return certified_curves(paths, reference, expected, min_area, strands, plain_too)
+    def test(paths, strands=None, plain_too=False, memo=None):
+        return certified_curves(paths, reference, expected, min_area, strands, plain_too, memo)
 
     return test
 
