@@ -500,3 +500,39 @@ def test_segments_near_a_box_decide_as_the_whole_polylines(seed):
             assert (got >= d) == (whole >= d)
             if whole <= d:
                 assert got == whole
+
+
+# ------------------------------------------------------------------ a polyline entering a disc
+
+
+def reference_intrusion(P, C, R, allowed):
+    """The block scan _validate made before the discs were found by binary search."""
+    from pipeline.geom.taut.discs import seg_dist
+
+    step = max(1, 200_000 // len(C))
+    for s0 in range(0, len(P) - 1, step):
+        a, b = P[s0:s0 + step + 1][:-1], P[s0:s0 + step + 1][1:]
+        dist = seg_dist(a, b, C)
+        slack = dist - R[None, :]
+        j, i = np.unravel_index(int(np.argmin(slack)), slack.shape)
+        if slack[j, i] < -allowed:
+            return s0 + int(j), int(i), float(dist[j, i])
+    return None
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_first_intrusion_is_the_block_scans(seed):
+    """taut.path._first_intrusion reports the segment, disc and distance the block scan
+    reported: random walks among discs of mixed radii, some entering, with blocks small
+    enough (many discs) that the first block matters, ties on a grid."""
+    from pipeline.geom.taut.path import _first_intrusion
+
+    rng = np.random.default_rng(seed)
+    grid = float(rng.choice([0.25, 0.5]))
+    walk = float(rng.choice([1.0, 12.0]))     # long segments: a disc near one's middle only
+    P = np.cumsum(np.round(rng.normal(0, walk, (int(rng.integers(2, 3000)), 2)) / grid) * grid, axis=0)
+    m = int(rng.choice([1, 3, 40, 700, 4000]))   # 4000 discs: blocks of 50 segments
+    C = np.round(rng.uniform(P.min(axis=0) - 5, P.max(axis=0) + 5, (m, 2)) / grid) * grid
+    R = rng.uniform(0.5, 5.0, m)   # no ties of the deepest slack
+    for allowed in (1e-9, 0.5, 10.0):
+        assert _first_intrusion(P, C, R, allowed) == reference_intrusion(P, C, R, allowed)
