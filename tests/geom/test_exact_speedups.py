@@ -522,10 +522,10 @@ def reference_intrusion(P, C, R, allowed):
 
 @pytest.mark.parametrize("seed", range(40))
 def test_first_intrusion_is_the_block_scans(seed):
-    """taut.path._first_intrusion reports the segment, disc and distance the block scan
+    """taut.discs.first_intrusion reports the segment, disc and distance the block scan
     reported: random walks among discs of mixed radii, some entering, with blocks small
     enough (many discs) that the first block matters, ties on a grid."""
-    from pipeline.geom.taut.path import _first_intrusion
+    from pipeline.geom.taut.discs import first_intrusion
 
     rng = np.random.default_rng(seed)
     grid = float(rng.choice([0.25, 0.5]))
@@ -535,4 +535,4 @@ def test_first_intrusion_is_the_block_scans(seed):
     C = np.round(rng.uniform(P.min(axis=0) - 5, P.max(axis=0) + 5, (m, 2)) / grid) * grid
     R = rng.uniform(0.5, 5.0, m)   # no ties of the deepest slack
     for allowed in (1e-9, 0.5, 10.0):
-        assert _first_intrusion(P, C, R, allowed) == reference_intrusion(P, C, R, allowed)
+        assert first_intrusion(P, C, R, allowed) == reference_intrusion(P, C, R, allowed)
