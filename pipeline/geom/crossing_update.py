@@ -55,7 +55,7 @@ def updated_crossings(base, base_owner, curves, owner, changed, *, vertex_gap: f
         None where the unchanged pieces' samples are not the old ones, or do not
         line up; then run :func:`pipeline.geom.topology.plane_crossings` in full.
     """
-    from pipeline.geom.topology import PlaneCrossings, _passes
+    from pipeline.geom.topology import crossings_of
 
     table = planar.segment_table(curves)
     old = base.table
@@ -82,7 +82,7 @@ def updated_crossings(base, base_owner, curves, owner, changed, *, vertex_gap: f
     if len(moved):
         hits += planar.decide_pairs(table, _pairs_with(table, moved), vertex_gap=vertex_gap, eps=eps)
     hits.sort(key=lambda h: (h.i, h.j))
-    return PlaneCrossings(table, hits, _passes(table, hits, curves))
+    return crossings_of(table, hits, curves)
 
 
 def _strand_map(old_owner, new_owner, changed) -> np.ndarray | None:

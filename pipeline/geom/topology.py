@@ -34,6 +34,7 @@ class PlaneCrossings:
     table: planar.SegmentTable
     hits: list
     passes: list
+    cums: tuple = ()   # per polyline, its cumulative arc lengths (mm), as the passes used them
 
     @property
     def crossings(self) -> list:
@@ -51,14 +52,21 @@ def plane_crossings(polylines, *, vertex_gap: float, eps: float) -> PlaneCrossin
     """
     table = planar.segment_table(polylines)
     hits = planar.decide_pairs(table, planar.candidate_pairs(table), vertex_gap=vertex_gap, eps=eps)
-    return PlaneCrossings(table, hits, _passes(table, hits, polylines))
+    return crossings_of(table, hits, polylines)
 
 
-def _passes(table, hits, polylines, directions=None) -> list:
-    """Per polyline, its passes (s, crossing index, unit direction) sorted by s; a crossing's
-    direction on a segment is the segment's, or ``directions[(hit, side)]`` where given."""
-    cums = [cumulative_length(p) for p in polylines]
-    passes = [[] for _ in polylines]
+def crossings_of(table, hits, polylines, directions=None, cums=()) -> PlaneCrossings:
+    """The :class:`PlaneCrossings` of decided ``hits``: their passes (:func:`_passes`), with the
+    polylines' cumulative lengths (``cums`` where the caller has them)."""
+    cums = tuple(cums) or tuple(cumulative_length(p) for p in polylines)
+    return PlaneCrossings(table, hits, _passes(table, hits, cums, directions), cums)
+
+
+def _passes(table, hits, cums, directions=None) -> list:
+    """Per polyline (``cums``: its cumulative arc lengths), its passes (s, crossing index,
+    unit direction) sorted by s; a crossing's direction on a segment is the segment's, or
+    ``directions[(hit, side)]`` where given."""
+    passes = [[] for _ in cums]
     for c, h in enumerate(h for h in hits if h.kind == "cross"):
         for side, (seg, t) in enumerate(((h.i, h.t), (h.j, h.u))):
             k, i = int(table.strand[seg]), int(table.index[seg])
@@ -119,7 +127,7 @@ def resolve_vertex_crossings(pc: PlaneCrossings, polylines, vertex_gap: float) -
         keep.append(hit)
         directions[(hit, 0)], directions[(hit, 1)] = da, db
     keep.sort(key=lambda h: (h.i, h.j))
-    return PlaneCrossings(table, keep, _passes(table, keep, polylines, directions))
+    return crossings_of(table, keep, polylines, directions, pc.cums)
 
 
 def _transversal(a, b, hs, pts, first):
