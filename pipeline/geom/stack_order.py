@@ -42,7 +42,7 @@ def shared_angle(a, b) -> tuple[float, float]:
 
 class _Views:
     """What :func:`pass_order` needs of the paths and strands, each computed once per call:
-    a strand's arc lengths, its polar angles (unwrapped) and radii about a rod, and a path's
+    a strand's polar angles (unwrapped), radii and arc lengths about a rod, and a path's
     unwrapped polar angle at the start of each of its pieces about a rod. Every value is the
     one the per-pass computation gives (the same operations on the same numbers), so the
     order is the same; passes of one rod share the work instead of repeating it over the
@@ -50,19 +50,16 @@ class _Views:
 
     def __init__(self, paths, strands):
         self.paths, self.strands = paths, strands
-        self._cum, self._polar, self._pieces, self._ends = {}, {}, {}, {}
-
-    def cum(self, k) -> np.ndarray:
-        if k not in self._cum:
-            p = np.asarray(self.strands[k], dtype=float)
-            self._cum[k] = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
-        return self._cum[k]
+        self._polar, self._pieces, self._ends = {}, {}, {}
 
     def polar(self, k, disc, centre):
-        """(unwrapped polar angle from the strand's own start, radius) per sample about ``centre``."""
+        """(unwrapped polar angle from the strand's own start, radius, arc length) per sample,
+        about ``centre`` (the arc lengths too: from the samples less the centre, as the
+        per-pass computation took them, since (x₁ − c) − (x₀ − c) is not always x₁ − x₀)."""
         if (k, disc) not in self._polar:
             p = np.asarray(self.strands[k], dtype=float) - np.asarray(centre, dtype=float)[None, :]
-            self._polar[(k, disc)] = (np.unwrap(np.arctan2(p[:, 1], p[:, 0])), np.hypot(p[:, 0], p[:, 1]))
+            cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+            self._polar[(k, disc)] = (np.unwrap(np.arctan2(p[:, 1], p[:, 0])), np.hypot(p[:, 0], p[:, 1]), cum)
         return self._polar[(k, disc)]
 
     def piece_angles(self, k, disc, centre) -> list:
@@ -103,14 +100,13 @@ class _Views:
 
         One strand may pass a rod several times at the same unwrapped angle (there and
         back); the turning direction and the place along the string tell the passes apart."""
-        raw, r = self.polar(k, disc, centre)
+        raw, r, cum = self.polar(k, disc, centre)
         u = raw + (u_start - raw[0])
         a, b = u[:-1] - u_target, u[1:] - u_target
         hit = np.flatnonzero(((a < 0) & (b >= 0) if sign > 0 else (a > 0) & (b <= 0)))
         if not len(hit):
             return math.inf
         w = a[hit] / (a[hit] - b[hit])
-        cum = self.cum(k)
         at = cum[hit] + w * (cum[hit + 1] - cum[hit])
         j = int(np.argmin(np.abs(at / max(cum[-1], 1e-12) - fraction)))
         return float(r[hit[j]] + w[j] * (r[hit[j] + 1] - r[hit[j]]))

@@ -522,17 +522,79 @@ def reference_intrusion(P, C, R, allowed):
 
 @pytest.mark.parametrize("seed", range(40))
 def test_first_intrusion_is_the_block_scans(seed):
-    """taut.discs.first_intrusion reports the segment, disc and distance the block scan
+    """taut.intrusion.first_intrusion reports the segment, disc and distance the block scan
     reported: random walks among discs of mixed radii, some entering, with blocks small
     enough (many discs) that the first block matters, ties on a grid."""
-    from pipeline.geom.taut.discs import first_intrusion
+    from pipeline.geom.taut.intrusion import first_intrusion
 
     rng = np.random.default_rng(seed)
     grid = float(rng.choice([0.25, 0.5]))
     walk = float(rng.choice([1.0, 12.0]))     # long segments: a disc near one's middle only
-    P = np.cumsum(np.round(rng.normal(0, walk, (int(rng.integers(2, 3000)), 2)) / grid) * grid, axis=0)
+    steps = np.round(rng.normal(0, walk, (int(rng.integers(2, 3000)), 2)) / grid) * grid
+    if seed % 3 == 0:   # a few long jumps in a fine walk: measured against every disc
+        steps[rng.integers(0, len(steps), 3)] *= 60.0
+    P = np.cumsum(steps, axis=0)
     m = int(rng.choice([1, 3, 40, 700, 4000]))   # 4000 discs: blocks of 50 segments
     C = np.round(rng.uniform(P.min(axis=0) - 5, P.max(axis=0) + 5, (m, 2)) / grid) * grid
     R = rng.uniform(0.5, 5.0, m)   # no ties of the deepest slack
     for allowed in (1e-9, 0.5, 10.0):
         assert first_intrusion(P, C, R, allowed) == reference_intrusion(P, C, R, allowed)
+
+
+# ------------------------------------------------------------------ the loose-order hint's ray radius
+
+
+def reference_ray_radius(strand, centre, u_target, u_start, sign, fraction):
+    """stack_order._ray_radius as it was, per pass, before _Views shared the work."""
+    p = np.asarray(strand, dtype=float) - np.asarray(centre, dtype=float)[None, :]
+    u = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+    u += u_start - u[0]
+    r = np.hypot(p[:, 0], p[:, 1])
+    a, b = u[:-1] - u_target, u[1:] - u_target
+    hit = np.flatnonzero(((a < 0) & (b >= 0) if sign > 0 else (a > 0) & (b <= 0)))
+    if not len(hit):
+        return math.inf
+    w = a[hit] / (a[hit] - b[hit])
+    cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+    at = cum[hit] + w * (cum[hit + 1] - cum[hit])
+    j = int(np.argmin(np.abs(at / max(cum[-1], 1e-12) - fraction)))
+    return float(r[hit[j]] + w[j] * (r[hit[j] + 1] - r[hit[j]]))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_ray_radius_of_the_shared_views_is_the_per_pass_one(seed):
+    """_Views.ray_radius gives the old per-pass float, also where two ray crossings are
+    (nearly) equally far along the string from the pass: a strand that turns there and
+    back about the rod, asked at the midpoint of its crossings and the floats beside it.
+    (Arc lengths taken from the samples themselves rather than less the centre pick the
+    other crossing in 7 of 20000 such cases, so the arc lengths
+    themselves are compared too.)"""
+    from pipeline.geom.stack_order import _Views
+
+    rng = np.random.default_rng(300 + seed)
+    for _ in range(10):   # scattered strands: the arc lengths less the centre differ in 76 of 200
+        s, c = rng.uniform(-300, 300, (40, 2)), rng.uniform(-300, 300, 2)
+        p = s - c
+        cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+        assert np.array_equal(_Views([None], [s]).polar(0, 0, c)[2], cum)
+    for _ in range(50):
+        c = rng.uniform(-50, 150, 2)
+        th = np.concatenate([np.linspace(-1, 1, 7), np.linspace(1, -1, 7)[1:], np.linspace(-1, 1, 7)[1:]])
+        th = th + rng.normal(0, 0.05, len(th))
+        rad = rng.uniform(5, 40, len(th))
+        s = np.stack([c[0] + rad * np.cos(th), c[1] + rad * np.sin(th)], axis=1)
+        u_start = math.atan2(s[0, 1] - c[1], s[0, 0] - c[0])
+        views = _Views([None], [s])
+        p = s - c
+        u = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+        u += u_start - u[0]
+        hit = np.flatnonzero((u[:-1] < 0) & (u[1:] >= 0))
+        cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+        at = (cum[hit] + u[hit] / (u[hit] - u[hit + 1]) * (cum[hit + 1] - cum[hit])) / cum[-1]
+        middle = [float((at[0] + at[-1]) / 2)] if len(hit) > 1 else []   # two crossings equally far
+        assert np.array_equal(views.polar(0, 0, c)[2], cum)
+        for sign in (1.0, -1.0):
+            for f in rng.uniform(0, 1, 2).tolist() + middle:
+                for frac in (f, float(np.nextafter(f, 0)), float(np.nextafter(f, 1))):
+                    assert views.ray_radius(0, 0, c, 0.0, u_start, sign, frac) == \
+                        reference_ray_radius(s, c, 0.0, u_start, sign, frac)

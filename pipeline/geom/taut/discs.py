@@ -34,51 +34,6 @@ def seg_dist(a, b, C):
     return np.hypot(wx - s * dx, wy - s * dy)
 
 
-INTRUSION_BLOCK = 200_000  # segments × discs per block of the report's order (below)
-
-
-def first_intrusion(P, C, R, allowed):
-    """(segment, disc, distance mm) of a segment of P that comes nearer than R − ``allowed``
-    to a centre of C, or None: in blocks of ``INTRUSION_BLOCK // len(C)`` segments, the
-    first block with one, and in it the least slack (the first such segment, then disc).
-
-    A segment is at least |c − a| − |b − a| from c (a its start), so only a segment whose
-    start is within R − allowed + the longest segment (+ 1 µm, far above rounding) of a
-    centre, in x and in y, can come that near: those are found per disc by binary search
-    in the starts sorted by x, and measured as :func:`seg_dist` measures (the same
-    operations per pair, so the same floats). O(n log n + pairs) instead of O(n·m): the
-    taut solver's input check (:func:`pipeline.geom.taut.path.taut_path`) was a tenth of
-    the layout of a chain of 20 overhands."""
-    a, b = P[:-1], P[1:]
-    reach = float(R.max()) - allowed + float(np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]).max()) + 1e-6
-    if reach <= 0.0:
-        return None
-    order = np.argsort(a[:, 0], kind="stable")
-    xs = a[order, 0]
-    lo = np.searchsorted(xs, C[:, 0] - reach, side="left")
-    count = np.searchsorted(xs, C[:, 0] + reach, side="right") - lo
-    first = np.cumsum(count) - count
-    seg = order[np.arange(int(count.sum())) - np.repeat(first - lo, count)]
-    disc = np.repeat(np.arange(len(C)), count)
-    near = np.abs(a[seg, 1] - C[disc, 1]) <= reach
-    seg, disc = seg[near], disc[near]
-    dx, dy = b[seg, 0] - a[seg, 0], b[seg, 1] - a[seg, 1]
-    wx, wy = C[disc, 0] - a[seg, 0], C[disc, 1] - a[seg, 1]
-    ll = dx * dx + dy * dy
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = (wx * dx + wy * dy) / ll
-    s = np.where(ll > 0, np.clip(s, 0.0, 1.0), 0.0)
-    dist = np.hypot(wx - s * dx, wy - s * dy)
-    slack = dist - R[disc]
-    bad = np.flatnonzero(slack < -allowed)
-    if not len(bad):
-        return None
-    step = max(1, INTRUSION_BLOCK // len(C))
-    block = np.flatnonzero(seg // step == int(seg[bad].min()) // step)
-    pick = block[np.lexsort((disc[block], seg[block], slack[block]))[0]]
-    return int(seg[pick]), int(disc[pick]), float(dist[pick])
-
-
 def _winding(loops, C) -> np.ndarray:
     """(len(loops), m) int winding numbers of centres C (m, 2) about closed polygons.
 

@@ -84,7 +84,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pipeline.geom.grid import steps
-from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, first_intrusion, warm_start
+from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, warm_start
+from pipeline.geom.taut.intrusion import first_intrusion
 from pipeline.geom.taut.sleeve import homotopy_word, point_geodesic
 
 __all__ = ["REL_TOL", "Segment", "Arc", "Contact", "TautPath", "taut_path", "homotopy_word",
