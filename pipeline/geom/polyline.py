@@ -107,9 +107,9 @@ class Segments:
     does, at the cost of the segments near the box."""
 
     def __init__(self, polylines):
-        pts = [np.asarray(p, dtype=np.float64) for p in polylines]
-        self.a = np.vstack([p[:-1] for p in pts])
-        b = np.vstack([p[1:] for p in pts])
+        pts = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polylines]
+        self.a = np.vstack([p[:-1] for p in pts] + [np.zeros((0, 2))])   # a lone point has no segment
+        b = np.vstack([p[1:] for p in pts] + [np.zeros((0, 2))])
         self.ab = b - self.a
         self.denom = np.einsum("ij,ij->i", self.ab, self.ab)
         self.lo, self.hi = np.minimum(self.a, b), np.maximum(self.a, b)

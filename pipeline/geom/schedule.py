@@ -172,8 +172,8 @@ def _gjst_regions(r, d, p):
 
 class _Chain:
     """One deadline's back-schedule: ``starts[t]`` after t steps (``starts[0]`` the deadline),
-    ``below[t]`` minus the value step t + 1 pushed (its start before the push), which falls
-    with t."""
+    ``below[t]`` minus the value step t + 1 pushed (its start before the push): the values
+    fall with t, so ``below`` rises, as a binary search wants."""
 
     def __init__(self, deadline):
         self.starts, self.below = [deadline], []

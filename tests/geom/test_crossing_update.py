@@ -75,7 +75,7 @@ def test_every_order_updated_from_the_first_gives_the_full_crossings(n, seed):
                 for o in orders}) > 1, "the flips must move crossings, or the test shows nothing"
 
 
-def test_a_misreported_change_falls_back_or_still_agrees():
+def test_a_misreported_change_falls_back():
     """Told that nothing changed when a rod's order did, the update must not carry the
     moved segments over as they were: it sees the samples differ and returns None."""
     paths = _crossed_strands(5, 7)
@@ -88,11 +88,7 @@ def test_a_misreported_change_falls_back_or_still_agrees():
     lifts, curves, owners = _sampled(paths, flipped)
     assert any(lk != bk for lk, bk in zip(lifts, base_lifts)), disc
     got = updated_crossings(base, base_owners, curves, owners, [set(), set()], vertex_gap=GAP, eps=GAP)
-    full = plane_crossings(curves, vertex_gap=GAP, eps=GAP)
-    if got is not None:   # only if every sample happened to stay (then the hits are the same too)
-        _same(got, full)
-    else:
-        assert got is None
+    assert got is None
 
 
 def test_the_cell_test_certifies_as_without_the_update(monkeypatch):

@@ -41,9 +41,11 @@ class OrderMemo:
     """The stacking order that last certified, for a run of nearby configurations (the
     steps of a motion): ``order`` maps each shared rod's disc to its passes, inner first.
     Over a small step the passes keep their order on a rod (none can slip past another),
-    so :func:`certified_curves` tries it first, before its own search; the certificate
-    is any order that certifies, so this only saves the search (the loose-order hint
-    alone was 19 % of a chain of 20 overhands' layout)."""
+    so :func:`certified_curves` tries it first, before its own search (the loose-order hint
+    alone was 19 % of a chain of 20 overhands' layout). The certificate is any order that
+    certifies: a configuration the search certifies still passes, and one whose only
+    certifying order lies outside the bounded search (beyond 64 orders) but is the
+    remembered one now passes too."""
 
     def __init__(self):
         self.order = None
@@ -86,7 +88,8 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
     (list of (n, 2) float, CodeCheck) or None
         Cost: one code check per ordering tried: ∏ passes! over shared rods up to
         :data:`EXHAUSTIVE_ORDERS`, beyond 1 + Σ(passes! − 1) with ``strands`` (and
-        :data:`MAX_PERTURBATION_ORDERS` more with ``plain_too``).
+        :data:`MAX_PERTURBATION_ORDERS` more with ``plain_too``); at most one more with a
+        ``memo`` whose order fits (tried first, then skipped in the search).
     """
     by_disc = passes_by_disc(paths)
     shared = {d: v for d, v in sorted(by_disc.items()) if len(v) > 1}
@@ -98,8 +101,8 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
     else:
         orders = plain
     remembered = memo.first(shared) if memo is not None else None
-    if remembered is not None:
-        orders = itertools.chain([remembered], orders)
+    if remembered is not None:   # first, and not again in the search
+        orders = itertools.chain([remembered], (o for o in orders if o != remembered))
     base = None   # the first order's lifts, sample owners and crossings: later orders update them
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
