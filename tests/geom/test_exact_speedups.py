@@ -534,6 +534,8 @@ def test_first_intrusion_is_the_block_scans(seed):
     if seed % 3 == 0:   # a few long jumps in a fine walk: measured against every disc
         steps[rng.integers(0, len(steps), 3)] *= 60.0
     P = np.cumsum(steps, axis=0)
+    if seed % 4 == 1:   # a narrow band in x: every disc's x-range holds most starts (chunked)
+        P[:, 0] *= 0.01
     m = int(rng.choice([1, 3, 40, 700, 4000]))   # 4000 discs: blocks of 50 segments
     C = np.round(rng.uniform(P.min(axis=0) - 5, P.max(axis=0) + 5, (m, 2)) / grid) * grid
     R = rng.uniform(0.5, 5.0, m)   # no ties of the deepest slack

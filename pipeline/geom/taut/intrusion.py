@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 INTRUSION_BLOCK = 200_000  # segments × discs per block of the report's order, and per dense chunk
-LONG_SEGMENT = 8.0  # segments longer than this × the median are measured against every disc
+LONG_SEGMENT = 8.0  # segments longer than this × the mean are measured against every disc
 
 
 def first_intrusion(P, C, R, allowed):
@@ -16,9 +16,9 @@ def first_intrusion(P, C, R, allowed):
 
     A segment is at least |c − a| − |b − a| from c (a its start), so only a segment whose
     start is within R − allowed + its length (+ 1 µm, far above rounding) of a centre, in
-    x and in y, can come that near. The starts of the segments up to :data:`LONG_SEGMENT`
-    × the median length are binned on a grid of that reach, and each disc takes the 3 × 3
-    cells around it; the few longer ones are measured against every disc, in chunks. Each
+    x and in y, can come that near. For the segments up to :data:`LONG_SEGMENT` × the
+    mean length those are found per disc by binary search in their starts sorted by x;
+    the few longer ones are measured against every disc; both in bounded chunks. Each
     pair is measured as :func:`pipeline.geom.taut.discs.seg_dist` measures (the same
     operations, so the same floats).
     O(n log n + nearby pairs) instead of O(n·m): the taut solver's input check
@@ -29,10 +29,11 @@ def first_intrusion(P, C, R, allowed):
     if need <= 0.0 or not len(a):
         return None   # no segment can come nearer than a non-positive distance
     length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
-    long = length > LONG_SEGMENT * float(np.median(length))
-    found = [_near_pairs(a, b, C, R, allowed, np.flatnonzero(~long), need)]
-    rows = max(1, INTRUSION_BLOCK // len(C))
+    long = length > LONG_SEGMENT * float(length.mean())
     longs = np.flatnonzero(long)
+    short = None if not len(longs) else np.flatnonzero(~long)   # None: every segment
+    found = [_near_pairs(a, b, C, R, allowed, short, need + float(length[~long].max()) + 1e-6)]
+    rows = max(1, INTRUSION_BLOCK // len(C))
     for k in range(0, len(longs), rows):
         seg = np.repeat(longs[k:k + rows], len(C))
         found.append(_bad_pairs(a, b, C, R, allowed, seg, np.tile(np.arange(len(C)), len(longs[k:k + rows]))))
@@ -45,33 +46,27 @@ def first_intrusion(P, C, R, allowed):
     return int(seg[pick]), int(disc[pick]), float(dist[pick])
 
 
-def _near_pairs(a, b, C, R, allowed, segs, need):
-    """The intruding pairs among segments ``segs`` (short) and the discs, by a grid of their starts."""
-    if not len(segs):
-        return _bad_pairs(a, b, C, R, allowed, segs, segs)
-    reach = need + float(np.hypot(b[segs, 0] - a[segs, 0], b[segs, 1] - a[segs, 1]).max()) + 1e-6
-    origin = a[segs].min(axis=0) - reach
-    cells = np.floor((a[segs] - origin) / reach).astype(np.int64)
-    ny = int(cells[:, 1].max()) + 1
-    key = cells[:, 0] * ny + cells[:, 1]
-    order = np.argsort(key, kind="stable")
-    keys = key[order]
-    at = np.floor((C - origin) / reach).astype(np.int64)
-    lo_all, count_all, disc_all = [], [], []
-    for ox in (-1, 0, 1):
-        for oy in (-1, 0, 1):
-            cx, cy = at[:, 0] + ox, at[:, 1] + oy
-            k = np.where((cy >= 0) & (cy < ny), cx * ny + cy, -1)   # off the grid's columns: no cell
-            lo = np.searchsorted(keys, k, side="left")
-            lo_all.append(lo)
-            count_all.append(np.where(k >= 0, np.searchsorted(keys, k, side="right") - lo, 0))
-            disc_all.append(np.arange(len(C)))
-    lo, count, disc = np.concatenate(lo_all), np.concatenate(count_all), np.concatenate(disc_all)
-    first = np.cumsum(count) - count
-    seg = segs[order[np.arange(int(count.sum())) - np.repeat(first - lo, count)]]
-    disc = np.repeat(disc, count)
-    near = (np.abs(a[seg, 0] - C[disc, 0]) <= reach) & (np.abs(a[seg, 1] - C[disc, 1]) <= reach)
-    return _bad_pairs(a, b, C, R, allowed, seg[near], disc[near])
+def _near_pairs(a, b, C, R, allowed, segs, reach):
+    """The intruding pairs among segments ``segs`` (short; None: all) and the discs: per
+    disc, the segments whose starts lie within ``reach`` in x (a binary search in the starts
+    sorted by x), then in y; the discs in groups of at most :data:`INTRUSION_BLOCK` pairs."""
+    order = np.argsort(a[:, 0], kind="stable") if segs is None else segs[np.argsort(a[segs, 0], kind="stable")]
+    xs = a[order, 0]
+    lo = np.searchsorted(xs, C[:, 0] - reach, side="left")
+    count = np.searchsorted(xs, C[:, 0] + reach, side="right") - lo
+    total = np.cumsum(count)
+    found, start = [], 0
+    while start < len(C):   # discs start..stop−1: at most INTRUSION_BLOCK pairs, or one disc
+        base = total[start - 1] if start else 0
+        stop = max(start + 1, int(np.searchsorted(total, base + INTRUSION_BLOCK, side="right")))
+        cnt = count[start:stop]
+        first = np.cumsum(cnt) - cnt
+        seg = order[np.arange(int(cnt.sum())) - np.repeat(first - lo[start:stop], cnt)]
+        disc = np.repeat(np.arange(start, stop), cnt)
+        near = np.abs(a[seg, 1] - C[disc, 1]) <= reach
+        found.append(_bad_pairs(a, b, C, R, allowed, seg[near], disc[near]))
+        start = stop
+    return tuple(np.concatenate([f[n] for f in found]) for n in range(4))
 
 
 def _bad_pairs(a, b, C, R, allowed, seg, disc):
