@@ -80,9 +80,10 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
         previous = current
         # From the order that certified the step before (the passes cannot slip past each
         # other on a rod in one small step), then the carried loose curve's own order on every
-        # shared rod (the order the passes physically keep), then the plain search (beyond 64 orders it reaches only the first
-        # 256, which flip the last 8 shared rods: a chain of 30 overhands failed its first
-        # step that way), so every step the plain search certifies still passes.
+        # shared rod (the order the passes physically keep), then the plain search (beyond 64
+        # orders it reaches only the first 256, which flip the last 8 shared rods: a chain of 30
+        # overhands failed its first step that way), so every step the plain search certifies
+        # still passes.
         ok = test(paths, carried, plain_too=True, memo=memo) is not None
         length = float(sum(p.length for p in paths))
         if not ok:

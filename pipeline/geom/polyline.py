@@ -89,9 +89,14 @@ def polyline_distance(points, point) -> float:
     """Distance from ``point`` (2,) to the polyline ``points`` (n, 2), mm."""
     pts = np.asarray(points, dtype=np.float64)
     p = np.asarray(point, dtype=np.float64)
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    denom = np.einsum("ij,ij->i", ab, ab)
+    a = pts[:-1]
+    ab = pts[1:] - a
+    return _least_distance(a, ab, np.einsum("ij,ij->i", ab, ab), p)
+
+
+def _least_distance(a, ab, denom, p) -> float:
+    """Least distance (mm) from ``p`` to the segments a[j] → a[j] + ab[j] (``denom``: their
+    squared lengths): :func:`polyline_distance` and :meth:`Segments.distance` alike."""
     t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
     return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
 
@@ -121,10 +126,8 @@ class Segments:
     def distance(self, point, picked) -> float:
         if not len(picked):
             return math.inf
-        p = np.asarray(point, dtype=np.float64)
-        a, ab, denom = self.a[picked], self.ab[picked], self.denom[picked]
-        t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
-        return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
+        return _least_distance(self.a[picked], self.ab[picked], self.denom[picked],
+                               np.asarray(point, dtype=np.float64))
 
 
 def resample(points, spacing: float) -> np.ndarray:

@@ -86,11 +86,11 @@ class _Views:
         if k not in self._ends:
             rows = []
             for pc in self.paths[k].pieces:
-                if hasattr(pc, "sweep"):
-                    rows.append((pc.centre, pc.sweep, pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)))
-                else:
-                    rows.append((None, 0.0, pc.start, pc.end))
-            self._ends[k] = [(c, sw, (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for c, sw, a, b in rows]
+                arc = hasattr(pc, "sweep")
+                a, b = (pc.point(pc.start_angle), pc.point(pc.start_angle + pc.sweep)) if arc else (pc.start, pc.end)
+                rows.append((pc.centre if arc else None, pc.sweep if arc else 0.0,
+                             (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
+            self._ends[k] = rows
         return self._ends[k]
 
     def ray_radius(self, k, disc, centre, u_target, u_start, sign: float, fraction: float) -> float:

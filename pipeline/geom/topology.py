@@ -182,7 +182,10 @@ class CodeCheck:
     positions: dict = None
 
 
-def check_signed_code(polylines, reference, *, vertex_gap: float = 1e-9, eps: float = 1e-9,
+CODE_TOL_MM = 1e-9  # the code check's vertex gap and collinearity tolerance
+
+
+def check_signed_code(polylines, reference, *, vertex_gap: float = CODE_TOL_MM, eps: float = CODE_TOL_MM,
                       resolve_vertices: bool = False, crossings: PlaneCrossings | None = None) -> CodeCheck:
     """Do these curves have the reference's signed Gauss code (up to relabelling)?
 

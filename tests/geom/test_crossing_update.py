@@ -13,10 +13,10 @@ from pipeline.geom import planar
 from pipeline.geom.crossing_update import updated_crossings
 from pipeline.geom.taut import certify
 from pipeline.geom.taut.path import taut_path
-from pipeline.geom.topology import check_signed_code, plane_crossings
+from pipeline.geom.topology import CODE_TOL_MM, check_signed_code, plane_crossings
 
 R = 5.0
-GAP = certify.VERTEX_GAP_MM
+GAP = CODE_TOL_MM
 
 
 def _crossed_strands(n: int, seed: int):

@@ -28,12 +28,11 @@ import numpy as np
 from pipeline.geom import planar
 from pipeline.geom.stack_order import pass_order, passes_by_disc
 from pipeline.geom.crossing_update import updated_crossings
-from pipeline.geom.topology import check_signed_code, plane_crossings
+from pipeline.geom.topology import CODE_TOL_MM, check_signed_code, plane_crossings
 
 SAMPLE_MM = 0.5  # arc sampling: chord sagitta 0.5²/(8·5 mm) ≈ 0.006 mm
 PERTURB_MM = 0.05  # lift of stacked passes: ≫ the sagitta, ≪ any clearance
 MAX_PERTURBATION_ORDERS = 256  # orderings tried (2 passes on 8 shared rods)
-VERTEX_GAP_MM = 1e-9  # the code check's vertex gap and collinearity tolerance (its defaults)
 EXHAUSTIVE_ORDERS = 64  # up to this many orderings all are tried; beyond, the loose string's and its flips
 
 
@@ -112,14 +111,13 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         pc = None
         if base is not None:
             changed = [{n for n in lk if lk[n] != bk[n]} for lk, bk in zip(lifts, base[0])]
-            pc = updated_crossings(base[2], base[1], curves, owners, changed, vertex_gap=VERTEX_GAP_MM,
-                                   eps=VERTEX_GAP_MM)
+            pc = updated_crossings(base[2], base[1], curves, owners, changed, vertex_gap=CODE_TOL_MM,
+                                   eps=CODE_TOL_MM)
         if pc is None:
-            pc = plane_crossings(curves, vertex_gap=VERTEX_GAP_MM, eps=VERTEX_GAP_MM)
+            pc = plane_crossings(curves, vertex_gap=CODE_TOL_MM, eps=CODE_TOL_MM)
             if base is None:
                 base = (lifts, owners, pc)
-        check = check_signed_code(curves, reference, vertex_gap=VERTEX_GAP_MM, eps=VERTEX_GAP_MM,
-                                  resolve_vertices=True, crossings=pc)
+        check = check_signed_code(curves, reference, resolve_vertices=True, crossings=pc)
         if not check.ok:
             continue
         faces = planar.bounded_faces(curves)

@@ -25,8 +25,15 @@ _MIN_DT = 1e-9  # smallest continuation step in the radius scale t
 
 def seg_dist(a, b, C):
     """(k, m) distances (mm) from centres C (m, 2) to segments a[j]->b[j] ((k, 2) each)."""
-    dx, dy = (b[:, 0] - a[:, 0])[:, None], (b[:, 1] - a[:, 1])[:, None]
-    wx, wy = C[None, :, 0] - a[:, 0][:, None], C[None, :, 1] - a[:, 1][:, None]
+    return offset_distance((b[:, 0] - a[:, 0])[:, None], (b[:, 1] - a[:, 1])[:, None],
+                           C[None, :, 0] - a[:, 0][:, None], C[None, :, 1] - a[:, 1][:, None])
+
+
+def offset_distance(dx, dy, wx, wy):
+    """Distances (mm) from points to segments, given each segment's vector (dx, dy) and the
+    point less the segment's start (wx, wy), elementwise over any broadcast shape: the one
+    formula of :func:`seg_dist` (all pairs) and of the intrusion check (chosen pairs,
+    :mod:`pipeline.geom.taut.intrusion`), so both give the same floats."""
     ll = dx * dx + dy * dy
     with np.errstate(invalid="ignore", divide="ignore"):
         s = (wx * dx + wy * dy) / ll

@@ -1,9 +1,12 @@
 """Whether a polyline enters a disc: the taut solver's input check
-(:func:`pipeline.geom.taut.path.taut_path`), by a grid rather than every pair."""
+(:func:`pipeline.geom.taut.path.taut_path`), on the segment-disc pairs near enough to
+matter rather than on every pair."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from pipeline.geom.taut.discs import offset_distance
 
 INTRUSION_BLOCK = 200_000  # segments × discs per block of the report's order, and per dense chunk
 LONG_SEGMENT = 8.0  # segments longer than this × the mean are measured against every disc
@@ -19,8 +22,8 @@ def first_intrusion(P, C, R, allowed):
     x and in y, can come that near. For the segments up to :data:`LONG_SEGMENT` × the
     mean length those are found per disc by binary search in their starts sorted by x;
     the few longer ones are measured against every disc; both in bounded chunks. Each
-    pair is measured as :func:`pipeline.geom.taut.discs.seg_dist` measures (the same
-    operations, so the same floats).
+    pair is measured by :func:`pipeline.geom.taut.discs.offset_distance`, the formula of
+    :func:`~pipeline.geom.taut.discs.seg_dist` (so the same floats).
     O(n log n + nearby pairs) instead of O(n·m): the taut solver's input check
     (:func:`pipeline.geom.taut.path.taut_path`) was a tenth of the layout of a chain of 20
     overhands."""
@@ -71,13 +74,7 @@ def _near_pairs(a, b, C, R, allowed, segs, reach):
 
 def _bad_pairs(a, b, C, R, allowed, seg, disc):
     """(seg, disc, slack, distance) of the given pairs whose slack is below −``allowed``."""
-    dx, dy = b[seg, 0] - a[seg, 0], b[seg, 1] - a[seg, 1]
-    wx, wy = C[disc, 0] - a[seg, 0], C[disc, 1] - a[seg, 1]
-    ll = dx * dx + dy * dy
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = (wx * dx + wy * dy) / ll
-    s = np.where(ll > 0, np.clip(s, 0.0, 1.0), 0.0)
-    dist = np.hypot(wx - s * dx, wy - s * dy)
+    dist = offset_distance(b[seg, 0] - a[seg, 0], b[seg, 1] - a[seg, 1], C[disc, 0] - a[seg, 0], C[disc, 1] - a[seg, 1])
     slack = dist - R[disc]
     bad = slack < -allowed
     return seg[bad], disc[bad], slack[bad], dist[bad]
