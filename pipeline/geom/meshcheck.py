@@ -1,5 +1,5 @@
 """Mesh checks on STL bytes as written and read back (DESIGN §5, "What is written is what
-was verified"). Pure numpy/scipy; no manifold3d, no trimesh.
+was verified"). Pure numpy; no scipy, manifold3d or trimesh.
 
 A slicer or trimesh does not see the solid a part was made from: it sees float32
 triangle corners, and welds corners whose coordinates are identical. These checks judge
@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pipeline.geom.components import connected_components
 from pipeline.geom.grid import snap
 
 # ----------------------------------------------------------------------------- reading
@@ -237,12 +238,9 @@ def mesh_report(vertices, triangles, *, dropped: int = 0, fin_volume_mm3: float 
 
     Notes
     -----
-    O(m log m) (one sort of the 3m edges, one sparse connected-components pass). Signed
+    O(m log m) (one sort of the 3m edges, one connected-components pass). Signed
     volumes are Σ a·(b × c)/6 over each component's triangles, about the mesh's box centre.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     m = len(t)
@@ -282,8 +280,7 @@ def mesh_report(vertices, triangles, *, dropped: int = 0, fin_volume_mm3: float 
     two = np.flatnonzero(uses == 2)
     f0 = order[first[two]] // 3
     f1 = order[first[two] + 1] // 3
-    graph = coo_matrix((np.ones(len(two), dtype=np.int8), (f0, f1)), shape=(m, m))
-    ncomp, labels = connected_components(graph, directed=False)
+    ncomp, labels = connected_components(m, f0, f1)
     _, first_tri = np.unique(labels, return_index=True)
     rank = np.empty(ncomp, dtype=np.int64)
     rank[np.argsort(first_tri, kind="stable")] = np.arange(ncomp)

@@ -185,14 +185,11 @@ def min_pair_distance(points) -> float:
 
 
 def close_point_pairs(points, radius: float) -> np.ndarray:
-    """(m, 2) int: index pairs of points closer than ``radius`` (KD-tree)."""
-    from scipy.spatial import cKDTree
+    """(m, 2) int: index pairs ``i < j`` of points within ``radius`` (squared distance ≤
+    radius²), sorted (:func:`pipeline.geom.neighbours.close_pairs`)."""
+    from pipeline.geom.neighbours import close_pairs
 
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    if len(pts) < 2:
-        return np.empty((0, 2), dtype=int)
-    pairs = cKDTree(pts).query_pairs(radius, output_type="ndarray")
-    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
+    return close_pairs(points, radius)
 
 
 def bounded_faces(polylines) -> list:

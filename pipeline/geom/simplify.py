@@ -161,7 +161,7 @@ def _reference(traced, dense, tol, rounds: int = 5):
     Returns (PlaneCrossings, polylines, index) — ``index[k]`` maps the points of
     ``polylines[k]`` to ``traced[k]`` — or None when a degenerate contact remains.
     """
-    from scipy.spatial import cKDTree
+    from pipeline.geom.neighbours import near_any
 
     work, index = list(traced), [np.arange(len(p)) for p in traced]
     spacing = [float(np.median(np.hypot(*(p[1:] - p[:-1]).T))) for p in traced]
@@ -180,9 +180,7 @@ def _reference(traced, dense, tol, rounds: int = 5):
             if not dense[k]:
                 continue
             radius = 100.0 * tol.geom_eps_mm if round_ == 0 else 1.5 * spacing[k] * 2 ** (round_ - 1)
-            drop = np.zeros(len(pts), dtype=bool)
-            for near in cKDTree(pts).query_ball_point(contacts, radius):
-                drop[near] = True
+            drop = near_any(pts, contacts, radius)
             drop[0] = drop[-1] = False
             if drop.any() and not drop[1:-1].all():
                 work[k], index[k], changed = pts[~drop], index[k][~drop], True

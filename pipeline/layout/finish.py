@@ -227,10 +227,9 @@ def _shared_sliders(tracks, loose, tight, fixture, tolerance, disc_r):
 
 def _hausdorff(curves_a, curves_b) -> float:
     """Symmetric Hausdorff distance (mm) between two sets of curves, both sampled ≤ 1 mm."""
-    from scipy.spatial.distance import directed_hausdorff
-
+    from pipeline.geom.neighbours import directed_hausdorff
     from pipeline.geom.polyline import resample
 
     a = np.vstack([resample(c, 1.0) for c in curves_a])
     b = np.vstack([resample(c, 1.0) for c in curves_b])
-    return max(directed_hausdorff(a, b)[0], directed_hausdorff(b, a)[0])
+    return max(directed_hausdorff(a, b), directed_hausdorff(b, a))

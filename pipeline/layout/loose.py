@@ -349,7 +349,7 @@ def _rods_clear(strands, centres, disc_r) -> bool:
 def _min_channel_gap(diagram, strands, spacing) -> float:
     """Smallest distance between strand points that neither follow each other
     along the string nor meet at a crossing — what the channel walls must fit in."""
-    from scipy.spatial import cKDTree
+    from pipeline.geom.neighbours import close_pairs
 
     samples, owner, svals = [], [], []
     for k, s in enumerate(strands):
@@ -361,7 +361,7 @@ def _min_channel_gap(diagram, strands, spacing) -> float:
         owner.append(np.full(n, k))
         svals.append(t)
     pts, owner, svals = np.vstack(samples), np.concatenate(owner), np.concatenate(svals)
-    pairs = cKDTree(pts).query_pairs(spacing, output_type="ndarray")
+    pairs = close_pairs(pts, spacing)
     if not len(pairs):
         return math.inf
     a, b = pairs[:, 0], pairs[:, 1]

@@ -162,15 +162,13 @@ def channel_spacing(arr, wall: float, clearance: float) -> list:
 
 def _self_distance(points, min_arc: float) -> float:
     """Least distance between two points of a polyline more than ``min_arc`` apart along it."""
-    from scipy.spatial import cKDTree
-
+    from pipeline.geom.neighbours import close_pairs
     from pipeline.geom.polyline import cumulative_length, resample
 
     p = resample(points, 0.5)
     cum = cumulative_length(p)
-    tree = cKDTree(p)
     best = math.inf
-    for i, j in tree.query_pairs(min_arc, output_type="ndarray"):
+    for i, j in close_pairs(p, min_arc):
         if abs(cum[j] - cum[i]) > min_arc:
             best = min(best, float(np.hypot(*(p[i] - p[j]))))
     return best

@@ -81,9 +81,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from pipeline.geom.grid import steps
+from pipeline.geom.neighbours import close_pairs
 from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, warm_start
 from pipeline.geom.taut.intrusion import first_intrusion
 from pipeline.geom.taut.sleeve import homotopy_word, point_geodesic
@@ -263,7 +263,7 @@ def _validate(points, centres, radii, intrusion_tol):
     scale = max(1.0, float(np.abs(P).max()), float(np.abs(C).max() + R.max()) if len(C) else 0.0)
     tol = REL_TOL * scale
     if len(C) >= 2:
-        pairs = cKDTree(C).query_pairs(2.0 * float(R.max()), output_type="ndarray")
+        pairs = close_pairs(C, 2.0 * float(R.max()))
         if len(pairs):
             d = np.hypot(*(C[pairs[:, 0]] - C[pairs[:, 1]]).T)
             bad = d < R[pairs[:, 0]] + R[pairs[:, 1]] - tol

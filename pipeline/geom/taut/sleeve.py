@@ -31,7 +31,6 @@ import math
 from fractions import Fraction
 
 import numpy as np
-from scipy.spatial import Delaunay
 
 __all__ = ["CCW_ERRBOUND", "orient", "orient_many", "homotopy_word", "free_reduce", "point_geodesic"]
 
@@ -182,30 +181,19 @@ def _mesh(centres: np.ndarray, points: np.ndarray):
     Returns ``(X, simplices, neighbours)`` (nested lists) with simplices made ccw (their
     neighbour columns permuted alike), X the list of vertex coordinates.  The
     frame keeps every polyline point strictly inside the hull; its corners
-    are ids ``m .. m+3``.  Falls back to joggled input ("QJ") if Qhull leaves a
-    point out or produces a flat triangle (cocircular/collinear input), and
-    checks orientation of every triangle exactly on the *original* coordinates.
+    are ids ``m .. m+3``; :func:`pipeline.geom.taut.triangulation.frame_triangulation`
+    (GEOS's, checked, else Qhull's) with every triangle's orientation checked exactly.
     """
+    from pipeline.geom.taut.triangulation import frame_triangulation
+
     allpts = np.vstack([points, centres]) if len(centres) else points
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     mid = 0.5 * (lo + hi)
     half = 0.5 * float(np.max(hi - lo)) + 1.0
     corners = mid + 8.0 * half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
     pts = np.vstack([centres, corners]) if len(centres) else corners
-    for opts in (None, "QJ"):
-        tri = Delaunay(pts, qhull_options=opts)
-        if len(getattr(tri, "coplanar", ())):
-            continue
-        simp = tri.simplices.astype(np.int64)
-        neigh = tri.neighbors.astype(np.int64)
-        o = orient_many(pts[simp[:, 0]], pts[simp[:, 1]], pts[simp[:, 2]])
-        if np.any(o == 0):
-            continue
-        flip = o < 0
-        simp[flip] = simp[flip][:, [0, 2, 1]]
-        neigh[flip] = neigh[flip][:, [0, 2, 1]]
-        return pts.tolist(), simp.tolist(), neigh.tolist()
-    raise RuntimeError("could not triangulate the disc centres robustly")
+    simp, neigh = frame_triangulation(pts, orient_many)
+    return pts.tolist(), simp.tolist(), neigh.tolist()
 
 
 def _inside_closed(X, tri_v, p) -> bool:
