@@ -25,10 +25,10 @@ import math
 
 import numpy as np
 
-from pipeline.geom import planar
+from pipeline.geom.cells import cell_areas
 from pipeline.geom.stack_order import pass_order, passes_by_disc
 from pipeline.geom.crossing_update import updated_crossings
-from pipeline.geom.topology import CODE_TOL_MM, check_signed_code, plane_crossings
+from pipeline.geom.topology import CODE_TOL_MM, check_signed_code, plane_crossings, resolve_vertex_crossings
 
 SAMPLE_MM = 0.5  # arc sampling: chord sagitta 0.5²/(8·5 mm) ≈ 0.006 mm
 PERTURB_MM = 0.05  # lift of stacked passes: ≫ the sagitta, ≪ any clearance
@@ -117,11 +117,12 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
             pc = plane_crossings(curves, vertex_gap=CODE_TOL_MM, eps=CODE_TOL_MM)
             if base is None:
                 base = (lifts, owners, pc)
-        check = check_signed_code(curves, reference, resolve_vertices=True, crossings=pc)
+        pc = resolve_vertex_crossings(pc, curves, CODE_TOL_MM)
+        check = check_signed_code(curves, reference, crossings=pc)
         if not check.ok:
             continue
-        faces = planar.bounded_faces(curves)
-        if len(faces) == expected_cells and min(f.area for f in faces) >= min_area:
+        cells = cell_areas(curves, pc)   # the faces of the crossings just checked (pipeline.geom.cells)
+        if len(cells) == expected_cells and min(cells) >= min_area:
             if memo is not None:
                 memo.order = dict(zip(shared, order))
             return curves, check
