@@ -13,7 +13,12 @@
    without it still passes the *cell test*: it has the input's signed Gauss code
    (:func:`pipeline.geom.topology.check_signed_code`) and exactly k − s + 1 bounded
    cells, none smaller in area than a string cross-section (d², a cell that small has
-   collapsed onto the string).
+   collapsed onto the string). Beyond the loose string's stacking order, a trial's cell
+   test flips only the shared rods whose passes the removal moved (or that certified
+   flipped): the others lie as they certified, so flipping them cannot mend the code
+   (:func:`pipeline.geom.taut.certify.certified_curves`, ``flips``). A chain of 20
+   overhands' 42 failing trials tried 124 orders instead of 1572 (rods stage 34.7 →
+   14.3 s, the same rods).
 4. **Doubling (Theorem 3).** A rod touched by two or more passes of the string is
    split into one copy per pass, each moved from the rod's centre towards the midpoint
    of its contact arc by the same distance d. Copies whose arc midpoints are Δ apart in
@@ -41,7 +46,7 @@ from pipeline.geom.taut.strings import taut_strings
 from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen, polyline_distance, polyline_length
-from pipeline.geom.taut.certify import cell_test
+from pipeline.geom.taut.certify import OrderMemo, cell_test
 
 SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
 SCALE_STEP = 1.05  # growth when doubled copies do not fit
@@ -126,6 +131,29 @@ def _check_bed(extent, scale, disc_r, printer, min_scale):
                             "or trace the knot with rounder, more even cells")
 
 
+def _pass_arcs(ids, paths) -> dict:
+    """rod id → its passes' arcs, (strand, centre, radius, start angle, sweep), in path order."""
+    out: dict = {}
+    for k, path in enumerate(paths):
+        for c in path.contacts:
+            arc = path.pieces[c.piece]
+            out.setdefault(ids[c.disc], []).append((k, arc.centre, arc.radius, arc.start_angle, arc.sweep))
+    return out
+
+
+def _changed_rods(ids, paths, memo, t_ids, t_paths):
+    """The discs of a removal trial (``t_ids``, ``t_paths``) whose single flips its cell test
+    tries (:func:`pipeline.geom.taut.certify.certified_curves`' ``flips``): those whose
+    passes differ from the configuration that certified (``ids``, ``paths``, its order in
+    ``memo``) or that certified in other than the loose string's order; None (all) where
+    that configuration's search did not use the loose string's order."""
+    if memo.order is None or memo.hint is None:
+        return None
+    before, after = _pass_arcs(ids, paths), _pass_arcs(t_ids, t_paths)
+    flipped = {ids[d] for d in memo.order if memo.order[d] != memo.hint.get(d)}
+    return {d for d, rod in enumerate(t_ids) if after.get(rod) != before.get(rod) or rod in flipped}
+
+
 class _Design:
     """One attempt at a given scale; ``run()`` is False when the scale is too small."""
 
@@ -153,8 +181,8 @@ class _Design:
             self.solves += len(self.strands)
         return self._memo[ids]
 
-    def holds(self, paths) -> bool:
-        return self.certified(paths) is not None
+    def holds(self, paths, memo=None, flips=None) -> bool:
+        return self.cell_test(paths, self.strands, memo=memo, flips=flips) is not None
 
     def certified(self, paths):
         """Certified sampled curves and their CodeCheck, or None (:func:`cell_test`)."""
@@ -187,13 +215,17 @@ class _Design:
         active = [i for i in active if touched[i]]
         ids, paths = self.solve(active)
         wraps = {i: sum(c.wrap for _, c in lst) for i, lst in self.contacts(ids, paths).items()}
+        memo = OrderMemo()
+        self.holds(paths, memo)   # the order the current rods certify in, for the trials' flips
         for rod in sorted(active, key=lambda i: (wraps[i], self.cells[i], i)):
             trial = [i for i in active if i != rod]
             t_ids, t_paths = self.solve(trial)
             # Keep a rod whose removal would pile a second pass onto another rod: that
             # would undo a split that doubling made.
-            if self.shared_count(t_ids, t_paths) <= self.shared_count(ids, paths) and self.holds(t_paths):
-                active, ids, paths = trial, t_ids, t_paths
+            t_memo = OrderMemo()
+            if self.shared_count(t_ids, t_paths) <= self.shared_count(ids, paths) and self.holds(
+                    t_paths, t_memo, _changed_rods(ids, paths, memo, t_ids, t_paths)):
+                active, ids, paths, memo = trial, t_ids, t_paths, t_memo
                 self.removed.append(self.cells[rod])
         active = self.double(active)
         active = self.restore_lone_copies(active)

@@ -144,3 +144,60 @@ def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_four_beds():
     assert max(size) > 100.0  # larger than that bed, and built
     with pytest.raises(KnotError, match=r"larger than 4 × 4 tiles of the 25 × 25 mm bed"):
         rods(d, spec.drawing(), spec.material, huge, spec.tolerance, Printer(bed_mm=(25.0, 25.0, 100.0)))
+
+
+def test_removal_trials_flip_only_the_rods_they_change(tmp_path, monkeypatch):
+    """A removal trial's cell test flips only the shared rods whose passes the removal moved
+    (pipeline.rods._changed_rods): on a chain of six overhands (beyond the exhaustive
+    search's 64 orders, where the trials fail 11 times) the rods are those the search with
+    every flip keeps, and fewer orders are tried."""
+    import sys
+
+    from conftest import REPO
+    import pipeline.rods as rods_mod
+    import pipeline.geom.taut.certify as certify
+
+    sys.path.insert(0, str(REPO / "tools"))
+    import chain
+    import knotgen
+
+    (tmp_path / "defaults.yaml").write_bytes((REPO / "knots" / "defaults.yaml").read_bytes())
+    (tmp_path / "chain-6.yaml").write_text(knotgen.knot_yaml(chain.chain_knot(6), "tools/chain.py 6"))
+    spec = load_knot("chain-6", tmp_path)
+    d = diagram(spec.drawing(), spec.tolerance)
+    checks = []
+    real = certify.check_signed_code
+    monkeypatch.setattr(certify, "check_signed_code", lambda *a, **k: checks.append(1) or real(*a, **k))
+
+    def run():
+        checks.clear()
+        rs = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+        return (rs.removed, rs.doubled, rs.shared, [(r.cell, r.centre) for r in rs.rods]), len(checks)
+
+    local, local_checks = run()
+    monkeypatch.setattr(rods_mod, "_changed_rods", lambda *a: None)
+    every, every_checks = run()
+    assert local == every
+    assert local_checks < every_checks
+
+
+def test_changed_rods_are_those_whose_passes_moved():
+    from types import SimpleNamespace as NS
+
+    from pipeline.geom.taut.certify import OrderMemo
+    from pipeline.rods import _changed_rods
+
+    def path(*arcs):   # arcs: (disc, rod id, start angle), on unit circles at (rod id, 0)
+        pieces = [NS(centre=(float(r), 0.0), radius=1.0, start_angle=a, sweep=1.0) for _, r, a in arcs]
+        return NS(pieces=pieces, contacts=[NS(disc=d, piece=n) for n, (d, _, _) in enumerate(arcs)])
+
+    before = [path((0, 10, 0.0), (1, 11, 0.5), (2, 12, 1.0)), path((1, 11, 2.0), (2, 12, 2.5))]
+    after = [path((0, 10, 0.1), (1, 12, 1.0)), path((1, 12, 2.5))]                    # rod 11 gone
+    memo = OrderMemo()
+    memo.order = {1: ((0, 1), (1, 0)), 2: ((0, 2), (1, 1))}
+    memo.hint = dict(memo.order)
+    assert _changed_rods([10, 11, 12], before, memo, [10, 12], after) == {0}           # rod 10's arc moved
+    memo.hint = {1: ((0, 1), (1, 0)), 2: ((1, 1), (0, 2))}                             # rod 12 certified flipped
+    assert _changed_rods([10, 11, 12], before, memo, [10, 12], after) == {0, 1}
+    memo.hint = None
+    assert _changed_rods([10, 11, 12], before, memo, [10, 12], after) is None

@@ -48,6 +48,7 @@ class OrderMemo:
 
     def __init__(self):
         self.order = None
+        self.hint = None   # the loose string's order where the search used it, as ``order``
 
     def first(self, shared):
         """The remembered order for these shared rods, as a search order, or None."""
@@ -58,7 +59,7 @@ class OrderMemo:
 
 
 def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None, plain_too=False,
-                     memo: OrderMemo | None = None):
+                     memo: OrderMemo | None = None, flips=None):
     """Sampled curves that certify the taut paths, with their CodeCheck; or None.
 
     Parameters
@@ -80,7 +81,17 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         search is without ``strands``), so that nothing that search certifies is lost.
     memo : OrderMemo, optional
         Its order is tried first (where it fits these shared rods); the order that
-        certifies is remembered in it.
+        certifies is remembered in it, with the loose string's order where the search
+        used it (``memo.hint``).
+    flips : set of int, optional
+        With ``strands`` and many shared rods: the discs whose single-rod flips are tried
+        after the loose string's order (None: every shared disc). A removal trial of the
+        rods stage passes the rods whose passes it changed (or that certified flipped):
+        flipping a rod whose passes lie as in the configuration that certified, in the
+        order they certified in, only changes that rod's neighbourhood, which was right
+        there, so it cannot mend a code broken elsewhere (a trial that fails tries 1 +
+        those flips instead of 1 + Σ(p! − 1): a chain of 10 overhands' 21 failing trials
+        tried 385 orders).
 
     Returns
     -------
@@ -92,16 +103,7 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
     """
     by_disc = passes_by_disc(paths)
     shared = {d: v for d, v in sorted(by_disc.items()) if len(v) > 1}
-    plain = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared.values())),
-                             MAX_PERTURBATION_ORDERS)
-    if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared.values()) > EXHAUSTIVE_ORDERS:
-        hinted = _hinted_orders(paths, strands, shared)
-        orders = itertools.chain(hinted, plain) if plain_too else hinted
-    else:
-        orders = plain
-    remembered = memo.first(shared) if memo is not None else None
-    if remembered is not None:   # first, and not again in the search
-        orders = itertools.chain([remembered], (o for o in orders if o != remembered))
+    orders = _orders(paths, shared, strands, plain_too, memo, flips)
     base = None   # the first order's lifts, sample owners and crossings: later orders update them
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
@@ -129,31 +131,60 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
     return None
 
 
-def _hinted_orders(paths, strands, shared):
-    """The loose string's order on every shared rod first (pipeline.geom.stack_order),
-    then each rod alone in its other orders; ``shared``: disc → its passes."""
+def _orders(paths, shared, strands, plain_too, memo, flips):
+    """The stacking orders :func:`certified_curves` tries, in turn (its docstring); sets
+    ``memo.hint``."""
+    plain = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared.values())),
+                             MAX_PERTURBATION_ORDERS)
+    if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared.values()) > EXHAUSTIVE_ORDERS:
+        hint = _hint(paths, strands, shared)
+        if memo is not None:
+            memo.hint = dict(zip(shared, hint))
+        hinted = _hinted_orders(hint, shared, flips)
+        orders = itertools.chain(hinted, plain) if plain_too else hinted
+    else:
+        orders = plain
+        if memo is not None:
+            memo.hint = None
+    remembered = memo.first(shared) if memo is not None else None
+    if remembered is not None:   # first, and not again in the search
+        orders = itertools.chain([remembered], (o for o in orders if o != remembered))
+    return orders
+
+
+def _hint(paths, strands, shared) -> tuple:
+    """The loose string's order on every shared rod (pipeline.geom.stack_order), as a search
+    order; ``shared``: disc → its passes."""
     hint = pass_order(paths, strands)
     first = []
     for disc, lst in shared.items():
         h = hint.get(disc)
         first.append(tuple(h + [p for p in lst if p not in h]) if h else tuple(lst))
-    yield tuple(first)
-    for j, lst in enumerate(shared.values()):
+    return tuple(first)
+
+
+def _hinted_orders(first, shared, flips=None):
+    """``first`` (:func:`_hint`), then each rod alone in its other orders (only the discs in
+    ``flips``, where given); ``shared``: disc → its passes."""
+    yield first
+    for j, (disc, lst) in enumerate(shared.items()):
+        if flips is not None and disc not in flips:
+            continue
         for perm in itertools.permutations(lst):
             if perm != first[j]:
                 yield tuple(first[:j]) + (perm,) + tuple(first[j + 1:])
 
 
 def cell_test(diagram, string_diameter_mm: float):
-    """The cell test of one knot: ``test(paths, strands=None, plain_too=False, memo=None)`` →
+    """The cell test of one knot: ``test(paths, strands=None, plain_too=False, memo=None, flips=None)`` →
     :func:`certified_curves` for its signed code, k − s + 1 cells and a collapse area of
     one string cross-section (d²)."""
     reference = diagram.signed_code()
     expected = len(diagram.crossings) - len(diagram.strands) + 1
     min_area = string_diameter_mm ** 2
 
-    def test(paths, strands=None, plain_too=False, memo=None):
-        return certified_curves(paths, reference, expected, min_area, strands, plain_too, memo)
+    def test(paths, strands=None, plain_too=False, memo=None, flips=None):
+        return certified_curves(paths, reference, expected, min_area, strands, plain_too, memo, flips)
 
     return test
 
