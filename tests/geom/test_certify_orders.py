@@ -52,9 +52,9 @@ def test_many_shared_rods_try_the_loose_order_and_each_flip_only(monkeypatch):
 def test_the_first_order_tried_is_the_loose_strings():
     paths, strands = _two_strands_round(8)
     shared = {d: v for d, v in certify.passes_by_disc(paths).items() if len(v) > 1}
-    first = next(certify._hinted_orders(certify._hint(paths, strands, shared), shared))
+    first = next(certify._hinted_orders(paths, strands, shared))
     assert all([k for k, _ in stack] == [0, 1] for stack in first)  # the strand nearer the rods inside
-    flipped = next(certify._hinted_orders(certify._hint(paths, strands[::-1], shared), shared))
+    flipped = next(certify._hinted_orders(paths, strands[::-1], shared))
     assert all([k for k, _ in stack] == [1, 0] for stack in flipped)
 
 
@@ -79,7 +79,7 @@ def test_a_remembered_order_is_tried_first_and_only_where_it_fits(monkeypatch):
     paths = _crossed_strands(8, 11)
     strands = [p.sample(1.0) for p in paths]
     shared = {d: v for d, v in sorted(certify.passes_by_disc(paths).items()) if len(v) > 1}
-    ref = _sampled(paths, list(certify._hinted_orders(certify._hint(paths, strands, shared), shared))[3])[1]
+    ref = _sampled(paths, list(certify._hinted_orders(paths, strands, shared))[3])[1]
     reference, cells = _code_of(ref), len(planar.bounded_faces(ref))
     calls, real = [], certify.check_signed_code
 
@@ -102,12 +102,15 @@ def test_a_remembered_order_is_tried_first_and_only_where_it_fits(monkeypatch):
     assert len(calls) == searched
 
 
-def test_flips_limit_the_single_rod_orders():
+def test_flips_limit_the_single_rod_orders(monkeypatch):
     shared = {3: [(0, 1), (1, 4)], 5: [(0, 3), (1, 2)], 8: [(0, 5), (1, 0), (2, 1)]}
     first = (((1, 4), (0, 1)), ((0, 3), (1, 2)), ((0, 5), (1, 0), (2, 1)))
-    every = list(certify._hinted_orders(first, shared))
+    monkeypatch.setattr(certify, "_hint", lambda paths, strands, sh: first)
+    memo = certify.OrderMemo()
+    every = list(certify._hinted_orders(None, None, shared, memo=memo))
+    assert memo.hint == dict(zip(shared, first))
     assert every[0] == first and len(every) == 1 + 1 + 1 + 5 and len(set(every)) == len(every)
-    assert list(certify._hinted_orders(first, shared, flips=set())) == [first]
-    only_8 = list(certify._hinted_orders(first, shared, flips={8}))
+    assert list(certify._hinted_orders(None, None, shared, flips=set())) == [first]
+    only_8 = list(certify._hinted_orders(None, None, shared, flips={8}))
     assert len(only_8) == 6 and all(o[:2] == first[:2] for o in only_8)
     assert [o for o in every if o[:2] == first[:2]] == only_8

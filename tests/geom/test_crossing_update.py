@@ -104,7 +104,7 @@ def test_the_cell_test_certifies_as_without_the_update(monkeypatch):
             ref_curves = [certify.lifted_samples(p, certify.SAMPLE_MM, {}) for p in paths]
         else:                # the code of one flip of the loose order: the search must reach it
             shared = {d: v for d, v in sorted(certify.passes_by_disc(paths).items()) if len(v) > 1}
-            ref_curves = _sampled(paths, list(certify._hinted_orders(certify._hint(paths, strands, shared), shared))[pick])[1]
+            ref_curves = _sampled(paths, list(certify._hinted_orders(paths, strands, shared))[pick])[1]
         reference = _code_of(ref_curves)
         cells = len(planar.bounded_faces(ref_curves))
         results = []

@@ -132,20 +132,18 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
 
 
 def _orders(paths, shared, strands, plain_too, memo, flips):
-    """The stacking orders :func:`certified_curves` tries, in turn (its docstring); sets
-    ``memo.hint``."""
+    """The stacking orders :func:`certified_curves` tries, in turn (its docstring), lazily:
+    the loose string's order is worked out (and kept in ``memo.hint``) only if the search
+    gets to it, after a remembered order that did not certify."""
+    if memo is not None:
+        memo.hint = None
     plain = itertools.islice(itertools.product(*(itertools.permutations(lst) for lst in shared.values())),
                              MAX_PERTURBATION_ORDERS)
     if strands is not None and math.prod(math.factorial(len(lst)) for lst in shared.values()) > EXHAUSTIVE_ORDERS:
-        hint = _hint(paths, strands, shared)
-        if memo is not None:
-            memo.hint = dict(zip(shared, hint))
-        hinted = _hinted_orders(hint, shared, flips)
+        hinted = _hinted_orders(paths, strands, shared, flips, memo)
         orders = itertools.chain(hinted, plain) if plain_too else hinted
     else:
         orders = plain
-        if memo is not None:
-            memo.hint = None
     remembered = memo.first(shared) if memo is not None else None
     if remembered is not None:   # first, and not again in the search
         orders = itertools.chain([remembered], (o for o in orders if o != remembered))
@@ -163,9 +161,13 @@ def _hint(paths, strands, shared) -> tuple:
     return tuple(first)
 
 
-def _hinted_orders(first, shared, flips=None):
-    """``first`` (:func:`_hint`), then each rod alone in its other orders (only the discs in
-    ``flips``, where given); ``shared``: disc → its passes."""
+def _hinted_orders(paths, strands, shared, flips=None, memo=None):
+    """The loose string's order (:func:`_hint`, kept in ``memo.hint``), then each rod alone
+    in its other orders (only the discs in ``flips``, where given); ``shared``: disc → its
+    passes."""
+    first = _hint(paths, strands, shared)
+    if memo is not None:
+        memo.hint = dict(zip(shared, first))
     yield first
     for j, (disc, lst) in enumerate(shared.items()):
         if flips is not None and disc not in flips:
