@@ -16,6 +16,7 @@ import pytest
 from pipeline.geom import occlusion as occ
 from pipeline.geom import planar
 from pipeline.geom.taut import sleeve as ts
+from pipeline.geom.taut import word
 
 
 def same_bits(a, b) -> bool:
@@ -600,3 +601,51 @@ def test_ray_radius_of_the_shared_views_is_the_per_pass_one(seed):
                 for frac in (f, float(np.nextafter(f, 0)), float(np.nextafter(f, 1))):
                     assert views.ray_radius(0, 0, c, 0.0, u_start, sign, frac) == \
                         reference_ray_radius(s, c, 0.0, u_start, sign, frac)
+
+
+# ------------------------------------------------------------------ homotopy words by rank
+
+
+def reference_homotopy_word(points, centres):
+    """The (n, m) version the ranked one replaced."""
+    V = np.asarray(points, dtype=float).reshape(-1, 2)
+    C = np.asarray(centres, dtype=float).reshape(-1, 2)
+    if len(C) == 0 or len(V) < 2:
+        return ()
+    vx, vy = V[:, 0][:, None], V[:, 1][:, None]
+    cx, cy = C[:, 0][None, :], C[:, 1][None, :]
+    right = (vx > cx) | ((vx == cx) & (vy > cy))
+    seg, cen = np.nonzero(right[1:] != right[:-1])
+    if len(seg) == 0:
+        return ()
+    going_right = right[seg + 1, cen]
+    o = ts.orient_many(V[seg], V[seg + 1], C[cen])
+    if np.any(o == 0):
+        raise ValueError("through a centre")
+    above = np.where(going_right, o < 0, o > 0)
+    seg, cen, going_right = seg[above], cen[above], going_right[above]
+    rank = np.empty(len(C), dtype=np.int64)
+    rank[np.lexsort((C[:, 1], C[:, 0]))] = np.arange(len(C))
+    key = np.where(going_right, rank[cen], -rank[cen])
+    order = np.lexsort((key, seg))
+    return ts.free_reduce((int(cen[i]), 1 if going_right[i] else -1) for i in order)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_homotopy_word_by_rank_is_the_matrix_ones(seed):
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(0, 60))
+    C = rng.uniform(0, 100, (m, 2))
+    if seed % 3 == 0:   # a lattice: vertices and centres sharing x (the tie rule), some sharing y
+        C = np.unique(np.round(C / 5) * 5, axis=0)
+    n = int(rng.integers(1, 600))
+    P = np.cumsum(rng.normal(0, 6, (n, 2)), axis=0) + 50
+    if seed % 3 == 0:
+        P = np.round(P / 5) * 5 + np.where(rng.random((n, 1)) < 0.5, 0.0, 2.5)
+    try:
+        want = reference_homotopy_word(P, C)
+    except ValueError:
+        with pytest.raises(ValueError):
+            word.homotopy_word(P, C)
+        return
+    assert word.homotopy_word(P, C) == want

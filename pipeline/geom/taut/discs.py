@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from pipeline.geom.taut.sleeve import homotopy_word, orient, orient_many
+from pipeline.geom.taut.sleeve import orient, orient_many
+from pipeline.geom.taut.word import homotopy_word
 
 _TWO_PI = 2.0 * math.pi
 WORD_ARC_STEP = math.pi / 4  # chord step for homotopy sampling of arcs; must stay < pi

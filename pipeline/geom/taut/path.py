@@ -86,7 +86,8 @@ from pipeline.geom.grid import steps
 from pipeline.geom.neighbours import close_pairs
 from pipeline.geom.taut.discs import WORD_ARC_STEP, continuation, warm_start
 from pipeline.geom.taut.intrusion import first_intrusion
-from pipeline.geom.taut.sleeve import homotopy_word, point_geodesic
+from pipeline.geom.taut.sleeve import point_geodesic
+from pipeline.geom.taut.word import homotopy_word
 
 __all__ = ["REL_TOL", "Segment", "Arc", "Contact", "TautPath", "taut_path", "homotopy_word",
            "tautpath_homotopy_word"]

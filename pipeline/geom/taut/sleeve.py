@@ -7,9 +7,10 @@ of an orientation determinant that is certified or recomputed in rationals):
   Shewchuk's static float filter (``|det| > CCW_ERRBOUND * (|l| + |r|)``,
   Shewchuk 1997, "Adaptive precision floating-point arithmetic and fast robust
   geometric predicates") and an exact :class:`fractions.Fraction` fallback.
-* :func:`homotopy_word` -- the reduced word of a path in the free group on the
-  punctures, read from crossings with upward rays.  Cost O(n*m) for ``n``
-  vertices and ``m`` punctures (vectorised), plus O(w) free reduction.
+* :func:`pipeline.geom.taut.word.homotopy_word` (its own module) -- the reduced word
+  of a path in the free group on the punctures, read from crossings with upward rays.
+  Cost O((n + m) log m + w log w) for ``n`` vertices, ``m`` punctures and ``w`` raw
+  crossings, plus O(w) free reduction (:func:`free_reduce`, here).
 * :func:`point_geodesic` -- the shortest path homotopic to a polyline in the
   plane minus finitely many points: walk the polyline through a Delaunay
   triangulation of the points (plus a far frame), freely reduce the crossed
@@ -32,7 +33,7 @@ from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["CCW_ERRBOUND", "orient", "orient_many", "homotopy_word", "free_reduce", "point_geodesic"]
+__all__ = ["CCW_ERRBOUND", "orient", "orient_many", "free_reduce", "point_geodesic"]
 
 #: Shewchuk's ccwerrboundA: if |det| exceeds this times (|l| + |r|) the float
 #: sign of ``l - r`` is the exact sign of the orientation determinant.
@@ -103,71 +104,6 @@ def free_reduce(letters) -> tuple:
         else:
             out.append((g, e))
     return tuple(out)
-
-
-def homotopy_word(points, centres) -> tuple[tuple[int, int], ...]:
-    """Reduced word of a polyline in the free group on the punctures ``centres``.
-
-    Each puncture ``i`` owns the upward ray ``x = cx_i, y > cy_i``; a crossing
-    adds the letter ``(i, +1)`` when the path crosses it left -> right and
-    ``(i, -1)`` right -> left; adjacent inverse letters are cancelled.
-
-    Ties are broken by symbolic perturbation: the plane is sheared by an
-    infinitesimal ``x' = x + eps * y``, i.e. a point is *right* of puncture c
-    iff ``(x, y) > (cx, cy)`` lexicographically.  This makes every ray a
-    half-open set (a vertex exactly on a ray counts as right of it), and makes
-    rays of punctures with equal ``x`` disjoint parallel half-lines, so the
-    complement of the rays stays simply connected and the word is a complete
-    invariant: equal words <=> homotopic with the same fixed endpoints.
-    Several rays crossed by one segment are ordered along the segment by the
-    same lexicographic order (exact, no intersection parameters computed).
-
-    Parameters
-    ----------
-    points : (n, 2) float, mm
-        Polyline vertices; must not pass through a puncture.
-    centres : (m, 2) float, mm
-        Punctures.
-
-    Returns
-    -------
-    tuple of (int, int)
-        ``((index, +-1), ...)``, freely reduced.
-
-    Raises
-    ------
-    ValueError
-        If a segment passes exactly through a puncture (the word is undefined).
-
-    Notes
-    -----
-    Cost O(n*m) time and memory (vectorised), plus O(w log w) to order the w
-    raw crossings.
-    """
-    V = np.asarray(points, dtype=float).reshape(-1, 2)
-    C = np.asarray(centres, dtype=float).reshape(-1, 2)
-    if len(C) == 0 or len(V) < 2:
-        return ()
-    vx, vy = V[:, 0][:, None], V[:, 1][:, None]
-    cx, cy = C[:, 0][None, :], C[:, 1][None, :]
-    right = (vx > cx) | ((vx == cx) & (vy > cy))  # (n, m) bool
-    seg, cen = np.nonzero(right[1:] != right[:-1])
-    if len(seg) == 0:
-        return ()
-    going_right = right[seg + 1, cen]
-    o = orient_many(V[seg], V[seg + 1], C[cen])
-    if np.any(o == 0):
-        raise ValueError("path passes exactly through a disc centre; its homotopy class is undefined")
-    # The segment meets the (sheared) vertical through c above c iff c is right
-    # of it when moving +x, left of it when moving -x.
-    above = np.where(going_right, o < 0, o > 0)
-    seg, cen, going_right = seg[above], cen[above], going_right[above]
-    rank = np.empty(len(C), dtype=np.int64)
-    rank[np.lexsort((C[:, 1], C[:, 0]))] = np.arange(len(C))
-    key = np.where(going_right, rank[cen], -rank[cen])
-    order = np.lexsort((key, seg))
-    letters = ((int(cen[i]), 1 if going_right[i] else -1) for i in order)
-    return free_reduce(letters)
 
 
 # --------------------------------------------------------------------------- #
