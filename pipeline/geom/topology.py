@@ -64,19 +64,29 @@ def crossings_of(table, hits, polylines, directions=None, cums=()) -> PlaneCross
 
 def _passes(table, hits, cums, directions=None) -> list:
     """Per polyline (``cums``: its cumulative arc lengths), its passes (s, crossing index,
-    unit direction) sorted by s; a crossing's direction on a segment is the segment's, or
-    ``directions[(hit, side)]`` where given."""
+    unit direction) sorted by s (stably: crossing by crossing, side 0 then 1, where s ties);
+    a crossing's direction on a segment is the segment's, or ``directions[(hit, side)]``
+    where given. The arithmetic is element by element, as one pass at a time would do it."""
     passes = [[] for _ in cums]
-    for c, h in enumerate(h for h in hits if h.kind == "cross"):
-        for side, (seg, t) in enumerate(((h.i, h.t), (h.j, h.u))):
-            k, i = int(table.strand[seg]), int(table.index[seg])
-            s = cums[k][i] + t * (cums[k][i + 1] - cums[k][i])
-            d = (directions or {}).get((h, side))
-            if d is None:
-                d = table.ends[seg] - table.starts[seg]
-            passes[k].append((float(s), c, d / np.hypot(*d)))
-    for lst in passes:
-        lst.sort(key=lambda e: e[0])
+    crosses = [h for h in hits if h.kind == "cross"]
+    if not crosses:
+        return passes
+    seg = np.array([(h.i, h.j) for h in crosses], dtype=np.int64).reshape(-1)   # row 2c + side
+    t = np.array([(h.t, h.u) for h in crosses], dtype=np.float64).reshape(-1)
+    k, i = table.strand[seg], table.index[seg]
+    flat = np.concatenate([np.asarray(c, dtype=np.float64) for c in cums])
+    at = np.cumsum([0] + [len(c) for c in cums[:-1]]).astype(np.int64)[k] + i
+    s = flat[at] + t * (flat[at + 1] - flat[at])
+    d = table.ends[seg] - table.starts[seg]
+    if directions:
+        for c, h in enumerate(crosses):
+            for side in (0, 1):
+                given = directions.get((h, side))
+                if given is not None:
+                    d[2 * c + side] = given
+    unit = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    for row in np.lexsort((s, k)).tolist():
+        passes[int(k[row])].append((float(s[row]), row // 2, unit[row]))
     return passes
 
 

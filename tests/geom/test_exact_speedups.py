@@ -649,3 +649,47 @@ def test_homotopy_word_by_rank_is_the_matrix_ones(seed):
             word.homotopy_word(P, C)
         return
     assert word.homotopy_word(P, C) == want
+
+
+# ------------------------------------------------------------------ the passes of the crossings, at once
+
+
+def reference_passes(table, hits, cums, directions=None):
+    """The per-hit loop the vectorised topology._passes replaced."""
+    passes = [[] for _ in cums]
+    for c, h in enumerate(h for h in hits if h.kind == "cross"):
+        for side, (seg, t) in enumerate(((h.i, h.t), (h.j, h.u))):
+            k, i = int(table.strand[seg]), int(table.index[seg])
+            s = cums[k][i] + t * (cums[k][i + 1] - cums[k][i])
+            d = (directions or {}).get((h, side))
+            if d is None:
+                d = table.ends[seg] - table.starts[seg]
+            passes[k].append((float(s), c, d / np.hypot(*d)))
+    for lst in passes:
+        lst.sort(key=lambda e: e[0])
+    return passes
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_passes_at_once_are_the_per_hit_ones(seed, monkeypatch):
+    from pipeline.geom import topology
+
+    rng = np.random.default_rng(seed)
+    curves = []
+    for _ in range(int(rng.integers(1, 4))):
+        walk = np.cumsum(rng.normal(0, 10, (int(rng.integers(3, 60)), 2)), axis=0)
+        curves.append(np.round(walk) if seed % 3 == 0 else walk)   # lattice: vertex crossings, chords
+    seen = []
+    real = topology._passes
+
+    def both(table, hits, cums, directions=None):
+        got = real(table, hits, cums, directions)
+        seen.append((got, reference_passes(table, hits, cums, directions), bool(directions)))
+        return got
+
+    monkeypatch.setattr(topology, "_passes", both)
+    pc = topology.plane_crossings(curves, vertex_gap=topology.CODE_TOL_MM, eps=topology.CODE_TOL_MM)
+    topology.resolve_vertex_crossings(pc, curves, topology.CODE_TOL_MM)
+    for got, want, _ in seen:
+        assert [[(s, c) for s, c, _ in lst] for lst in got] == [[(s, c) for s, c, _ in lst] for lst in want]
+        assert all(np.array_equal(a[2], b[2]) for g, w in zip(got, want) for a, b in zip(g, w))
