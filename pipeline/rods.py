@@ -18,7 +18,9 @@
    flipped): the others lie as they certified, so flipping them cannot mend the code
    (:func:`pipeline.geom.taut.certify.certified_curves`, ``flips``). A chain of 20
    overhands' 42 failing trials tried 124 orders instead of 1572 (rods stage 34.7 →
-   14.3 s, the same rods).
+   14.3 s, the same rods). A trial's taut solve starts from the current paths' contacts
+   on the rods that stay (:func:`_warm_anchors`), accepted on the solver's own
+   certificate and so the cold solve's floats (11.8 → 7.2 s).
 4. **Doubling (Theorem 3).** A rod touched by two or more passes of the string is
    split into one copy per pass, each moved from the rod's centre towards the midpoint
    of its contact arc by the same distance d. Copies whose arc midpoints are Δ apart in
@@ -131,6 +133,19 @@ def _check_bed(extent, scale, disc_r, printer, min_scale):
                             "or trace the knot with rounder, more even cells")
 
 
+def _warm_anchors(ids, paths, new_ids) -> list:
+    """Per strand, the anchors (:func:`pipeline.geom.taut.strings.path_anchors`) of ``paths``
+    among rods ``ids`` on the rods of ``new_ids`` (re-indexed to them), those on rods gone
+    left out: a warm start for the taut solve among ``new_ids``. The solver accepts it only
+    on its own certificate (converged fix-ups, the input's homotopy word), which gives the
+    cold solve's floats; else it solves cold (:func:`pipeline.geom.taut.discs.warm_start`)."""
+    from pipeline.geom.taut.strings import path_anchors
+
+    index = {rod: n for n, rod in enumerate(new_ids)}
+    return [tuple((index[ids[d]], side, sweep) for d, side, sweep in path_anchors(p) if ids[d] in index)
+            for p in paths]
+
+
 def _pass_arcs(ids, paths) -> dict:
     """rod id → its passes' arcs, (strand, centre, radius, start angle, sweep), in path order."""
     out: dict = {}
@@ -173,11 +188,15 @@ class _Design:
         self.paths = []
 
     # -- solving
-    def solve(self, ids) -> list:
-        """Taut paths of all strands among rods ``ids`` (contacts' discs re-indexed to rod ids)."""
+    def solve(self, ids, near=None) -> list:
+        """Taut paths of all strands among rods ``ids`` (contacts' discs re-indexed to rod ids);
+        ``near``: (ids, paths) of a configuration with these rods and others, whose contacts on
+        rods still there seed the solve (a removal trial: :func:`_warm_anchors`)."""
         ids = tuple(sorted(ids))
         if ids not in self._memo:
-            self._memo[ids] = (ids, taut_strings(self.strands, [self.centres[i] for i in ids], self.disc_r))
+            seeds = None if near is None else _warm_anchors(near[0], near[1], ids)
+            self._memo[ids] = (ids, taut_strings(self.strands, [self.centres[i] for i in ids], self.disc_r,
+                                                 anchors=seeds))
             self.solves += len(self.strands)
         return self._memo[ids]
 
@@ -219,7 +238,7 @@ class _Design:
         self.holds(paths, memo)   # the order the current rods certify in, for the trials' flips
         for rod in sorted(active, key=lambda i: (wraps[i], self.cells[i], i)):
             trial = [i for i in active if i != rod]
-            t_ids, t_paths = self.solve(trial)
+            t_ids, t_paths = self.solve(trial, near=(ids, paths))
             # Keep a rod whose removal would pile a second pass onto another rod: that
             # would undo a split that doubling made.
             t_memo = OrderMemo()

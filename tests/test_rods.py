@@ -148,9 +148,10 @@ def test_thin_rods_need_no_scaling_and_huge_rods_do_not_fit_four_beds():
 
 def test_removal_trials_flip_only_the_rods_they_change(tmp_path, monkeypatch):
     """A removal trial's cell test flips only the shared rods whose passes the removal moved
-    (pipeline.rods._changed_rods): on a chain of six overhands (beyond the exhaustive
-    search's 64 orders, where the trials fail 11 times) the rods are those the search with
-    every flip keeps, and fewer orders are tried."""
+    (pipeline.rods._changed_rods), and its taut solve starts from the rods' last paths
+    (pipeline.rods._warm_anchors): on a chain of six overhands (beyond the exhaustive
+    search's 64 orders, where the trials fail 11 times) the rods, contacts and taut paths
+    are to the bit those of cold solves searched with every flip, and fewer orders are tried."""
     import sys
 
     from conftest import REPO
@@ -172,10 +173,12 @@ def test_removal_trials_flip_only_the_rods_they_change(tmp_path, monkeypatch):
     def run():
         checks.clear()
         rs = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
-        return (rs.removed, rs.doubled, rs.shared, [(r.cell, r.centre) for r in rs.rods]), len(checks)
+        return (rs.removed, rs.doubled, rs.shared, [(r.cell, r.centre, r.contacts) for r in rs.rods],
+                rs.taut_length_mm, [p.to_dict() for p in rs.taut]), len(checks)
 
     local, local_checks = run()
     monkeypatch.setattr(rods_mod, "_changed_rods", lambda *a: None)
+    monkeypatch.setattr(rods_mod, "_warm_anchors", lambda *a: None)   # and every trial solved cold
     every, every_checks = run()
     assert local == every
     assert local_checks < every_checks
@@ -201,3 +204,17 @@ def test_changed_rods_are_those_whose_passes_moved():
     assert _changed_rods([10, 11, 12], before, memo, [10, 12], after) == {0, 1}
     memo.hint = None
     assert _changed_rods([10, 11, 12], before, memo, [10, 12], after) is None
+
+
+def test_warm_anchors_keep_the_contacts_on_rods_still_there():
+    from types import SimpleNamespace as NS
+
+    from pipeline.rods import _warm_anchors
+
+    def path(*contacts):   # (disc, side, sweep)
+        pieces = [NS(sweep=w) for _, _, w in contacts]
+        return NS(pieces=pieces, contacts=[NS(disc=d, side=s, piece=n) for n, (d, s, _) in enumerate(contacts)])
+
+    paths = [path((0, "ccw", 1.0), (1, "cw", -0.5), (2, "ccw", 2.0)), path((2, "cw", -1.5))]
+    # rods 4, 7, 9 before; rod 7 removed: 4 → disc 0, 9 → disc 1
+    assert _warm_anchors([4, 7, 9], paths, (4, 9)) == [((0, 1, 1.0), (1, 1, 2.0)), ((1, -1, -1.5),)]

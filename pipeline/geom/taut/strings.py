@@ -19,7 +19,7 @@ from pipeline.geom.taut.path import TautPath, taut_path
 INTRUSION_FRACTION = 0.75
 
 
-def taut_strings(strands, centres, disc_radius: float, warm=None) -> list:
+def taut_strings(strands, centres, disc_radius: float, warm=None, anchors=None) -> list:
     """Taut paths of every strand among equal discs.
 
     Parameters
@@ -32,6 +32,9 @@ def taut_strings(strands, centres, disc_radius: float, warm=None) -> list:
     warm : sequence of TautPath, optional
         One per strand: the taut paths among the same discs a little moved (the
         previous step of a motion), to start from (:func:`taut_path`'s ``warm``).
+    anchors : sequence of tuple, optional
+        One per strand, instead of ``warm``: the anchors themselves (:func:`path_anchors`,
+        disc indices into ``centres``).
 
     Returns
     -------
@@ -39,7 +42,8 @@ def taut_strings(strands, centres, disc_radius: float, warm=None) -> list:
     """
     centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
     radii = np.full(len(centres), disc_radius)
-    seeds = [None] * len(strands) if warm is None else [path_anchors(p) for p in warm]
+    seeds = list(anchors) if anchors is not None else (
+        [None] * len(strands) if warm is None else [path_anchors(p) for p in warm])
     return [taut_path(s, centres, radii, intrusion_tol=INTRUSION_FRACTION * disc_radius, warm=w)
             for s, w in zip(strands, seeds)]
 
