@@ -56,7 +56,7 @@ test: lint ## run the linter, then the test suite (TEST_JOBS workers, default 2)
 FAST_TESTS := tests/test_loader.py tests/test_diagram.py tests/geom tests/test_dag.py
 .PHONY: test-fast
 test-fast: $(STAMP) ## the fast tests (≤ 2 min): loader, diagram, geometry, cache rules on a tiny knot
-	$(PY) -m pytest -m "not slow" $(FAST_TESTS)
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup -m "not slow" $(FAST_TESTS)
 
 # The fuzzer runs in `make test` with a fixed budget and seed; this runs a larger budget from a
 # random seed (printed, so a failure can be replayed: make fuzz FUZZ_SEED=<seed>).

@@ -9,7 +9,8 @@ fresh processes with cold private caches.
 
 Tests run in groups (``--dist loadgroup``): a test file is one group, so module fixtures
 are made once, except the golden test, one group per knot, so the library's builds
-spread over the workers. The same-bytes group goes first (the longest), then the golden
+spread over the workers, and the cache-rule tests (``SPREAD_MODULES``), one group per
+test, whose one shared tiny build each worker makes once. The same-bytes group goes first (the longest), then the golden
 builds, which warm the shared cache for the rest.
 """
 
@@ -114,6 +115,11 @@ def stage_values(root: Path, name: str, target: str, keep=(), fixture=None):
     return spec, run_stages(spec, ws, target, keep=tuple(keep) + (target,)).values
 
 
+# Files whose tests each build their own tiny knot (a module fixture here is one small build, which
+# each worker then makes once): one group per test, not per file, so they do not queue on one worker.
+SPREAD_MODULES = ("tests/test_dag.py",)
+
+
 @pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the xdist_group marks
 def pytest_collection_modifyitems(config, items):
     """Groups for ``--dist loadgroup`` (module docstring), the golden builds first."""
@@ -121,6 +127,8 @@ def pytest_collection_modifyitems(config, items):
         module = item.nodeid.split("::")[0]
         if item.originalname == "test_outputs_match_golden":
             group = f"golden-{item.callspec.params['name']}"
+        elif module in SPREAD_MODULES:   # many small builds: spread over the workers, test by test
+            group = f"{module}::{item.originalname}"
         else:
             group = module
         item.add_marker(pytest.mark.xdist_group(group))
