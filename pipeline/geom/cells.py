@@ -18,7 +18,7 @@ faces of the plane graph those crossings make, so they are traced here instead:
   traversed counter-clockwise (positive area), a component's outside clockwise;
 * **areas**: the shoelace sum of each cycle, from per-curve prefix sums of the samples'
   cross products (about the first sample), plus the partial segments to the
-  crossing points. O(samples + crossings).
+  crossing points, each pass located by :attr:`PlaneCrossings.rows`. O(samples + crossings).
 
 With one connected component this is the arrangement polygonize builds, face for face;
 a curve set of C components has k − s + C bounded faces here as there (a component
@@ -39,24 +39,20 @@ def cell_areas(polylines, pc) -> list:
     if not pts:
         return []
     origin = pts[0][0].copy()   # about a point of the curves: products of their own size
-    table, cums = pc.table, pc.cums
-    # The passes in _passes' order (crossing by crossing, side 0 then 1, stably sorted by s),
-    # so entry n of a strand's list is pc.passes[k][n], whose direction it takes.
-    own = [[] for _ in pts]
-    for c, h in enumerate(pc.crossings):
-        for side, (seg, t) in enumerate(((h.i, h.t), (h.j, h.u))):
-            k, i = int(table.strand[seg]), int(table.index[seg])
-            s = cums[k][i] + t * (cums[k][i + 1] - cums[k][i])
-            own[k].append((float(s), c, side, i, h.point))
-    for lst in own:
-        lst.sort(key=lambda e: e[0])
-    ends = {}      # (crossing, side) → its half-edges leaving: {+1: forward, -1: backward}
+    table, crossings = pc.table, pc.crossings
+    ends = {}        # (crossing, side) → its half-edges leaving: {+1: forward, -1: backward}
+    direction = {}   # (crossing, side) → the pass's unit direction
     twice_area = []  # per edge, twice its shoelace sum, forward
-    for k, (lst, p) in enumerate(zip(own, pts)):
+    for rows, passes, p in zip(pc.rows, pc.passes, pts):
         q = p - origin
         prefix = np.concatenate(([0.0], np.cumsum(q[:-1, 0] * q[1:, 1] - q[1:, 0] * q[:-1, 1])))
-        for n in range(len(lst) - 1):
-            (_, ca, sa, ia, xa), (_, cb, sb, ib, xb) = lst[n], lst[n + 1]
+        at = []   # per pass: (crossing, side, its segment's index on the curve, the crossing point)
+        for row, (_, _, d) in zip(rows, passes):
+            c, side = divmod(row, 2)
+            h = crossings[c]
+            at.append((c, side, int(table.index[h.j if side else h.i]), h.point))
+            direction[(c, side)] = d
+        for (ca, sa, ia, xa), (cb, sb, ib, xb) in zip(at[:-1], at[1:]):
             ax, ay = xa[0] - origin[0], xa[1] - origin[1]
             bx, by = xb[0] - origin[0], xb[1] - origin[1]
             if ia == ib:
@@ -68,12 +64,8 @@ def cell_areas(polylines, pc) -> list:
             twice_area.append(float(a2))
             ends.setdefault((ca, sa), {})[1] = 2 * e
             ends.setdefault((cb, sb), {})[-1] = 2 * e + 1
-    direction = {}
-    for k, lst in enumerate(own):
-        for n, (_, c, side, _, _) in enumerate(lst):
-            direction[(c, side)] = pc.passes[k][n][2]
     rotation = {}
-    for c in range(len(pc.crossings)):
+    for c in range(len(crossings)):
         da, db = direction[(c, 0)], direction[(c, 1)]
         ea, eb = ends.get((c, 0), {}), ends.get((c, 1), {})
         b_first = 1 if da[0] * db[1] - da[1] * db[0] > 0 else -1

@@ -29,12 +29,16 @@ class PlaneCrossings:
         Every decided pair (including degenerate kinds).
     passes : list of list of (s, crossing index, direction (2,))
         Per polyline, its passes through crossings sorted by arc length s (mm).
+    rows : tuple of list of int
+        Per polyline, which side of its crossing each pass is, as 2 × crossing index + side
+        (side 0 is the hit's segment ``i``, 1 its segment ``j``), in the order of ``passes``.
     """
 
     table: planar.SegmentTable
     hits: list
     passes: list
     cums: tuple = ()   # per polyline, its cumulative arc lengths (mm), as the passes used them
+    rows: tuple = ()
 
     @property
     def crossings(self) -> list:
@@ -59,18 +63,20 @@ def crossings_of(table, hits, polylines, directions=None, cums=()) -> PlaneCross
     """The :class:`PlaneCrossings` of decided ``hits``: their passes (:func:`_passes`), with the
     polylines' cumulative lengths (``cums`` where the caller has them)."""
     cums = tuple(cums) or tuple(cumulative_length(p) for p in polylines)
-    return PlaneCrossings(table, hits, _passes(table, hits, cums, directions), cums)
+    passes, rows = _passes(table, hits, cums, directions)
+    return PlaneCrossings(table, hits, passes, cums, rows)
 
 
-def _passes(table, hits, cums, directions=None) -> list:
+def _passes(table, hits, cums, directions=None) -> tuple:
     """Per polyline (``cums``: its cumulative arc lengths), its passes (s, crossing index,
-    unit direction) sorted by s (stably: crossing by crossing, side 0 then 1, where s ties);
-    a crossing's direction on a segment is the segment's, or ``directions[(hit, side)]``
-    where given. The arithmetic is element by element, as one pass at a time would do it."""
-    passes = [[] for _ in cums]
+    unit direction) sorted by s (stably: crossing by crossing, side 0 then 1, where s ties),
+    and their rows (:attr:`PlaneCrossings.rows`); a crossing's direction on a segment is the
+    segment's, or ``directions[(hit, side)]`` where given. The arithmetic is element by
+    element, as one pass at a time would do it."""
+    passes, rows = [[] for _ in cums], [[] for _ in cums]
     crosses = [h for h in hits if h.kind == "cross"]
     if not crosses:
-        return passes
+        return passes, tuple(rows)
     seg = np.array([(h.i, h.j) for h in crosses], dtype=np.int64).reshape(-1)   # row 2c + side
     t = np.array([(h.t, h.u) for h in crosses], dtype=np.float64).reshape(-1)
     k, i = table.strand[seg], table.index[seg]
@@ -87,7 +93,8 @@ def _passes(table, hits, cums, directions=None) -> list:
     unit = d / np.hypot(d[:, 0], d[:, 1])[:, None]
     for row in np.lexsort((s, k)).tolist():
         passes[int(k[row])].append((float(s[row]), row // 2, unit[row]))
-    return passes
+        rows[int(k[row])].append(row)
+    return passes, tuple(rows)
 
 
 def resolve_vertex_crossings(pc: PlaneCrossings, polylines, vertex_gap: float) -> PlaneCrossings:

@@ -683,13 +683,14 @@ def test_passes_at_once_are_the_per_hit_ones(seed, monkeypatch):
     real = topology._passes
 
     def both(table, hits, cums, directions=None):
-        got = real(table, hits, cums, directions)
-        seen.append((got, reference_passes(table, hits, cums, directions), bool(directions)))
-        return got
+        got, rows = real(table, hits, cums, directions)
+        seen.append((got, rows, reference_passes(table, hits, cums, directions)))
+        return got, rows
 
     monkeypatch.setattr(topology, "_passes", both)
     pc = topology.plane_crossings(curves, vertex_gap=topology.CODE_TOL_MM, eps=topology.CODE_TOL_MM)
     topology.resolve_vertex_crossings(pc, curves, topology.CODE_TOL_MM)
-    for got, want, _ in seen:
+    for got, rows, want in seen:
         assert [[(s, c) for s, c, _ in lst] for lst in got] == [[(s, c) for s, c, _ in lst] for lst in want]
         assert all(np.array_equal(a[2], b[2]) for g, w in zip(got, want) for a, b in zip(g, w))
+        assert [[r // 2 for r in lst] for lst in rows] == [[c for _, c, _ in lst] for lst in got]
