@@ -33,6 +33,7 @@ import numpy as np
 from pipeline.artifacts import Cell, CPath, Crossing, Diagram, KnotSpec, KnotUnit, Strand
 from pipeline.errors import KnotError
 from pipeline.geom import planar, simplify
+from pipeline.geom.neighbours import close_pairs
 from pipeline.geom.polyline import cumulative_length, frozen
 from pipeline.geom.topology import plane_crossings
 from pipeline.params import Tolerance
@@ -173,7 +174,7 @@ def _crossings_from_hits(hits, table, knot: KnotSpec, tol: Tolerance, px) -> lis
                             fix="make the strands cross more steeply (or lower tolerance.min_crossing_angle_deg)")
         crossings.append(h)
     points = np.array([h.point for h in crossings]).reshape(-1, 2)
-    close = planar.close_point_pairs(points, tol.point_gap_mm)
+    close = close_pairs(points, tol.point_gap_mm)
     if len(close):
         h = crossings[int(close[0, 0])]
         raise KnotError(f"three or more strands pass through one point at {px(h.point)}",

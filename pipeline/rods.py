@@ -147,13 +147,15 @@ def _warm_anchors(ids, paths, new_ids) -> list:
 
 
 def _pass_arcs(ids, paths) -> dict:
-    """rod id → its passes' arcs, (strand, centre, radius, start angle, sweep), in path order."""
-    out: dict = {}
-    for k, path in enumerate(paths):
-        for c in path.contacts:
-            arc = path.pieces[c.piece]
-            out.setdefault(ids[c.disc], []).append((k, arc.centre, arc.radius, arc.start_angle, arc.sweep))
-    return out
+    """rod id → its passes' arcs, (strand, centre, radius, start angle, sweep), in the order
+    of :func:`pipeline.geom.stack_order.passes_by_disc`."""
+    from pipeline.geom.stack_order import passes_by_disc
+
+    def arc(k, n):
+        a = paths[k].pieces[n]
+        return (k, a.centre, a.radius, a.start_angle, a.sweep)
+
+    return {ids[d]: [arc(k, n) for k, n in lst] for d, lst in passes_by_disc(paths).items()}
 
 
 def _changed_rods(ids, paths, memo, t_ids, t_paths):
@@ -201,11 +203,12 @@ class _Design:
         return self._memo[ids]
 
     def holds(self, paths, memo=None, flips=None) -> bool:
-        return self.cell_test(paths, self.strands, memo=memo, flips=flips) is not None
+        return self.certified(paths, memo, flips) is not None
 
-    def certified(self, paths):
-        """Certified sampled curves and their CodeCheck, or None (:func:`cell_test`)."""
-        return self.cell_test(paths, self.strands)
+    def certified(self, paths, memo=None, flips=None):
+        """Certified sampled curves and their CodeCheck, or None (:func:`cell_test`, with its
+        ``memo`` and ``flips``)."""
+        return self.cell_test(paths, self.strands, memo=memo, flips=flips)
 
     def contacts(self, ids, paths) -> dict:
         """rod id → [(strand, contact), ...]."""

@@ -184,14 +184,6 @@ def min_pair_distance(points) -> float:
     return float(d.min())
 
 
-def close_point_pairs(points, radius: float) -> np.ndarray:
-    """(m, 2) int: index pairs ``i < j`` of points within ``radius`` (squared distance ≤
-    radius²), sorted (:func:`pipeline.geom.neighbours.close_pairs`)."""
-    from pipeline.geom.neighbours import close_pairs
-
-    return close_pairs(points, radius)
-
-
 def bounded_faces(polylines) -> list:
     """Bounded faces of the arrangement of open polylines.
 

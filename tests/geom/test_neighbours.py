@@ -115,7 +115,7 @@ def _frame(rng, m, lattice=False):
 def test_geos_triangulation_is_qhulls_delaunay(seed):
     rng = np.random.default_rng(seed)
     C, pts = _frame(rng, int(rng.integers(1, 80)))
-    simp, neigh = triangulation.frame_delaunay(pts, sleeve.orient_many)
+    simp, neigh = triangulation.frame_delaunay(pts)
     tri = scipy_spatial.Delaunay(pts)
     assert sorted(map(sorted, simp.tolist())) == sorted(map(sorted, tri.simplices.tolist()))
     # neighbours: across the edge opposite vertex j lies the triangle holding that edge reversed
@@ -135,7 +135,7 @@ def test_cocircular_lattice_still_triangulates(seed):
     a checked triangulation or None (Qhull's then), never a wrong one."""
     rng = np.random.default_rng(seed)
     C, pts = _frame(rng, 40, lattice=True)
-    got = triangulation.frame_delaunay(pts, sleeve.orient_many)
+    got = triangulation.frame_delaunay(pts)
     if got is not None:
         simp = got[0]
         assert len(simp) == 2 * len(pts) - 6
@@ -159,7 +159,7 @@ def test_a_bad_geos_output_falls_back_to_qhull(monkeypatch):
 
     monkeypatch.setattr(shapely, "delaunay_triangles", short)
     X = np.asarray(want[0])
-    assert triangulation.frame_delaunay(X, sleeve.orient_many) is None
+    assert triangulation.frame_delaunay(X) is None
     X2, S2, N2 = sleeve._mesh(C, P)     # Qhull's: the same Delaunay triangles
     assert sorted(map(sorted, S2)) == sorted(map(sorted, want[1]))
 
@@ -181,12 +181,12 @@ def test_a_cold_path_imports_no_scipy():
     code = """
 import sys, numpy as np
 from pipeline.geom.taut.path import taut_path
-from pipeline.geom import meshcheck, planar, simplify
+from pipeline.geom import meshcheck, neighbours, planar, simplify
 from pipeline.layout import finish, loose
 from pipeline.verify import string_in_place
 t = np.linspace(0, 6.0, 200)
 path = taut_path(np.stack([t * 10, np.sin(t) * 20], axis=1), np.array([[15.0, 0.0], [40.0, 2.0]]), np.array([3.0, 3.0]))
-planar.close_point_pairs(path.sample(0.5), 1.0)
+neighbours.close_pairs(path.sample(0.5), 1.0)
 cube = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
 meshcheck.mesh_report(cube, np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]))
 bad = sorted(m for m in sys.modules if m == "scipy" or m.startswith("scipy."))

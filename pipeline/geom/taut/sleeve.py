@@ -128,7 +128,7 @@ def _mesh(centres: np.ndarray, points: np.ndarray):
     half = 0.5 * float(np.max(hi - lo)) + 1.0
     corners = mid + 8.0 * half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
     pts = np.vstack([centres, corners]) if len(centres) else corners
-    simp, neigh = frame_triangulation(pts, orient_many)
+    simp, neigh = frame_triangulation(pts)
     return pts.tolist(), simp.tolist(), neigh.tolist()
 
 

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.geom.taut.sleeve import orient_many
 
-def frame_delaunay(pts: np.ndarray, orient_many):
+
+def frame_delaunay(pts: np.ndarray):
     """``(simplices, neighbours)`` (T, 3) int64 of ``pts`` (n, 2) mm, whose last four rows
     are the frame's corners, counter-clockwise, ``neighbours[t, j]`` the triangle across
     the edge opposite vertex j (−1 outside the frame); or None when GEOS's output does
-    not check (module docstring). ``orient_many``: the exact orientation predicate."""
+    not check (module docstring)."""
     import shapely
 
     n = len(pts)
@@ -67,12 +69,12 @@ def frame_delaunay(pts: np.ndarray, orient_many):
     return simp, neigh
 
 
-def frame_triangulation(pts: np.ndarray, orient_many):
+def frame_triangulation(pts: np.ndarray):
     """:func:`frame_delaunay`'s ``(simplices, neighbours)``; where GEOS's output does not
     check, Qhull's (``scipy.spatial.Delaunay``), then Qhull's on joggled input ("QJ") if it
     leaves a point out or makes a flat triangle (cocircular or collinear centres), every
     triangle made counter-clockwise by the exact predicate on the original coordinates."""
-    got = frame_delaunay(pts, orient_many)
+    got = frame_delaunay(pts)
     if got is not None:
         return got
     from scipy.spatial import Delaunay
