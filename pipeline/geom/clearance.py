@@ -65,8 +65,9 @@ def winding_numbers(points, vertices, triangles, chunk: int = 2_000_000) -> np.n
 def _concatenated(solids):
     """One manifold holding every solid's triangles (overlapping components are fine for
     a distance query), or None if manifold3d refuses it."""
-    import manifold3d as m
+    from pipeline.geom.manifold_pool import manifold3d_module
 
+    m = manifold3d_module()
     vs, ts, off = [], [], 0
     for h in solids:
         v, t = _mesh(h)
@@ -165,8 +166,9 @@ def front_faces(solid, move, within=None) -> np.ndarray:
 
 def prisms(faces, move) -> list:
     """The prisms hull(f ∪ (f + move)) of faces (k, 3, 3) as manifolds (empty ones left out)."""
-    import manifold3d as m
+    from pipeline.geom.manifold_pool import manifold3d_module
 
+    m = manifold3d_module()
     w = np.asarray(move, dtype=np.float64)
     out = []
     for f in faces:
@@ -180,9 +182,10 @@ def sweep_clear(moving, other, move, faces=None) -> bool:
     """Whether ``moving`` translated by t·snap(move) shares less than ``CLEAR_MM3`` with
     ``other`` for every t in [0, 1] (module docstring); ``move`` axis-parallel.
     ``faces``: :func:`front_faces` of ``moving`` towards ``other`` if already found."""
-    import manifold3d as m
-
     from pipeline.geom.grid import snap
+    from pipeline.geom.manifold_pool import manifold3d_module
+
+    m = manifold3d_module()
 
     w = snap(move)
     if not axis_parallel(w):

@@ -31,9 +31,9 @@ SPHERE_DIRECTIONS = None  # filled lazily: unit vectors of a capsule's end spher
 
 
 def _m():
-    import manifold3d
+    from pipeline.geom.manifold_pool import manifold3d_module
 
-    return manifold3d
+    return manifold3d_module()
 
 
 def circle(centre, radius: float, segments: int = CIRCLE_SEGMENTS) -> np.ndarray:

@@ -30,8 +30,9 @@ def _union(tri2d) -> list:
     """The union of (n, 3, 2) triangles as rings (module docstring). All of them are
     turned counter-clockwise and handed to Clipper2 at once with the positive fill rule,
     which is their union; slivers (under 1e-6 mm²) are dropped first."""
-    import manifold3d
+    from pipeline.geom.manifold_pool import manifold3d_module
 
+    manifold3d = manifold3d_module()
     a, b, c = tri2d[:, 0], tri2d[:, 1], tri2d[:, 2]
     twice = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     keep = np.abs(twice) > 2e-6
