@@ -62,15 +62,45 @@ def winding_numbers(points, vertices, triangles, chunk: int = 2_000_000) -> np.n
     return out
 
 
-def _concatenated(solids):
+class HullMemo:
+    """The hulls made so far and their meshes (one verify call's: the same capsule swept
+    by the same move is met by several pieces), keyed by the hull's grid points."""
+
+    def __init__(self):
+        self._hulls = {}
+        self._meshes = {}  # id(hull) → (vertices, triangles) or None: kept alive in _hulls
+
+    def hull(self, q):
+        """hull(q) of grid points ``q``, made once (:func:`pipeline.geom.solid.hull`)."""
+        from pipeline.geom import solid as so
+
+        key = (q.shape, q.tobytes())
+        h = self._hulls.get(key)
+        if h is None:
+            h = self._hulls[key] = so.hull(q)
+            self._meshes[id(h)] = None
+        return h
+
+    def mesh(self, h):
+        """:func:`_mesh` of a hull this memo made (else made afresh)."""
+        if id(h) not in self._meshes:
+            return _mesh(h)
+        got = self._meshes[id(h)]
+        if got is None:
+            got = self._meshes[id(h)] = _mesh(h)
+        return got
+
+
+def _concatenated(solids, memo=None):
     """One manifold holding every solid's triangles (overlapping components are fine for
-    a distance query), or None if manifold3d refuses it."""
+    a distance query), or None if manifold3d refuses it. ``memo``: a :class:`HullMemo`
+    that made the solids (their meshes are read from it)."""
     from pipeline.geom.manifold_pool import manifold3d_module
 
     m = manifold3d_module()
     vs, ts, off = [], [], 0
     for h in solids:
-        v, t = _mesh(h)
+        v, t = memo.mesh(h) if memo is not None else _mesh(h)
         vs.append(v)
         ts.append(t + off)
         off += len(v)
@@ -81,10 +111,11 @@ def _concatenated(solids):
     return out
 
 
-def hulls_clear(solid, hulls, points=None) -> bool:
+def hulls_clear(solid, hulls, points=None, memo=None) -> bool:
     """Whether ``solid`` certainly shares no point with any of the convex ``hulls``
-    (manifolds; ``points``: the point set each is the hull of, if known): see the module
-    docstring. False means "not shown", not "they meet".
+    (manifolds; ``points``: the point set each is the hull of, if known; ``memo``: the
+    :class:`HullMemo` that made them, if any): see the module docstring. False means
+    "not shown", not "they meet".
 
     Once no hull's surface comes near the solid's, each hull lies wholly inside the
     solid or wholly outside, and so do two hulls that share a point (consecutive
@@ -103,7 +134,7 @@ def hulls_clear(solid, hulls, points=None) -> bool:
         for b in boxes:
             if np.all(b[:3] <= c[:3]) and np.all(b[3:] >= c[3:]):  # a volume of the solid might lie inside it
                 return False
-    together = _concatenated(hulls)
+    together = _concatenated(hulls, memo)
     if together is None or solid.min_gap(together, 2 * GAP_MM) <= GAP_MM:
         return False
     probes, run_inside, run_probe = [], True, None
@@ -112,7 +143,7 @@ def hulls_clear(solid, hulls, points=None) -> bool:
         if not shares:  # a new run starts: settle the last one
             if run_probe is not None and run_inside:
                 probes.append(run_probe)
-            run_inside, run_probe = True, _mesh(h)[0][0]
+            run_inside, run_probe = True, (memo.mesh(h) if memo is not None else _mesh(h))[0][0]
         run_inside &= bool(np.all(boxes[i][:3] >= lo) and np.all(boxes[i][3:] <= hi))
     if run_probe is not None and run_inside:
         probes.append(run_probe)
@@ -124,10 +155,11 @@ def hulls_clear(solid, hulls, points=None) -> bool:
     return bool(np.all(np.abs(w) < 0.25))
 
 
-def swept_hulls(point_sets, move=(0.0, 0.0, 0.0)) -> tuple:
+def swept_hulls(point_sets, move=(0.0, 0.0, 0.0), memo=None) -> tuple:
     """(hulls, points): the hulls hull(K ∪ (K + move)) that
     :func:`pipeline.geom.solid.swept_union` unites, made the same way (points and move
-    on the grid), and the point set of each."""
+    on the grid), and the point set of each; ``memo``: a :class:`HullMemo` to make them
+    through."""
     from pipeline.geom import solid as so
     from pipeline.geom.grid import snap
 
@@ -136,7 +168,7 @@ def swept_hulls(point_sets, move=(0.0, 0.0, 0.0)) -> tuple:
     for pts in point_sets:
         p = snap(pts)
         q = np.vstack([p, p + mv])
-        hulls.append(so.hull(q))
+        hulls.append(memo.hull(q) if memo is not None else so.hull(q))
         points.append(snap(q))
     return hulls, points
 

@@ -121,14 +121,15 @@ def decide_pairs(table: SegmentTable, pairs: np.ndarray, *, vertex_gap: float, e
     parallel = sin * np.minimum(lr, ls) <= eps
     hits = []
     for n in _parallel_to_decide(parallel, adjacent, qp, r, q1 - p0, lr, eps):
-        b0 = float(qp[n] @ r[n]) / lr[n]
-        b1 = float((q1[n] - p0[n]) @ r[n]) / lr[n]
+        den = lr[n] if lr[n] > 0 else 1.0  # a repeated point is a segment of length 0: r = 0
+        b0 = float(qp[n] @ r[n]) / den
+        b1 = float((q1[n] - p0[n]) @ r[n]) / den
         lo, hi = max(0.0, min(b0, b1)), min(lr[n], max(b0, b1))
-        point = tuple(p0[n] + r[n] * lo / lr[n])
+        point = tuple(p0[n] + r[n] * lo / den)
         if hi - lo > eps:
-            hits.append(Hit("overlap", int(pairs[n, 0]), int(pairs[n, 1]), lo / lr[n], 0.0, point, 0.0))
+            hits.append(Hit("overlap", int(pairs[n, 0]), int(pairs[n, 1]), lo / den, 0.0, point, 0.0))
         elif hi - lo > -eps and not adjacent[n]:
-            hits.append(Hit("touch", int(pairs[n, 0]), int(pairs[n, 1]), lo / lr[n], 0.0, point, 0.0))
+            hits.append(Hit("touch", int(pairs[n, 0]), int(pairs[n, 1]), lo / den, 0.0, point, 0.0))
     # Non-parallel pairs: adjacent ones share a vertex and meet nowhere else.
     live = np.flatnonzero(~parallel & ~adjacent)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -162,8 +163,8 @@ def _parallel_to_decide(parallel, adjacent, qp, r, qe, lr, eps) -> np.ndarray:
     if len(idx) == 0:
         return idx
     qp, r, qe, lr = qp[idx], r[idx], qe[idx], lr[idx]
-    dist = np.abs(qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / lr
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # a repeated point (lr = 0): NaN, decided in the loop
+        dist = np.abs(qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / lr
         b0 = (qp[:, 0] * r[:, 0] + qp[:, 1] * r[:, 1]) / lr
         b1 = (qe[:, 0] * r[:, 0] + qe[:, 1] * r[:, 1]) / lr
         size = (np.abs(qp * r).sum(axis=1) + np.abs(qe * r).sum(axis=1)) / lr + lr + 1.0

@@ -59,7 +59,7 @@ def string_capsules(arr, string_d: float, tol: float = 0.05) -> list:
         p = _simplify(np.asarray(path, dtype=np.float64), tol)
         for a, b in zip(p[:-1], p[1:]):
             out.append(so.capsule_points(a, b, string_d / 2 + tol))
-    return out
+    return Bodies(out)
 
 
 def rod_bodies(arr) -> list:
@@ -68,7 +68,29 @@ def rod_bodies(arr) -> list:
     from pipeline.geom import solid as so
 
     z0, z1 = arr.rod_z_mm
-    return [so.cylinder_points(p, arr.rod_radius_mm, z0, z1) for _, p in arr.rods]
+    return Bodies([so.cylinder_points(p, arr.rod_radius_mm, z0, z1) for _, p in arr.rods])
+
+
+class Bodies(list):
+    """Point sets of convex bodies (a list, mm), with every body's box made once
+    (``lo``, ``hi``: (n, 3) arrays, which :func:`bodies_near` reads) and the hulls made
+    of them (``memo``, a :class:`pipeline.geom.clearance.HullMemo`, which
+    :func:`hull_overlap` makes them through), shared with the subsets taken."""
+
+    def __init__(self, point_sets, memo=None, lo=None, hi=None):
+        from pipeline.geom.clearance import HullMemo
+
+        super().__init__(point_sets)
+        if lo is None:
+            sets = [np.asarray(p, dtype=np.float64) for p in self]
+            lo = np.array([p.min(axis=0) for p in sets]).reshape(-1, 3)
+            hi = np.array([p.max(axis=0) for p in sets]).reshape(-1, 3)
+        self.lo, self.hi = lo, hi
+        self.memo = memo if memo is not None else HullMemo()
+
+    def subset(self, indices):
+        """The bodies at ``indices``, sharing this one's memo."""
+        return Bodies([self[i] for i in indices], self.memo, self.lo[indices], self.hi[indices])
 
 
 def _simplify(p, tol):
@@ -99,17 +121,16 @@ def _simplify(p, tol):
 def bodies_near(point_sets, box, move=(0.0, 0.0, 0.0)) -> list:
     """The convex bodies (point sets) whose sweep by ``move`` can meet ``box`` (x0, y0, z0,
     x1, y1, z1): the others are disjoint from anything inside it, so leaving them out of a
-    boolean changes no overlap (and the tube a piece is tested against stays small)."""
+    boolean changes no overlap (and the tube a piece is tested against stays small).
+    ``point_sets``: a :class:`Bodies` (its boxes made once) or a plain list."""
     b = np.asarray(box, dtype=np.float64)
     mv = np.asarray(move, dtype=np.float64)
-    out = []
-    for pts in point_sets:
-        p = np.asarray(pts, dtype=np.float64)
-        lo = np.minimum(p.min(axis=0), p.min(axis=0) + mv)
-        hi = np.maximum(p.max(axis=0), p.max(axis=0) + mv)
-        if np.all(lo <= b[3:]) and np.all(hi >= b[:3]):
-            out.append(pts)
-    return out
+    if not isinstance(point_sets, Bodies):
+        point_sets = Bodies(point_sets)
+    lo = np.minimum(point_sets.lo, point_sets.lo + mv)
+    hi = np.maximum(point_sets.hi, point_sets.hi + mv)
+    near = np.all(lo <= b[3:], axis=1) & np.all(hi >= b[:3], axis=1)
+    return point_sets.subset(np.flatnonzero(near))
 
 
 def hull_overlap(solid, point_sets, move=(0.0, 0.0, 0.0), union=None) -> float:
@@ -122,6 +143,7 @@ def hull_overlap(solid, point_sets, move=(0.0, 0.0, 0.0), union=None) -> float:
 
     if not point_sets:
         return 0.0
-    if clearance.hulls_clear(solid, *clearance.swept_hulls(point_sets, move)):
+    memo = getattr(point_sets, "memo", None)
+    if clearance.hulls_clear(solid, *clearance.swept_hulls(point_sets, move, memo), memo=memo):
         return 0.0
     return so.overlap_volume(solid, union if union is not None else so.swept_union(point_sets, move))
