@@ -22,10 +22,13 @@ def _one_thread_pool(manifold3d) -> None:
     """Start manifold3d's thread pool (oneTBB, linked in) with one thread, unless
     ``KNOTFIX_PARALLEL_BOOLEANS=1``.
 
-    Measured on the 2-core machine (issue #11): the shoelace's verify took 23.2 s of CPU
-    in 19.6 s with TBB's two threads and 19.7 s in 20.0 s with one — the pool's idle
-    spinning cost 18 % more CPU for 2 % less wall time — and under ``make test``'s two
-    workers the pools of both compete for the same two cores. The answers do not
+    Measured on the 2-core machine (issue #11, whose targets are CPU time): the
+    shoelace's verify took 23.2 s of CPU in 19.6 s with TBB's two threads and 19.7 s in
+    20.0 s with one, and the cloverleaf's cold build (``make bench``, alternating runs)
+    8.8 and 9.7 s of CPU against 10.3 and 11.7 s: the pool's idle spinning costs about
+    15 % more CPU, for a wall time within this VM's noise (whole shoelace builds: 37.7
+    and 41.6 s against 37.2 and 32.7 s). Under ``make test``'s two workers it makes no
+    difference (the golden and same-bytes tests: 3:01 against 3:02). The answers do not
     depend on it: a boolean's output is the same bits either way
     (``tests/geom/test_manifold_pool.py``), and all 12 knots of the library build
     byte for byte as their goldens, which were written with two threads.
