@@ -206,6 +206,30 @@ def test_real_pieces_string_and_rods_agree_with_the_boolean(overhand):
     assert certified  # the short cut is taken on the real fixture
 
 
+def test_a_first_move_sweep_that_clears_clears_the_resting_piece(overhand):
+    """The string-in-place short cut: where the string (or the rods) swept back along a
+    piece's first removal move certainly misses the piece, the resting string's boolean
+    gives 0.0 too; the answer kept in the bodies' memo is the one asked afresh."""
+    spec, arr, pieces = overhand
+    s = float(spec.material["string_diameter_mm"])
+    caps, rods = M.string_capsules(arr, s), M.rod_bodies(arr)
+    first = {p.piece: -np.asarray(p.moves[0], dtype=np.float64) for p in arr.parts if p.moves}
+    used = 0
+    for name, piece in sorted(pieces.items()):
+        back = first[name]
+        for bodies, near in ((caps, M.bodies_near(caps, piece.bounding_box(), back)), (rods, rods)):
+            if not len(near):
+                continue
+            clear = M.hulls_clear(piece, near, back)
+            assert clear == cl.hulls_clear(piece, *cl.swept_hulls(list(near), back))   # afresh, no memo
+            assert M.hulls_clear(piece, near, back) == clear and len(near.memo.answers)   # from the memo
+            if clear:
+                used += 1
+                resting = M.bodies_near(bodies, piece.bounding_box()) if bodies is caps else rods
+                assert _old_hull_overlap(piece, list(resting)) == 0.0
+    assert used  # the short cut is taken on the real fixture
+
+
 def test_real_removals_agree_with_the_sampled_sweeps(overhand):
     """Every removal move against every piece still in place, and each move reversed
     (which drives the piece into the others): new and old give the same number."""

@@ -69,6 +69,8 @@ class HullMemo:
     def __init__(self):
         self._hulls = {}
         self._meshes = {}  # id(hull) → (vertices, triangles) or None: kept alive in _hulls
+        self.answers = {}  # the callers' certificates (pipeline.verify.measure.hulls_clear)
+        self.keep = []     # the solids those are keyed by (so that their ids stay theirs)
 
     def hull(self, q):
         """hull(q) of grid points ``q``, made once (:func:`pipeline.geom.solid.hull`)."""

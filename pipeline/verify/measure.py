@@ -75,12 +75,14 @@ class Bodies(list):
     """Point sets of convex bodies (a list, mm), with every body's box made once
     (``lo``, ``hi``: (n, 3) arrays, which :func:`bodies_near` reads) and the hulls made
     of them (``memo``, a :class:`pipeline.geom.clearance.HullMemo`, which
-    :func:`hull_overlap` makes them through), shared with the subsets taken."""
+    :func:`hull_overlap` makes them through), shared with the subsets taken (``index``:
+    each body's index in the first set)."""
 
-    def __init__(self, point_sets, memo=None, lo=None, hi=None):
+    def __init__(self, point_sets, memo=None, lo=None, hi=None, index=None):
         from pipeline.geom.clearance import HullMemo
 
         super().__init__(point_sets)
+        self.index = np.arange(len(self)) if index is None else np.asarray(index, dtype=np.int64)
         if lo is None:
             sets = [np.asarray(p, dtype=np.float64) for p in self]
             lo = np.array([p.min(axis=0) for p in sets]).reshape(-1, 3)
@@ -89,8 +91,9 @@ class Bodies(list):
         self.memo = memo if memo is not None else HullMemo()
 
     def subset(self, indices):
-        """The bodies at ``indices``, sharing this one's memo."""
-        return Bodies([self[i] for i in indices], self.memo, self.lo[indices], self.hi[indices])
+        """The bodies at ``indices``, sharing this one's memo (``index``: their indices in
+        the first set)."""
+        return Bodies([self[i] for i in indices], self.memo, self.lo[indices], self.hi[indices], self.index[indices])
 
 
 def _simplify(p, tol):
@@ -136,14 +139,36 @@ def bodies_near(point_sets, box, move=(0.0, 0.0, 0.0)) -> list:
 def hull_overlap(solid, point_sets, move=(0.0, 0.0, 0.0), union=None) -> float:
     """``overlap_volume(solid, swept_union(point_sets, move))`` (mm³; ``union``: that
     union if already made), with the boolean skipped where the solid is certainly
-    disjoint from every hull (:func:`pipeline.geom.clearance.hulls_clear`), whose
-    overlap is then exactly 0.0."""
-    from pipeline.geom import clearance
+    disjoint from every hull (:func:`hulls_clear`), whose overlap is then exactly 0.0."""
     from pipeline.geom import solid as so
 
     if not point_sets:
         return 0.0
-    memo = getattr(point_sets, "memo", None)
-    if clearance.hulls_clear(solid, *clearance.swept_hulls(point_sets, move, memo), memo=memo):
+    if hulls_clear(solid, point_sets, move):
         return 0.0
     return so.overlap_volume(solid, union if union is not None else so.swept_union(point_sets, move))
+
+
+def hulls_clear(solid, point_sets, move=(0.0, 0.0, 0.0)) -> bool:
+    """:func:`pipeline.geom.clearance.hulls_clear` of ``solid`` and the hulls of
+    ``point_sets`` swept by ``move`` (mm): True only where they certainly share no point.
+    For :class:`Bodies`, each answer is kept in their memo, keyed by the solid, the move
+    and the bodies, so the same question asked again (a piece's first removal move,
+    which the string-in-place checks ask first, :mod:`pipeline.verify.string_in_place`)
+    costs nothing."""
+    from pipeline.geom import clearance
+    from pipeline.geom.grid import snap
+
+    if not point_sets:
+        return True
+    memo = getattr(point_sets, "memo", None)
+    key = None
+    if memo is not None:
+        key = (id(solid), snap(move).tobytes(), point_sets.index.tobytes())
+        if key in memo.answers:
+            return memo.answers[key]
+    clear = clearance.hulls_clear(solid, *clearance.swept_hulls(point_sets, move, memo), memo=memo)
+    if memo is not None:
+        memo.answers[key] = clear
+        memo.keep.append(solid)  # its id stays its own while the memo lives
+    return clear

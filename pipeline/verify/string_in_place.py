@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from pipeline.geom.grid import GRID_MM
-from pipeline.verify.measure import VOLUME_EPS_MM3, bodies_near, hull_overlap
+from pipeline.verify.measure import VOLUME_EPS_MM3, bodies_near, hull_overlap, hulls_clear
 
 PLAN_SAMPLE_MM = 0.5  # the channel's plan sampling (pipeline.geom.channel.densify)
 BEND_CHORD = 2 * math.sin(math.radians(5.0))  # a vertical bend's chord over R (10° steps)
@@ -34,11 +34,23 @@ def string_in_place(arr, pieces, capsules, rods, export, diagram, tolerance, che
 
     record = checks.record
     rod_solid = so.swept_union(rods) if rods else None
+    first = {p.piece: -np.asarray(p.moves[0], dtype=np.float64) for p in arr.parts if p.moves}
     for name in sorted(pieces):
-        hit = hull_overlap(pieces[name], bodies_near(capsules, pieces[name].bounding_box()))
+        piece, back = pieces[name], first.get(name)
+        # Where the string (or the rods) swept back along the piece's first removal move
+        # certainly misses the piece, so does the string itself, which that sweep holds:
+        # one certificate answers this check and the move's (pipeline.verify.separation,
+        # which finds it in the bodies' memo).
+        if back is not None and hulls_clear(piece, bodies_near(capsules, piece.bounding_box(), back), back):
+            hit = 0.0
+        else:
+            hit = hull_overlap(piece, bodies_near(capsules, piece.bounding_box()))
         record(f"{name}: string inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
         if rod_solid is not None:
-            hit = hull_overlap(pieces[name], rods, union=rod_solid)
+            if back is not None and hulls_clear(piece, rods, back):
+                hit = 0.0
+            else:
+                hit = hull_overlap(piece, rods, union=rod_solid)
             record(f"{name}: rods inside it", hit, VOLUME_EPS_MM3, "mm³", hit <= VOLUME_EPS_MM3)
     fault = top_view_fault([p for _, p in arr.string_path], diagram.signed_code(),
                            [st.visits for st in diagram.strands],
