@@ -141,57 +141,68 @@ def _gjst_regions(r, d, p):
     or after r_i and due by d_j are back-scheduled from d_j, never starting in a region
     (m steps x ← push(x − p)); the earliest such start bounds a new region. As r_i falls,
     a deadline's m only grows and the regions change only inside the component a new one
-    joins, so each deadline's chain of starts is kept (:class:`_Chain`): it is cut back to
-    its first step that lands in the changed component and then run on to its m. Every
-    step is the one the chain from scratch takes, so the floats are the same; the steps
-    are O(n²) in all where the chains rarely reach the changed component (they end near
-    the latest release, where the new region lies), O(n³) at worst. Each step a binary
-    search over the regions' components."""
+    joins, so each deadline's chain of starts is kept: it is cut back to its first step
+    that lands in the changed component and then run on to its m. Every step is the one
+    the chain from scratch takes, so the floats are the same; the steps are O(n²) in all
+    where the chains rarely reach the changed component (they end near the latest
+    release, where the new region lies), O(n³) at worst.
+
+    The chains are the rows of one array, cut and stepped together (:func:`_cut_chains`,
+    :func:`_run_chains`: a step of every chain that needs one is one binary search of the
+    regions' components, vectorised). Run one Python call per chain step, they were 1.3
+    million calls and 20 s of a chain of 20 overhands' layout (80 s)."""
     regions = _Regions()
-    push = regions.outside
     tol = 1e-12 * (1.0 + np.max(np.abs(d)))
-    chains: dict = {}
+    deadlines = np.unique(d)                          # one chain per deadline, a row
+    starts = np.zeros((len(deadlines), len(d) + 1))   # starts[j, t]: chain j after t steps
+    starts[:, 0] = deadlines
+    steps = np.zeros(len(deadlines), dtype=np.int64)  # the steps each chain has taken
     changed = None
     for ri in np.unique(r)[::-1]:
         if changed is not None:   # every chain so far is met again: the job sets only grow
-            for chain in chains.values():
-                chain.cut(*changed)
+            _cut_chains(starts, steps, p, *changed)
         ds = np.sort(d[r >= ri])
         last = np.r_[ds[1:] != ds[:-1], True]   # the largest set with a deadline is the binding one
-        cmin = np.inf
-        for dj, m in zip(ds[last], np.flatnonzero(last) + 1):
-            chain = chains.get(dj)
-            if chain is None:
-                chain = chains[dj] = _Chain(dj)
-            cmin = min(cmin, chain.run(int(m), p, push))
+        rows, m = np.searchsorted(deadlines, ds[last]), np.flatnonzero(last) + 1
+        _run_chains(starts, steps, rows, m, p, regions)
+        cmin = starts[rows, m].min()
         if cmin < ri - tol:
             return None
         changed = regions.append((cmin - p, ri)) if cmin < ri + p else None
     return regions
 
 
-class _Chain:
-    """One deadline's back-schedule: ``starts[t]`` after t steps (``starts[0]`` the deadline),
-    ``below[t]`` minus the value step t + 1 pushed (its start before the push): the values
-    fall with t, so ``below`` rises, as a binary search wants."""
+def _cut_chains(starts, steps, p, lo, hi) -> None:
+    """Forget, in every chain, every step from the first whose value before its push
+    (``starts[j, t] − p`` for step t + 1; the values fall with t) lies in (lo, hi)."""
+    width = int(steps.max()) if len(steps) else 0
+    if width == 0:
+        return
+    live = np.flatnonzero(steps > 0)
+    before = starts[live, :width] - p
+    below = (before < hi) & (np.arange(width)[None, :] < steps[live, None])
+    t = below.argmax(axis=1)   # the first step whose value is below hi (if any is)
+    cut = below.any(axis=1) & (before[np.arange(len(live)), t] > lo)
+    steps[live[cut]] = t[cut]
 
-    def __init__(self, deadline):
-        self.starts, self.below = [deadline], []
 
-    def cut(self, lo, hi) -> None:
-        """Forget every step from the first whose value before its push lies in (lo, hi)."""
-        t = bisect_right(self.below, -hi)   # the first step whose value is below hi
-        if t < len(self.below) and -self.below[t] > lo:
-            del self.starts[t + 1:], self.below[t:]
-
-    def run(self, m: int, p, push):
-        """The start after ``m`` steps (taking the steps not yet taken)."""
-        starts, below = self.starts, self.below
-        while len(starts) <= m:
-            y = starts[-1] - p
-            below.append(-y)
-            starts.append(push(y, False))
-        return starts[m]
+def _run_chains(starts, steps, rows, m, p, regions) -> None:
+    """Step the chains ``rows`` on to ``m`` steps each (the steps not yet taken): x ←
+    push(x − p), pushed down out of the regions (:meth:`_Regions.outside`, for all the
+    chains at once)."""
+    lo, hi = np.asarray(regions.lo, dtype=np.float64), np.asarray(regions.hi, dtype=np.float64)
+    while True:
+        short = steps[rows] < m
+        if not short.any():
+            return
+        j = rows[short]
+        x = starts[j, steps[j]] - p
+        if len(lo):
+            k = np.searchsorted(lo, x, side="left") - 1   # the last component starting before x
+            kk = np.maximum(k, 0)
+            x = np.where((k >= 0) & (x < hi[kk]), lo[kk], x)
+        starts[j, steps[j] + 1] = x
+        steps[j] += 1
 
 
 def _milp(wins, w):

@@ -500,27 +500,32 @@ def test_forbidden_regions_of_larger_instances_are_as_before(seed):
 
 
 @pytest.mark.parametrize("seed", range(40))
-def test_a_kept_chain_cut_at_each_change_is_the_chain_from_scratch(seed):
-    """schedule._Chain, the kept back-schedule of one deadline: with regions appended
-    between runs anywhere (also across the chain's earlier steps, which the GJST regions
-    themselves rarely do), cutting it at each changed component and running it on gives
-    the starts that the chain run from scratch with today's regions gives, float for float."""
-    from pipeline.geom.schedule import _Chain, _Regions
+def test_kept_chains_cut_at_each_change_are_the_chains_from_scratch(seed):
+    """schedule's kept back-schedules, one per deadline (the rows of one array): with
+    regions appended between runs anywhere (also across the chains' earlier steps, which
+    the GJST regions themselves rarely do), cutting them at each changed component and
+    running them on gives the starts that each chain run from scratch with today's
+    regions gives, float for float; chains not asked to run are cut but not stepped."""
+    from pipeline.geom.schedule import _cut_chains, _Regions, _run_chains
 
     rng = np.random.default_rng(2000 + seed)
     p = float(rng.choice([1.0, 2.5, 0.7]))
     regions = _Regions()
-    chains = {float(d): _Chain(float(d)) for d in rng.integers(20, 60, 4) * 0.5}
-    m = 0
+    deadlines = np.unique(rng.integers(20, 60, 4) * 0.5)
+    starts = np.zeros((len(deadlines), 60))
+    starts[:, 0] = deadlines
+    steps = np.zeros(len(deadlines), dtype=np.int64)
+    m = np.zeros(len(deadlines), dtype=np.int64)
     for _ in range(12):
         a = float(rng.integers(-20, 60)) * 0.5
         changed = regions.append((a, a + float(rng.integers(0, 12)) * 0.5))
-        m += int(rng.integers(0, 4))
-        for d, chain in chains.items():
-            if changed is not None:
-                chain.cut(*changed)
-            got = chain.run(m, p, regions.outside)
-            x = d
-            for _ in range(m):
+        if changed is not None:
+            _cut_chains(starts, steps, p, *changed)
+        rows = np.flatnonzero(rng.random(len(deadlines)) < 0.7)
+        m[rows] += rng.integers(0, 4, len(rows))
+        _run_chains(starts, steps, rows, m[rows], p, regions)
+        for j in rows:
+            x = deadlines[j]
+            for _ in range(int(m[j])):
                 x = regions.outside(x - p, False)
-            assert got == x and chain.starts[m] == x
+            assert steps[j] == m[j] and starts[j, m[j]] == x
