@@ -404,7 +404,7 @@ def test_determinism_and_dict():
 def _old_gjst_regions(r, d, p):
     """Reference: ``_gjst_regions`` as it was before the regions became sorted components
     (a list, and passes over it), to compare float for float."""
-    from pipeline.geom.schedule import _outside
+    from pipeline.geom.forbidden import _outside
 
     regions = []
     tol = 1e-12 * (1.0 + np.max(np.abs(d)))
@@ -431,7 +431,7 @@ def test_regions_push_a_point_out_as_passes_over_the_intervals_do(seed):
     passes over the intervals give, for every prefix of the intervals, at random points
     and at every interval's ends; with overlapping, nested, touching, repeated and
     empty intervals on a coarse grid, so that ties happen."""
-    from pipeline.geom.schedule import _outside, _Regions
+    from pipeline.geom.forbidden import _outside, _Regions
 
     rng = np.random.default_rng(seed)
     grid = rng.choice([0.5, 1.0, 0.1])
@@ -459,7 +459,8 @@ def test_forbidden_regions_and_the_schedule_are_as_before(seed):
     """The GJST regions (the back-schedules run side by side, the regions kept as their
     union's components) decide every equal-width instance as the list did: the same None,
     the same regions and the same EDF placement, float for float."""
-    from pipeline.geom.schedule import _edf, _gjst_regions, _merge, _Regions
+    from pipeline.geom.forbidden import _gjst_regions, _Regions
+    from pipeline.geom.schedule import _edf, _merge
 
     windows, widths = equal_width_instance(seed)
     wins = [_merge(v) for v in windows]
@@ -484,7 +485,7 @@ def test_forbidden_regions_of_larger_instances_are_as_before(seed):
     """Larger and tighter instances (10 to 60 jobs, releases and deadlines on a coarse
     grid, so that back-schedules meet regions and tie): the regions, float for float, or
     the same refusal."""
-    from pipeline.geom.schedule import _gjst_regions, _Regions
+    from pipeline.geom.forbidden import _gjst_regions, _Regions
 
     rng = np.random.default_rng(1000 + seed)
     n, p = int(rng.integers(10, 61)), float(rng.choice([1.0, 2.5, 3.0]))
@@ -506,7 +507,7 @@ def test_kept_chains_cut_at_each_change_are_the_chains_from_scratch(seed):
     the GJST regions themselves rarely do), cutting them at each changed component and
     running them on gives the starts that each chain run from scratch with today's
     regions gives, float for float; chains not asked to run are cut but not stepped."""
-    from pipeline.geom.schedule import _cut_chains, _Regions, _run_chains
+    from pipeline.geom.forbidden import _cut_chains, _Regions, _run_chains
 
     rng = np.random.default_rng(2000 + seed)
     p = float(rng.choice([1.0, 2.5, 0.7]))
