@@ -92,16 +92,21 @@ def _gjst_regions(r, d, p):
     regions = _Regions()
     tol = 1e-12 * (1.0 + np.max(np.abs(d)))
     deadlines = np.unique(d)                          # one chain per deadline, a row
+    row_of = np.searchsorted(deadlines, d)            # each job's deadline's row
     starts = np.zeros((len(deadlines), len(d) + 1))   # starts[j, t]: chain j after t steps
     starts[:, 0] = deadlines
     steps = np.zeros(len(deadlines), dtype=np.int64)  # the steps each chain has taken
+    due = np.zeros(len(deadlines), dtype=np.int64)    # jobs released so far, due by each deadline
+    seen = np.zeros(len(deadlines), dtype=bool)       # the deadlines of the jobs released so far
     changed = None
     for ri in np.unique(r)[::-1]:
         if changed is not None:   # every chain so far is met again: the job sets only grow
             _cut_chains(starts, steps, p, *changed)
-        ds = np.sort(d[r >= ri])
-        last = np.r_[ds[1:] != ds[:-1], True]   # the largest set with a deadline is the binding one
-        rows, m = np.searchsorted(deadlines, ds[last]), np.flatnonzero(last) + 1
+        new = row_of[r == ri]   # the jobs released at ri join every set due at or after theirs
+        due += np.cumsum(np.bincount(new, minlength=len(deadlines)))
+        seen[new] = True
+        rows = np.flatnonzero(seen)   # each deadline's m: its whole set, the binding one
+        m = due[rows]
         _run_chains(starts, steps, rows, m, p, regions)
         cmin = starts[rows, m].min()
         if cmin < ri - tol:
@@ -112,11 +117,18 @@ def _gjst_regions(r, d, p):
 
 def _cut_chains(starts, steps, p, lo, hi) -> None:
     """Forget, in every chain, every step from the first whose value before its push
-    (``starts[j, t] − p`` for step t + 1; the values fall with t) lies in (lo, hi)."""
-    width = int(steps.max()) if len(steps) else 0
-    if width == 0:
-        return
+    (``starts[j, t] − p`` for step t + 1; the values fall with t) lies in (lo, hi).
+
+    A chain is cut exactly when one of its values lies in (lo, hi) (then the first below
+    hi is one of them), so only chains whose first value is above lo and whose last is
+    below hi are looked at step by step."""
     live = np.flatnonzero(steps > 0)
+    if not len(live):
+        return
+    live = live[(starts[live, 0] - p > lo) & (starts[live, steps[live] - 1] - p < hi)]
+    if not len(live):
+        return
+    width = int(steps[live].max())
     before = starts[live, :width] - p
     below = (before < hi) & (np.arange(width)[None, :] < steps[live, None])
     t = below.argmax(axis=1)   # the first step whose value is below hi (if any is)
@@ -128,16 +140,21 @@ def _run_chains(starts, steps, rows, m, p, regions) -> None:
     """Step the chains ``rows`` on to ``m`` steps each (the steps not yet taken): x ←
     push(x − p), pushed down out of the regions (:meth:`_Regions.outside`, for all the
     chains at once)."""
+    need = m - steps[rows]
+    todo = need > 0
+    if not todo.any():
+        return
+    rows, need = rows[todo], need[todo]
     lo, hi = np.asarray(regions.lo, dtype=np.float64), np.asarray(regions.hi, dtype=np.float64)
-    while True:
-        short = steps[rows] < m
-        if not short.any():
-            return
-        j = rows[short]
-        x = starts[j, steps[j]] - p
+    for k in range(int(need.max())):
+        if k:
+            more = need > k
+            rows, need = rows[more], need[more]
+        at = steps[rows]
+        x = starts[rows, at] - p
         if len(lo):
-            k = np.searchsorted(lo, x, side="left") - 1   # the last component starting before x
-            kk = np.maximum(k, 0)
-            x = np.where((k >= 0) & (x < hi[kk]), lo[kk], x)
-        starts[j, steps[j] + 1] = x
-        steps[j] += 1
+            c = np.searchsorted(lo, x, side="left") - 1   # the last component starting before x
+            cc = np.maximum(c, 0)
+            x = np.where((c >= 0) & (x < hi[cc]), lo[cc], x)
+        starts[rows, at + 1] = x
+        steps[rows] = at + 1
