@@ -18,6 +18,9 @@ from pipeline.errors import KnotError
 
 LENGTH_SLACK_MM = 1e-6  # rope length may not grow by more than this per step
 SAMPLE_MM = 0.5
+# Following carries only the samples within this many disc radii of a rod that moves
+# (carry_curve's ``reach``): a step moves a rod by at most a quarter radius.
+CARRY_REACH = 6.0
 
 
 def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: float, test, *, what: str, on_step=None):
@@ -65,7 +68,8 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     memo = OrderMemo()   # each step first tries the order that certified the step before
     for t in times:
         current = centres_at(t)
-        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current) for p in paths]
+        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current, reach=CARRY_REACH * disc_radius_mm)
+                   for p in paths]
         pts = np.asarray(current)
         gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
         if gaps.min() < 2 * disc_radius_mm:
@@ -99,7 +103,7 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     return schedule, paths
 
 
-def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
+def carry_curve(points, before, after, power: int = 4, reach: float | None = None) -> np.ndarray:
     """Move a curve with the rods: every point by the inverse-distance-weighted mean
     (weights 1/d^power) of the rods' displacements, stationary rods moving by zero.
 
@@ -109,17 +113,43 @@ def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
     homotopy class relative to the rods is carried through the step, as in the fixture,
     where a rod can only push the string, never pass through it. The curve's two ends
     stay where they are: they run through eyelets to their weights.
+
+    ``reach`` (mm): only the points within it of a rod that moves are moved (each as
+    without it); the rest stay. At a seam between a moved point and a still one, the
+    moved point went at most the largest rod step, and every moving rod is farther than
+    ``reach`` from the still point, so with ``reach`` well above a step plus a sample
+    the seam's sliver meets no moving rod; a still rod near the seam keeps the points
+    near it almost where they were anyway, by its own weight. :func:`follow_motion` gives it (its carried curve only fixes the
+    homotopy class and the stacking order searched first, not a float it returns): a
+    step of a long chain's motion moves one unit's rods, and carrying every sample by
+    every rod was O(samples × rods), 25 s of a chain of 30 overhands' layout (142 s).
     """
     pts = np.asarray(points, dtype=np.float64)
     b = np.asarray(before, dtype=np.float64).reshape(-1, 2)
     d = np.asarray(after, dtype=np.float64).reshape(-1, 2) - b
     if not len(b) or not np.any(d):
         return pts.copy()
+    if power % 2:
+        raise ValueError("carry_curve's power must be even")
+    if reach is None:
+        return _carried(pts, b, d, power)
+    from pipeline.geom.neighbours import near_any
+
+    moved = np.flatnonzero(np.any(d != 0, axis=1))
+    near = near_any(pts, b[moved], float(reach))
+    near[0] = near[-1] = False
+    out = pts.copy()
+    idx = np.flatnonzero(near)
+    if len(idx):
+        out[idx] = _carried(pts[idx], b, d, power, keep_ends=False)
+    return out
+
+
+def _carried(pts, b, d, power: int, keep_ends: bool = True) -> np.ndarray:
+    """:func:`carry_curve` of every point ``pts`` (n, 2) by rods at ``b`` moving by ``d``."""
     # The element-wise part runs on (n, m) rows, one contiguous row per rod; the weights are
     # then laid out (m, n) for the product. d^power is the squared distance multiplied up:
     # plain IEEE products and sums, with no hypot or pow, whose last bits are the CPU's.
-    if power % 2:
-        raise ValueError("carry_curve's power must be even")
     dx, dy = pts[:, 0] - b[:, 0, None], pts[:, 1] - b[:, 1, None]
     sq = dx * dx
     sq += dy * dy
@@ -129,5 +159,6 @@ def carry_curve(points, before, after, power: int = 4) -> np.ndarray:
         dist *= sq
     w = np.divide(1.0, dist, out=dist).T.copy()
     out = pts + (w @ d) / w.sum(axis=1, keepdims=True)
-    out[0], out[-1] = pts[0], pts[-1]
+    if keep_ends:
+        out[0], out[-1] = pts[0], pts[-1]
     return out
