@@ -532,45 +532,15 @@ def test_kept_chains_cut_at_each_change_are_the_chains_from_scratch(seed):
             assert steps[j] == m[j] and starts[j, m[j]] == x
 
 
-def _all_pairs_candidate_angles(points, owner, fixed, step, cap):
-    """Reference: occlusion._candidate_angles as it was before the pairs went in blocks
-    (every pair's angle at once), to compare value for value."""
-    from pipeline.geom.occlusion import _GEOM_TOL
-
-    grid = np.arange(0.0, 180.0, step)
-    if len(grid) > cap:
-        grid = grid[np.unique(np.linspace(0, len(grid) - 1, cap).round().astype(int))]
-    a, b = np.triu_indices(len(points), 1)
-    keep = owner[a] != owner[b]
-    a, b = a[keep], b[keep]
-    d = points[b] - points[a]
-    ok = np.hypot(d[:, 0], d[:, 1]) > _GEOM_TOL
-    a, b, d = a[ok], b[ok], d[ok]
-    along = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
-    both = fixed[owner[a]] & fixed[owner[b]]
-    chosen = [grid]
-    for g in (np.r_[along[both], along[both] + 90.0], along[~both] + 90.0):
-        g = np.unique(np.round(np.mod(g, 180.0), 9))
-        g = g[(g < 180.0 - 1e-9)]
-        g = np.setdiff1d(g, np.round(np.concatenate(chosen), 9))
-        room = cap - sum(len(c) for c in chosen)
-        if room <= 0:
-            break
-        if len(g) > room:
-            g = g[np.unique(np.linspace(0, len(g) - 1, room).round().astype(int))]
-        chosen.append(g)
-    return np.unique(np.concatenate(chosen))
-
-
 @pytest.mark.parametrize("seed", range(24))
 def test_candidate_angles_in_blocks_are_those_of_all_pairs_at_once(seed, monkeypatch):
     """The critical angles found a block of rows at a time (blocks made small here, so
-    that an instance spans many) equal those of every pair at once: with elements of
-    several points, fixed and not, on a lattice (equal angles from many pairs, angles at
-    0 and 180) and not, with the cap biting and not; none, one and two points too."""
+    that an instance spans many) equal those of every pair at once (one block, which is
+    how they were found before): with elements of several points, fixed and not, on a
+    lattice (equal angles from many pairs, angles at 0 and 180) and not, with the cap
+    biting and not; none, one and two points too."""
     import pipeline.geom.occlusion as occ
 
-    monkeypatch.setattr(occ, "_PAIR_BLOCK", 97)
     rng = np.random.default_rng(3000 + seed)
     n = int(rng.integers(0, 3)) if seed < 3 else int(rng.integers(20, 160))
     pts = (rng.integers(0, 12, (n, 2)) * 2.5 if seed % 2 else np.round(rng.uniform(0, 300, (n, 2)), 3)).astype(float)
@@ -579,6 +549,9 @@ def test_candidate_angles_in_blocks_are_those_of_all_pairs_at_once(seed, monkeyp
     fixed = rng.random(k) < 0.5
     cap = int(rng.choice([60, 400, 2000]))
     step = float(rng.choice([1.0, 7.5]))
+    monkeypatch.setattr(occ, "_PAIR_BLOCK", 1 << 40)
+    want = occ._candidate_angles(pts, owner, fixed, step, cap)
+    monkeypatch.setattr(occ, "_PAIR_BLOCK", 97)
     got = occ._candidate_angles(pts, owner, fixed, step, cap)
-    want = _all_pairs_candidate_angles(pts, owner, fixed, step, cap)
     assert got.shape == want.shape and np.array_equal(got, want)
+    assert n < 3 or 97 // n < n - 1   # several blocks
