@@ -539,7 +539,7 @@ def test_candidate_angles_in_blocks_are_those_of_all_pairs_at_once(seed, monkeyp
     how they were found before): with elements of several points, fixed and not, on a
     lattice (equal angles from many pairs, angles at 0 and 180) and not, with the cap
     biting and not; none, one and two points too."""
-    import pipeline.geom.occlusion as occ
+    import pipeline.geom.directions as directions
 
     rng = np.random.default_rng(3000 + seed)
     n = int(rng.integers(0, 3)) if seed < 3 else int(rng.integers(20, 160))
@@ -549,9 +549,9 @@ def test_candidate_angles_in_blocks_are_those_of_all_pairs_at_once(seed, monkeyp
     fixed = rng.random(k) < 0.5
     cap = int(rng.choice([60, 400, 2000]))
     step = float(rng.choice([1.0, 7.5]))
-    monkeypatch.setattr(occ, "_PAIR_BLOCK", 1 << 40)
-    want = occ._candidate_angles(pts, owner, fixed, step, cap)
-    monkeypatch.setattr(occ, "_PAIR_BLOCK", 97)
-    got = occ._candidate_angles(pts, owner, fixed, step, cap)
+    monkeypatch.setattr(directions, "PAIR_BLOCK", 1 << 40)
+    want = directions.candidate_angles(pts, owner, fixed, step, cap)
+    monkeypatch.setattr(directions, "PAIR_BLOCK", 97)
+    got = directions.candidate_angles(pts, owner, fixed, step, cap)
     assert got.shape == want.shape and np.array_equal(got, want)
     assert n < 3 or 97 // n < n - 1   # several blocks
