@@ -93,16 +93,16 @@ class HullMemo:
         return got
 
 
-def _concatenated(solids, memo=None):
+def _concatenated(solids, mesh=_mesh):
     """One manifold holding every solid's triangles (overlapping components are fine for
-    a distance query), or None if manifold3d refuses it. ``memo``: a :class:`HullMemo`
-    that made the solids (their meshes are read from it)."""
+    a distance query), or None if manifold3d refuses it. ``mesh``: a solid → (vertices,
+    triangles), :meth:`HullMemo.mesh` where a memo made the solids."""
     from pipeline.geom.manifold_pool import manifold3d_module
 
     m = manifold3d_module()
     vs, ts, off = [], [], 0
     for h in solids:
-        v, t = memo.mesh(h) if memo is not None else _mesh(h)
+        v, t = mesh(h)
         vs.append(v)
         ts.append(t + off)
         off += len(v)
@@ -136,7 +136,8 @@ def hulls_clear(solid, hulls, points=None, memo=None) -> bool:
         for b in boxes:
             if np.all(b[:3] <= c[:3]) and np.all(b[3:] >= c[3:]):  # a volume of the solid might lie inside it
                 return False
-    together = _concatenated(hulls, memo)
+    mesh = _mesh if memo is None else memo.mesh
+    together = _concatenated(hulls, mesh)
     if together is None or solid.min_gap(together, 2 * GAP_MM) <= GAP_MM:
         return False
     probes, run_inside, run_probe = [], True, None
@@ -145,7 +146,7 @@ def hulls_clear(solid, hulls, points=None, memo=None) -> bool:
         if not shares:  # a new run starts: settle the last one
             if run_probe is not None and run_inside:
                 probes.append(run_probe)
-            run_inside, run_probe = True, (memo.mesh(h) if memo is not None else _mesh(h))[0][0]
+            run_inside, run_probe = True, mesh(h)[0][0]
         run_inside &= bool(np.all(boxes[i][:3] >= lo) and np.all(boxes[i][3:] <= hi))
     if run_probe is not None and run_inside:
         probes.append(run_probe)

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-GEOM_TOL_MM = 1e-9        # mm: points closer than this are one point
 PAIR_BLOCK = 1 << 20      # point pairs per block of the critical angles
 
 
-def candidate_angles(points, owner, fixed, step, cap):
-    """Sorted candidate directions, degrees: a grid, then rod-pair, then window-end critical angles.
+def candidate_angles(points, owner, fixed, step, cap, tol_mm):
+    """Sorted candidate directions, degrees: a grid, then rod-pair, then window-end critical
+    angles (of pairs farther apart than ``tol_mm``, the occlusion plan's tolerance).
 
     The critical angles of all point pairs of different elements are found a block of
     rows at a time (about ``PAIR_BLOCK`` pairs), each block's rounded angles made unique
@@ -31,7 +31,7 @@ def candidate_angles(points, owner, fixed, step, cap):
         keep = owner[a] != owner[b]
         a, b = a[keep], b[keep]
         d = points[b] - points[a]
-        ok = np.hypot(d[:, 0], d[:, 1]) > GEOM_TOL_MM
+        ok = np.hypot(d[:, 0], d[:, 1]) > tol_mm
         a, b, d = a[ok], b[ok], d[ok]
         along = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
         both = fixed[owner[a]] & fixed[owner[b]]

@@ -70,6 +70,16 @@ class _Regions:
             return self.hi[k] if forward else self.lo[k]
         return x
 
+    def below_all(self, x) -> np.ndarray:
+        """:meth:`outside` of every point of ``x`` (an array), pushed down (``forward``
+        False): the same comparisons, as one binary search."""
+        if not self.lo:
+            return x
+        lo, hi = np.asarray(self.lo, dtype=np.float64), np.asarray(self.hi, dtype=np.float64)
+        k = np.searchsorted(lo, x, side="left") - 1   # the last component starting before x
+        kk = np.maximum(k, 0)
+        return np.where((k >= 0) & (x < hi[kk]), lo[kk], x)
+
 
 def _gjst_regions(r, d, p):
     """Forbidden start regions of Garey–Johnson–Simons–Tarjan for equal lengths p: open
@@ -138,23 +148,17 @@ def _cut_chains(starts, steps, p, lo, hi) -> None:
 
 def _run_chains(starts, steps, rows, m, p, regions) -> None:
     """Step the chains ``rows`` on to ``m`` steps each (the steps not yet taken): x ←
-    push(x − p), pushed down out of the regions (:meth:`_Regions.outside`, for all the
+    push(x − p), pushed down out of the regions (:meth:`_Regions.below_all`, for all the
     chains at once)."""
     need = m - steps[rows]
     todo = need > 0
     if not todo.any():
         return
     rows, need = rows[todo], need[todo]
-    lo, hi = np.asarray(regions.lo, dtype=np.float64), np.asarray(regions.hi, dtype=np.float64)
     for k in range(int(need.max())):
         if k:
             more = need > k
             rows, need = rows[more], need[more]
         at = steps[rows]
-        x = starts[rows, at] - p
-        if len(lo):
-            c = np.searchsorted(lo, x, side="left") - 1   # the last component starting before x
-            cc = np.maximum(c, 0)
-            x = np.where((c >= 0) & (x < hi[cc]), lo[cc], x)
-        starts[rows, at + 1] = x
+        starts[rows, at + 1] = regions.below_all(starts[rows, at] - p)
         steps[rows] = at + 1

@@ -49,12 +49,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.geom.directions import GEOM_TOL_MM as _GEOM_TOL
-from pipeline.geom.directions import candidate_angles as _candidate_angles
+from pipeline.geom.directions import candidate_angles
 from pipeline.geom.schedule import (_EXACT_LIMIT, _inflated_slack, _max_slack, _schedule, _slack_bound,
                                     _span_slack_bound)
 
 _K_RTOL, _TIE_RTOL = 1e-3, 1e-9  # the stretch bisection's tolerance; tried just above a bound (≫ noise)
+_GEOM_TOL = 1e-9        # mm
 
 
 @dataclass(frozen=True, eq=False)
@@ -353,7 +353,7 @@ def plan_occlusion(elements, centre, *, max_stretch=4.0, angle_step_deg=1.0,
              for pc, e in zip(pieces, elements)]
     pts = [np.unique(pc.reshape(-1, 2), axis=0) for pc in shown]
     owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(pts)])
-    angles = _candidate_angles(np.vstack(pts), owner, fixed, angle_step_deg, max_candidates)
+    angles = candidate_angles(np.vstack(pts), owner, fixed, angle_step_deg, max_candidates, _GEOM_TOL)
     units = np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], axis=1)
     lbs = _lower_bounds(units, pieces, fixed, w)
 

@@ -107,7 +107,7 @@ def test_best_attempt_is_the_old_one(seed):
              for pc, e in zip(pieces, elements)]
     pts = [np.unique(pc.reshape(-1, 2), axis=0) for pc in shown]
     owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(pts)])
-    angles = occ._candidate_angles(np.vstack(pts), owner, fixed, 1.0, 600)
+    angles = occ.candidate_angles(np.vstack(pts), owner, fixed, 1.0, 600, occ._GEOM_TOL)
     units = np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], axis=1)
     k = float(rng.choice([1.0, 2.0, 8.0]))
     want = reference_best_attempt(elements, shown, pieces, w, angles, units, c, k)

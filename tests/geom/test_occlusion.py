@@ -550,8 +550,8 @@ def test_candidate_angles_in_blocks_are_those_of_all_pairs_at_once(seed, monkeyp
     cap = int(rng.choice([60, 400, 2000]))
     step = float(rng.choice([1.0, 7.5]))
     monkeypatch.setattr(directions, "PAIR_BLOCK", 1 << 40)
-    want = directions.candidate_angles(pts, owner, fixed, step, cap)
+    want = directions.candidate_angles(pts, owner, fixed, step, cap, 1e-9)
     monkeypatch.setattr(directions, "PAIR_BLOCK", 97)
-    got = directions.candidate_angles(pts, owner, fixed, step, cap)
+    got = directions.candidate_angles(pts, owner, fixed, step, cap, 1e-9)
     assert got.shape == want.shape and np.array_equal(got, want)
     assert n < 3 or 97 // n < n - 1   # several blocks
