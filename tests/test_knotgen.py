@@ -123,3 +123,52 @@ def test_library_files_are_what_their_descriptions_generate(path):
     name = path.stem.replace("_", "-")
     text = knotgen.knot_yaml(knotgen.load_description(name), f"tools/knots/{path.name}")
     assert (REPO / "knots" / f"{name}.yaml").read_text(encoding="utf-8") == text
+
+
+def trefoil_in_space(lift: float = 1.0) -> list:
+    """The open trefoil of :func:`trefoil_controls` with its height z = −lift · 14 sin 3t: the standard
+    trefoil knot in space, whose projection alternates over and under."""
+    ts = np.linspace(3 * math.pi - 0.9, math.pi + 0.9, 31)
+    knot = [(14 * (math.sin(t) + 2 * math.sin(2 * t)), 14 * (math.cos(t) - 2 * math.cos(2 * t)),
+             -lift * 14 * math.sin(3 * t)) for t in ts]
+    return [(-2.6 * 14, -3.6 * 14, 0.0)] + knot + [(2.6 * 14, -3.6 * 14, 0.0)]
+
+
+def spatial_overhand(controls, signs=None) -> dict:
+    strand = {"id": "a", "controls": controls}
+    if signs is not None:
+        strand["signs"] = signs
+    return {"name": "overhand-test", "title": "Overhand (test)", "size_mm": 80, "mm_per_px": 0.2,
+            "strands": [strand], "derivation": "test"}
+
+
+def test_heights_in_space_give_the_trefoil_its_alternating_code():
+    """z = −sin 3t is over at t where it is high: the three crossings alternate, and the mirror
+    image (z negated) has every sign flipped; the drawing is the plane one's."""
+    _, drawing = knotgen.drawing_of(spatial_overhand(trefoil_in_space()))
+    assert knotgen.strand_signs(spatial_overhand(trefoil_in_space()), drawing) == ["-+-+-+"]
+    _, mirror = knotgen.drawing_of(spatial_overhand(trefoil_in_space(-1.0)))
+    assert knotgen.strand_signs(spatial_overhand(trefoil_in_space(-1.0)), mirror) == ["+-+-+-"]
+    assert len(drawing.crossings) == 3
+    for zs, lst in zip(drawing.heights_mm, drawing.passes):
+        assert len(zs) == len(lst) and min(abs(z) for z in zs) > 5  # |14 sin 3t| at the crossings
+
+
+def test_heights_refuse_a_crossing_left_to_chance_and_disagreeing_signs():
+    flat = spatial_overhand(trefoil_in_space(0.05))  # 0.7 mm of height at most: under MIN_LIFT_MM
+    _, drawing = knotgen.drawing_of(flat)
+    with pytest.raises(knotgen.DrawingError, match="apart in height"):
+        knotgen.strand_signs(flat, drawing)
+    wrong = spatial_overhand(trefoil_in_space(), signs="+-+-+-")
+    _, drawing = knotgen.drawing_of(wrong)
+    with pytest.raises(knotgen.DrawingError, match="disagree with its heights"):
+        knotgen.strand_signs(wrong, drawing)
+    agreeing = spatial_overhand(trefoil_in_space(), signs="-+-+-+")
+    assert knotgen.knot_yaml(agreeing, "test").count('gauss: "1- 2+ 3- 1+ 2- 3+"') == 1
+
+
+def test_a_strand_needs_signs_or_heights():
+    knot = overhand()
+    del knot["strands"][0]["signs"]
+    with pytest.raises(knotgen.DrawingError, match="needs signs"):
+        knotgen.knot_yaml(knot, "test")

@@ -3,7 +3,9 @@
 An authoring tool, outside the pipeline's DAG. A description (``tools/knots/<name>.py``,
 a module holding ``KNOT``, a dict) gives each strand as control points in any unit,
 y up, through which a centripetal Catmull–Rom spline passes (closed form, per span), and
-the over/under of every pass along the strand as a string of ``+``/``-``. The generator:
+the over/under of every pass along the strand as a string of ``+``/``-``; or each strand in
+space, (x, y, z) with z towards the viewer, so that the over/under is read off the curve's
+heights (:func:`signs_from_heights`) and the code is that of a curve built in 3D. The generator:
 
 1. samples the splines, scales the drawing so its longer side is ``size_mm`` (mm), and
    resamples each strand at ``spacing_mm`` (default 1.5 mm, inside the library's 0.95–1.8 mm);
@@ -12,7 +14,7 @@ the over/under of every pass along the strand as a string of ``+``/``-``. The ge
    :func:`pipeline.geom.topology.plane_crossings`) and refuses a drawing that is not a
    regular projection or that a channel fixture cannot follow (:func:`check_drawing`);
 4. numbers crossings by first meeting, walking strand 0 from its first point, then
-   strand 1, ..., and writes each strand's code with the description's signs;
+   strand 1, ..., and writes each strand's code with the description's signs (or its heights');
 5. emits the knot file's YAML (``python tools/knotgen.py NAME > knots/NAME.yaml``).
 
 Same description, same bytes: no randomness, and numbers are printed at fixed precision.
@@ -23,7 +25,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -74,14 +76,14 @@ DEFAULT_LIMITS = Limits()
 
 
 def catmull_rom(controls, samples: int = SAMPLES_PER_SPAN) -> np.ndarray:
-    """(m, 2) float: the centripetal Catmull–Rom spline through ``controls`` ((n, 2), n ≥ 2).
+    """(m, d) float: the centripetal Catmull–Rom spline through ``controls`` ((n, d), n ≥ 2, d = 2 or 3).
 
     Each span P1→P2 is the Barry–Goldman pyramid over P0..P3 with knot spacing
     |Pi+1 − Pi|^½ (no cusps or self-loops inside a span); the end spans use mirrored
     phantom points, so the curve leaves each end along its first chord.
     """
     p = np.asarray(controls, dtype=np.float64)
-    if len(p) < 2 or np.any(np.hypot(*np.diff(p, axis=0).T) <= 0):
+    if len(p) < 2 or np.any(np.linalg.norm(np.diff(p, axis=0), axis=1) <= 0):
         raise DrawingError("a strand needs at least two distinct, non-repeated control points")
     ext = np.vstack([2 * p[0] - p[1], p, 2 * p[-1] - p[-2]])
     out = [p[:1]]
@@ -102,24 +104,27 @@ def catmull_rom(controls, samples: int = SAMPLES_PER_SPAN) -> np.ndarray:
 
 
 def strands_mm(strands, size_mm) -> list:
-    """Per strand, (m, 2) float, mm, y up: the dense splines scaled so the longer side is ``size_mm``
-    (``None``: the controls are in mm already; the drawing is only moved to the origin)."""
+    """Per strand, (m, d) float, mm, y up: the dense splines scaled so the longer side of the drawing
+    (x, y) is ``size_mm`` (``None``: the controls are in mm already; the drawing is only moved to the
+    origin). A strand given in space, (x, y, z) with z towards the viewer, keeps its scaled z."""
     dense = [catmull_rom(s["controls"]) for s in strands]
-    allpts = np.vstack(dense)
+    allpts = np.vstack([d[:, :2] for d in dense])
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     scale = 1.0 if size_mm is None else size_mm / float(np.max(hi - lo))
-    return [(d - lo) * scale for d in dense]
+    shift = lambda d: np.concatenate([lo, np.zeros(d.shape[1] - 2)])  # noqa: E731 (z stays where it is)
+    return [(d - shift(d)) * scale for d in dense]
 
 
 def sample_at(dense, s_mm) -> np.ndarray:
-    """(k, 2) float, mm: the points at arc lengths ``s_mm`` along the dense curve (linear between samples)."""
-    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(dense, axis=0).T))])
-    return np.column_stack([np.interp(s_mm, cum, dense[:, 0]), np.interp(s_mm, cum, dense[:, 1])])
+    """(k, d) float, mm: the points at drawn arc lengths ``s_mm`` along the dense curve (linear between
+    samples; the arc is measured in the drawing's plane, x and y, whatever ``d``)."""
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(dense[:, :2], axis=0).T))])
+    return np.column_stack([np.interp(s_mm, cum, dense[:, i]) for i in range(dense.shape[1])])
 
 
 def even_arcs(dense, spacing_mm: float) -> np.ndarray:
-    """(k,) float, mm: equal arc-length steps along ``dense`` as close to ``spacing_mm`` as fit, ends kept."""
-    length = float(np.hypot(*np.diff(dense, axis=0).T).sum())
+    """(k,) float, mm: equal drawn arc-length steps along ``dense`` as close to ``spacing_mm`` as fit, ends kept."""
+    length = float(np.hypot(*np.diff(dense[:, :2], axis=0).T).sum())
     return np.linspace(0.0, length, max(1, int(round(length / spacing_mm))) + 1)
 
 
@@ -143,12 +148,16 @@ class Drawing:
     crossings : list of (2,) float, mm
     passes : list of list of (s_mm, crossing index)
     angles_deg : list of float
+    heights_mm : list of (list of float or None)
+        Per strand given in space, the height (z, mm, towards the viewer) of its curve at each
+        pass, in order; ``None`` for a strand drawn in the plane.
     """
 
     points_mm: list
     crossings: list
     passes: list
     angles_deg: list
+    heights_mm: list = ()
 
 
 def check_drawing(polylines_mm, limits: Limits = DEFAULT_LIMITS) -> Drawing:
@@ -275,7 +284,70 @@ def drawing_of(knot: dict, limits: Limits = DEFAULT_LIMITS) -> tuple:
         rounded_mm = [np.column_stack([p[:, 0] * mm_per_px, -p[:, 1] * mm_per_px]) for p in px]
         if not _nudge(rounded_mm, arcs):
             break
-    return px, check_drawing(rounded_mm, limits)
+    drawing = check_drawing(rounded_mm, limits)
+    return px, replace(drawing, heights_mm=_pass_heights(drawing, dense, arcs))
+
+
+def _pass_heights(drawing: Drawing, dense, arcs) -> list:
+    """Per strand, the curve's height (mm) at each of its passes; ``None`` for a plane strand.
+
+    The height of the traced point at each arc in ``arcs``, interpolated linearly along the rounded
+    trace to the pass's arc length (rounding moves a point by at most 0.07 mm, far below the
+    lifts the descriptions give).
+    """
+    out = []
+    for d, s, pts, lst in zip(dense, arcs, drawing.points_mm, drawing.passes):
+        if d.shape[1] < 3:
+            out.append(None)
+            continue
+        z = sample_at(d, s)[:, 2]
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        out.append([float(np.interp(at, cum, z)) for at, _ in lst])
+    return out
+
+
+MIN_LIFT_MM = 2.0  # least height between the two passes of a crossing in a strand given in space
+
+
+def signs_from_heights(drawing: Drawing) -> list:
+    """Per strand, its over/under string read from the heights of the curve in space: the higher
+    pass of a crossing is over (``+``).
+
+    Refused (:class:`DrawingError`): a crossing whose passes are less than ``MIN_LIFT_MM`` apart
+    in height (the description leaves its over/under to chance), or a crossing with a plane strand.
+    """
+    at: dict = {}
+    for k, (lst, zs) in enumerate(zip(drawing.passes, drawing.heights_mm)):
+        for i, (_, c) in enumerate(lst):
+            at.setdefault(c, []).append((k, i, None if zs is None else zs[i]))
+    marks = [[""] * len(lst) for lst in drawing.passes]
+    for c, (p, q) in sorted(at.items()):
+        x, y = drawing.crossings[c]
+        if p[2] is None or q[2] is None:
+            raise DrawingError(f"the crossing at ({x:.1f}, {y:.1f}) mm has a pass drawn in the plane: "
+                               "give every strand in space, or every strand in the plane with signs")
+        if abs(p[2] - q[2]) < MIN_LIFT_MM:
+            raise DrawingError(f"the passes of the crossing at ({x:.1f}, {y:.1f}) mm are {abs(p[2] - q[2]):.2f} mm "
+                               f"apart in height (< {MIN_LIFT_MM} mm): lift one of them")
+        for (k, i, z), other in ((p, q[2]), (q, p[2])):
+            marks[k][i] = "+" if z > other else "-"
+    return ["".join(m) for m in marks]
+
+
+def strand_signs(knot: dict, drawing: Drawing) -> list:
+    """Per strand, its over/under string: as given (``signs``), or read from heights in space, which
+    must then agree with any signs also given."""
+    spatial = any(z is not None for z in drawing.heights_mm)
+    derived = signs_from_heights(drawing) if spatial else [None] * len(drawing.passes)
+    out = []
+    for strand, got in zip(knot["strands"], derived):
+        given = strand.get("signs")
+        if given is not None and got is not None and given.replace(" ", "") != got:
+            raise DrawingError(f"strand {strand['id']}: its signs {given!r} disagree with its heights ({got})")
+        if given is None and got is None:
+            raise DrawingError(f"strand {strand['id']} needs signs, or controls in space (x, y, z)")
+        out.append(got if got is not None else given)
+    return out
 
 
 def _nudge(polylines_mm, arcs) -> bool:
@@ -307,7 +379,7 @@ def _nudge(polylines_mm, arcs) -> bool:
 def knot_yaml(knot: dict, source: str) -> str:
     """The knot file's text for the description ``knot`` (read from ``source``, named in the file)."""
     px, drawing = drawing_of(knot)
-    codes = gauss_codes(drawing, [s["signs"] for s in knot["strands"]])
+    codes = gauss_codes(drawing, strand_signs(knot, drawing))
     lines = [f"name: {knot['name']}", f"title: {knot['title']}", "derivation: |"]
     lines += [f"  {line}".rstrip() for line in knot["derivation"].strip().splitlines()]
     lines += [f"  Drawing generated by tools/knotgen.py from {source} (centripetal Catmull-Rom through the",
