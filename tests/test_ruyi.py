@@ -6,6 +6,7 @@ from __future__ import annotations
 import shutil
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import KNOTS, REPO
@@ -77,3 +78,73 @@ def test_constraints_name_each_bow_and_link(composed, tmp_path):
         assert sorted(c.length_mm for c in cs) == [150.0] * links + [200.0] * 9
         for c in cs:
             assert order.index(c.from_visit) < order.index(c.to_visit)
+
+
+@pytest.fixture(scope="module")
+def ruyi_rods(composed):
+    from pipeline.rods import rods
+
+    _, spec, d = composed
+    return rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+
+
+def test_unit_four_is_the_host_of_the_three_copies(composed):
+    """The host is the 16 crossings no copy holds: unit 4 (a chain or the cloverleaf has none)."""
+    from pipeline.compound import host_labels
+
+    _, spec, d = composed
+    host = host_labels(d)
+    copies = set().union(*(set(u.labels) for u in d.units if u.atomic))
+    assert len(host) == 16 and host.isdisjoint(copies) and host | copies == {c.label for c in d.crossings}
+    clover = load_knot("cloverleaf", KNOTS)
+    assert host_labels(diagram(clover.drawing(), clover.tolerance)) == set()
+
+
+def test_the_host_goes_last_and_its_rods_with_it(composed, ruyi_rods):
+    """Each copy's rods stand in cells of that copy's crossings only and go with it; the
+    rest go with the host (index 3), which tightens last, after the deepest copy."""
+    from pipeline.layout.motion import tightening_groups
+    from pipeline.layout.tight import WorkingFrame
+    from pipeline.layout.units import rod_units, unit_scalings
+
+    _, spec, d = composed
+    atomic = [u for u in d.units if u.atomic]
+    units = unit_scalings(d, ruyi_rods, WorkingFrame(ruyi_rods), [np.asarray(s) for s in ruyi_rods.strands])
+    rod_unit = rod_units(d, ruyi_rods, units)
+    assert set(rod_unit.values()) == {0, 1, 2, 3}
+    for r in ruyi_rods.rods:
+        cell = set(d.cells[r.cell - 1].crossings)
+        n = rod_unit[r.id]
+        assert (cell <= set(atomic[n].labels)) if n < 3 else not any(cell <= set(u.labels) for u in atomic)
+    groups = tightening_groups(d, ruyi_rods, set(), rod_unit, sorted(rod_unit))
+    assert [t for t, _ in groups] == [1 / 3, 2 / 3, 1.0]
+    assert {rod_unit[i] for i in groups[-1][1]} == {3} and 3 not in {rod_unit[i] for _, g in groups[:-1] for i in g}
+
+
+def test_one_centre_scales_the_whole_knot_uniformly(ruyi_rods):
+    """The host knot's loose scaling: every point and rod about the tight rods' centroid."""
+    from pipeline.geom.deform import displacements
+    from pipeline.layout.units import one_centre
+
+    tight = {r.id: np.asarray(r.centre) for r in ruyi_rods.rods}
+    strands = [np.asarray(s) for s in ruyi_rods.strands]
+    units, rod_unit = one_centre(tight, strands)
+    c = np.mean(list(tight.values()), axis=0)
+    lam = 1.8
+    scaled = [type(u)(u.strand, u.s0, u.s1, u.centre, lam) for u in units]
+    moved = strands[0] + displacements(strands[0], scaled)
+    assert np.allclose(moved, c + lam * (strands[0] - c), atol=1e-9)
+    assert set(rod_unit.values()) == {0}
+
+
+def test_cloverleaf_units_are_one_scaling_about_one_centre():
+    """A knot without a host keeps its scalings: one unit, the whole strand."""
+    from pipeline.layout.tight import WorkingFrame
+    from pipeline.layout.units import rod_units, unit_scalings
+    from pipeline.rods import rods
+
+    spec = load_knot("cloverleaf", KNOTS)
+    d = diagram(spec.drawing(), spec.tolerance)
+    rs = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
+    units = unit_scalings(d, rs, WorkingFrame(rs), [np.asarray(s) for s in rs.strands])
+    assert len(units) == 1 and set(rod_units(d, rs, units).values()) == {0}

@@ -8,6 +8,12 @@ meeting on their way to the tight layout, the spool through every empty cell, an
 knot kept. Stationary rods stand in both configurations and are carried back to
 their place, pushing the string; doubled copies start slid towards their cell centre.
 Then occlusion removal stretches the loose layout along the cut axis.
+
+A compound knot with a host (:func:`pipeline.compound.host_labels`: the Ruyi's unit 4,
+whose bows hold units 1–3) scales about one centre at once: a unit in the host's bow
+cannot grow about its own centre while the bow grows about the host's, short of a gap of
+(λ − 1) times their two radii, and scaling the whole knot carries the inner units out on
+the host's growth (the Ruyi's unit by unit search failed in 12.7 s; one centre: 1.7 s).
 """
 
 from __future__ import annotations
@@ -17,18 +23,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.compound import host_labels
 from pipeline.fits import compensation as hole_compensation
 from pipeline.errors import KnotError
 from pipeline.geom.deform import UnitScaling, displacements
 from pipeline.geom.grid import snap
 from pipeline.geom.planar import min_pair_distance
 from pipeline.geom.polyline import cumulative_length
+from pipeline.layout.units import one_centre
 from pipeline.layout.vertical_elements import occlusion_for, vertical_elements
 
 LOOSE_GROWTH = 1.04  # λ search: geometric growth, then bisection
 MAX_LOOSE_SCALE = 6.0
 CARRY_STEPS = 8  # stationary rods return to their place in this many pushes of the string
-UNIT_REACH = 0.3  # share of each neighbouring bridge that scales with a knot unit
 TRACE_SAMPLE_MM = 1.0  # sampling of strands for the channel-gap test
 NEAR_MARGIN_MM = 1e-3  # a distance test at d mm measures only the segments within d + this: the rest are farther
 
@@ -74,17 +81,17 @@ class LooseSetup:
             rod_gap, spacing = rods.disc_radius_mm, self.string_d + clearance
         spool = float(self.fixture.spool_diameter_mm) if variant == "spool" else 0.0
         args = (self.tight, self.stationary, self.tight_strands, spacing, self.carriage, rod_gap, self.certify, spool)
+        units, rod_unit = self.units, self.rod_unit
+        if host_labels(self.diagram):  # straight to one centre (module docstring)
+            units, rod_unit = one_centre(self.tight, self.tight_strands)
         try:
-            lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, self.units, self.rod_unit, *args)
+            lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, units, rod_unit, *args)
         except KnotError:
-            if len(self.units) < 2:
+            if len(units) < 2 or units is not self.units:
                 raise
             # Units scaled about their own centres collide: spread the centres too (one
             # centre for the whole knot); the tight spacing is still what the rods end at.
-            centre = tuple(np.mean([self.tight[i] for i in self.tight], axis=0))
-            whole = [UnitScaling(k, -1.0, 1e9, centre, 1.0) for k in range(len(self.tight_strands))]
-            lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, whole,
-                                               {i: 0 for i in self.tight}, *args)
+            lam, strands, loose = _loose_scale(self.diagram, rods, self.frame, *one_centre(self.tight, self.tight_strands), *args)
         plan, sections, block, count = None, (), 0.0, 0
         if variant != "spool":
             elements = vertical_elements(self.diagram, strands, loose, self.stationary, rods, channel, wall,
@@ -111,67 +118,6 @@ class LooseSetup:
                 + ("" if fits else f": larger than the {bed[1]:.0f} × {bed[0]:.0f} mm bed"))
         return LooseResult(variant, channel, lam, strands, loose, plan, sections, block, count, fits, note,
                            size[0] * size[1])
-
-
-def unit_scalings(diagram, rods, frame, tight_strands):
-    """One scaling centre per atomic knot unit (factor set later); one for the whole
-    knot when it has fewer than two atomic units."""
-    atomic = [u for u in diagram.units if u.atomic]
-    if len(atomic) < 2:
-        centre = frame(np.mean([c.position for c in diagram.crossings], axis=0))
-        return [UnitScaling(k, -1.0, float(cumulative_length(s)[-1]) + 1.0, tuple(centre), 1.0)
-                for k, s in enumerate(tight_strands)]
-    out = []
-    for u in atomic:
-        labels = set(u.labels)
-        centre = frame(np.mean([c.position for c in diagram.crossings if c.label in labels], axis=0))
-        strand = diagram.strands[u.strand]
-        # The tight strand may have been stretched along bridges: place the unit by
-        # the fraction of the strand's length at which it lies on the trace.
-        length = float(cumulative_length(tight_strands[u.strand])[-1])
-        s0 = strand.visit_s[u.first] / strand.length_mm * length
-        s1 = strand.visit_s[u.last] / strand.length_mm * length
-        out.append(UnitScaling(u.strand, s0, s1, tuple(centre), 1.0))
-    # A unit's span reaches a share of the way along the bridges beside it, so the string
-    # leaving a unit scales with the unit's rods; the middle of a bridge interpolates.
-    widened = []
-    for n, u in enumerate(out):
-        before = out[n - 1].s1 if n and out[n - 1].strand == u.strand else None
-        after = out[n + 1].s0 if n + 1 < len(out) and out[n + 1].strand == u.strand else None
-        s0 = u.s0 - UNIT_REACH * (u.s0 - before) if before is not None else -1.0
-        s1 = u.s1 + UNIT_REACH * (after - u.s1) if after is not None else u.s1 + 1e6
-        widened.append(UnitScaling(u.strand, s0, s1, u.centre, u.factor))
-    return widened
-
-
-def centred_on_rods(units, rod_unit, tight):
-    """Compound knots: each unit scales about the centroid of its rods' tight positions
-    (which the constraints may have moved with the unit)."""
-    if len(units) < 2:
-        return units
-    out = []
-    for n, u in enumerate(units):
-        pts = [tight[i] for i, m in rod_unit.items() if m == n]
-        centre = tuple(np.mean(pts, axis=0)) if pts else u.centre
-        out.append(UnitScaling(u.strand, u.s0, u.s1, centre, u.factor))
-    return out
-
-
-def rod_units(diagram, rods, units) -> dict:
-    """rod id → index into ``units`` (the unit holding all its cell's crossings)."""
-    atomic = [u for u in diagram.units if u.atomic]
-    if len(units) == 1 or len(atomic) < 2:
-        return {r.id: 0 for r in rods.rods}
-    out = {}
-    for r in rods.rods:
-        cell = diagram.cells[r.cell - 1]
-        for n, u in enumerate(atomic):
-            if set(cell.crossings) <= set(u.labels):
-                out[r.id] = n
-                break
-        else:
-            out[r.id] = 0
-    return out
 
 
 def _scaled(units, factor):

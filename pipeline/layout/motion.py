@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.compound import host_labels
 from pipeline.errors import KnotError
 from pipeline.geom.follow import follow_motion
 from pipeline.geom.taut.certify import cell_test
@@ -164,8 +165,10 @@ def tightening_groups(diagram, rods, stationary, rod_unit, moving):
     One group unless the knot is compound: then the rods of units farther along the
     string from the open ends lock first (the thesis' Ruyi: ordered by contact pairs
     5/5, unit by unit 1/5); here, per atomic unit, by the unit's distance from the
-    nearer end.
+    nearer end. A compound knot's host (:func:`pipeline.compound.host_labels`) is one
+    more unit, as deep as its visit nearest an end: the Ruyi's unit 4 locks last.
     """
+
     atomic = [u for u in diagram.units if u.atomic]
     if len(atomic) < 2:
         return [(1.0, tuple(moving))]
@@ -173,6 +176,10 @@ def tightening_groups(diagram, rods, stationary, rod_unit, moving):
     for n, u in enumerate(atomic):
         strand = diagram.strands[u.strand]
         depth.append(min(strand.visit_s[u.first], strand.length_mm - strand.visit_s[u.last]))
+    host = host_labels(diagram)
+    if host:  # the host (index len(atomic)): its visits nearest an end set its depth
+        depth.append(min(min(s, strand.length_mm - s) for strand in diagram.strands
+                         for token, s in zip(strand.visits, strand.visit_s) if int(token[:-1]) in host))
     # Units about as deep (within DEPTH_TIE_MM) lock together.
     levels = []
     for d in sorted(depth, reverse=True):

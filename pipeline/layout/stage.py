@@ -26,10 +26,14 @@ and tight". The steps interact, so they run in one loop here; each has its modul
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from pipeline.artifacts import Layout
+from pipeline.compound import host_labels
 from pipeline.errors import KnotError
 from pipeline.layout.finish import Setting, finish
-from pipeline.layout.loose import LooseSetup, centred_on_rods, rod_units, unit_scalings
+from pipeline.layout.loose import LooseSetup
+from pipeline.layout.units import centred_on_rods, rod_units, unit_scalings
 from pipeline.layout.tight import WorkingFrame, certifier, tight_layout
 
 
@@ -64,6 +68,14 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, candidate
     frame = WorkingFrame(rods)
     certify = certifier(diagram, rods, string_d)
     tight = tight_layout(diagram, rods, knot, fixture, frame, certify, string_d, clearance)  # 1.
+    if host_labels(diagram):
+        # A compound knot with a host (the Ruyi): the rods that met a unit's lengths do not
+        # stand still, since the whole knot scales about one centre (pipeline.layout.loose)
+        # and carrying them back that far crushes the string between them (3334 sample pairs
+        # 0.2 mm apart at λ 5.84); the units tighten in turn instead, the deepest first
+        # (thesis §4.4: contact pairs farther from the open ends first), and a unit's rods,
+        # once tight, hold its lengths.
+        tight = replace(tight, stationary=set())
 
     # 2. loose, 3. occlusion removal: each arrangement candidate in turn
     units = unit_scalings(diagram, rods, frame, tight.strands)
