@@ -148,3 +148,8 @@ def test_cloverleaf_units_are_one_scaling_about_one_centre():
     rs = rods(d, spec.drawing(), spec.material, spec.fixture, spec.tolerance, spec.printer)
     units = unit_scalings(d, rs, WorkingFrame(rs), [np.asarray(s) for s in rs.strands])
     assert len(units) == 1 and set(rod_units(d, rs, units).values()) == {0}
+
+
+def test_the_library_file_is_what_the_generator_writes(composed):
+    """knots/ruyi.yaml is `python tools/ruyi.py`, byte for byte."""
+    assert (KNOTS / "ruyi.yaml").read_text(encoding="utf-8") == composed[0]

@@ -14,6 +14,14 @@ the cloverleaf's 200 mm where the bow is still a bow (units 1–3). Links from u
 into the copies are written only with ``--links MM``: the layout could not meet them (asked 230,
 155 and 160 mm, it reached 151–161 mm, then, with the bows met, nothing but 156.1 and 158.1 mm).
 
+Fixture (thesis §4.4, where it was tied on a board of rods with the ends pulled): the
+threading plan round rods on sliders (``arrangement: spool``), with a 10 mm bobbin. No block
+fits a bed, and the spool must pass every cell of the loose layout: a 20 mm spool needs it
+2.94 times the tight one (2.1 × 1.5 m), a 10 mm bobbin 1.83 times (1.3 × 0.9 m). Unit 4 is
+the host of units 1–3 (pipeline.compound): the whole knot scales about one centre, its
+units tighten in turn, the deepest first and unit 4 last, and the rods where the capstan
+estimate leaves the string slack are named powered in the sheet.
+
 Deterministic: the same cloverleaf.yaml gives the same bytes.
 """
 
@@ -38,6 +46,7 @@ UNIT_SCALE = 1.0  # each inserted copy, to the cloverleaf's size (smaller copies
 GAP_MM = 40.0  # from a bow's tip to its copy's tails
 CUT_MM = 14.0  # string cut away on each side of a bow's tip
 BOW_MM = 200.0  # a cloverleaf bow, tied (knots/cloverleaf.yaml)
+SPOOL_MM = 10.0  # the threading plan's bobbin (module docstring)
 SPACING_MM = 1.5
 
 
@@ -175,6 +184,8 @@ def ruyi_yaml(link_mm=None) -> str:
               "  - id: a", *knotgen._points_yaml(px[0]), f'    gauss: "{code}"', "constraints:"]
     lines += [f'  - {{from: "{a}", to: "{b}", length_mm: {mm:g}}}'
               for a, b, mm in constraints_of(points, code, spans, tokens, bows, link_mm)]
+    lines += ["fixture:", "  arrangement: spool        # no block fits a bed: a board of rods, as the thesis tied it",
+              f"  spool_diameter_mm: {SPOOL_MM:g}     # the loose layout 1.83x the tight one (2.94x for a 20 mm spool)"]
     return "\n".join(lines) + "\n"
 
 
