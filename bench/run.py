@@ -21,7 +21,8 @@ of the cloverleaf (issue #11), printed and written to ``build/bench.md``:
 * every knot of ``knots/``: one cold build each (``BENCH_KNOT_RUNS``, default 1), CPU
   seconds per stage and in total, and the wall time of a fully cached ``make build/<knot>``
   (one warm-up build first, which fills the repository's cache). ``BENCH_KNOTS=none``
-  skips this table (about 8 minutes); ``BENCH_KNOTS=a,b`` limits it.
+  skips this table (about 10 minutes); ``BENCH_KNOTS=a,b`` limits it. The Ruyi's row is
+  held to issue #15's target, cold ≤ 60 s.
 
 ``BENCH_ONLY=end-to-end`` skips the ``bench_*.py`` scripts.
 """
@@ -144,6 +145,7 @@ STAGE_COLUMNS = ("diagram", "rods", "curve", "layout", "arrangement", "drive", "
 def every_knot_report(knots, runs: int) -> list:
     """Markdown lines: per knot, the median cold build's CPU per stage and in total, and
     the cached build's wall time."""
+    verdict = []
     lines = [f"### Every knot: cold build (CPU seconds, median of {runs}) and cached build (wall)", "",
              "| knot | " + " | ".join(STAGE_COLUMNS) + " | **total CPU** | cached wall |",
              "|---|" + "---:|" * (len(STAGE_COLUMNS) + 2)]
@@ -158,8 +160,13 @@ def every_knot_report(knots, runs: int) -> list:
         cells = [statistics.median(r[0].get(st, 0.0) for r in cold) for st in STAGE_COLUMNS]
         total = statistics.median(t for _, t, _ in cold)
         lines.append(f"| {knot} | " + " | ".join(f"{c:.2f}" for c in cells) + f" | **{total:.2f}** | {wall} |")
-    return lines + [""]
+        if knot == "ruyi":
+            verdict.append(f"Target (issue #15): the Ruyi cold ≤ {RUYI_TARGET_S:g} s CPU: "
+                           f"**{'PASS' if total <= RUYI_TARGET_S else 'FAIL'}** ({total:.1f} s)")
+    return lines + [""] + (verdict + [""] if verdict else [])
 
+
+RUYI_TARGET_S = 60.0
 
 REFERENCE_LOOP = "s = 0\nfor i in range(10_000_000):\n    s += i * i\n"
 
