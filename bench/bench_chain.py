@@ -8,7 +8,9 @@ Measured, not asserted: the issue asks that costs grow gently, and the 64-crossi
 for K = 1, 2, 4, 8). ``BENCH_CHAIN`` sets the K's (default ``1,2,4,8``: about 2 min in all).
 Each K runs in a fresh process with an empty stage cache, as the cold build bench does.
 With two K's or more, a last line gives each stage's growth exponent e (CPU ∝ K^e, the
-least-squares slope of log time against log K); the issue asks for e ≤ 1.5.
+least-squares slope of log time against log K); the issue asks for e ≤ 1.5. The last
+column is the build process's peak resident memory (issue #15: a chain of 60 units through
+``drive`` in ≤ 180 s and < 4 GiB).
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ def progress(name, run):
     times[run.stage] = now - last[0]
     last[0] = now
 run_stages(spec, ws, sys.argv[5], progress=progress)
+import resource
+times["_peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
 print(json.dumps(times))
 """
 
@@ -59,8 +63,8 @@ def main() -> int:
     through = os.environ.get("BENCH_CHAIN_THROUGH", "drive")
     stages = ALL_STAGES[:ALL_STAGES.index(through) + 1]
     print(f"== chains of K overhand units, cold, through {through} (CPU s per stage)")
-    print("| K | crossings | " + " | ".join(stages) + " | total |")
-    print("|---:|---:|" + "---:|" * (len(stages) + 1))
+    print("| K | crossings | " + " | ".join(stages) + " | total | peak MB |")
+    print("|---:|---:|" + "---:|" * (len(stages) + 2))
     measured = {}
     for k in ks:
         with tempfile.TemporaryDirectory(prefix="knotfix-chain-") as tmp:
@@ -74,9 +78,10 @@ def main() -> int:
                 print(f"| {k} | {3 * k} | failed: {why} |")
                 continue
             times = json.loads(run.stdout.strip().splitlines()[-1])
+            peak = times.pop("_peak_mb")
             measured[k] = times
             cells = " | ".join(f"{times.get(s, 0.0):.2f}" for s in stages)
-            print(f"| {k} | {3 * k} | {cells} | {sum(times.values()):.2f} |", flush=True)
+            print(f"| {k} | {3 * k} | {cells} | {sum(times.values()):.2f} | {peak:.0f} |", flush=True)
     if len(measured) >= 2:
         print("\n" + exponent_row(measured, stages))
     return 0
