@@ -296,9 +296,16 @@ def test_a_shared_slider_whose_motion_ends_off_the_design_is_dropped(monkeypatch
 
     monkeypatch.setattr(F, "_shared_sliders", lambda *a: (shared_tight, [], ((0, 1),)))
     monkeypatch.setattr(F, "_run_motion", run_motion)
+    monkeypatch.setattr(F, "_shift_keeps_design", lambda *a: True)  # the pre-check let it through
     s = SimpleNamespace(passive=False, fixture=None, tolerance=None, rods=SimpleNamespace(disc_radius_mm=4.0),
                         certify=certify)
     strands = [np.array([[0.0, 0.0], [1.0, 1.0]])]
     motion, _, tight, _, sliders = F._motion(s, {}, own_tight, [], strands, strands)
     assert runs == [shared_tight, own_tight]  # tried shared, then each rod on its own
     assert tight is own_tight and sliders == () and motion.tight_paths[0].length == 4551.0
+    # When the carried shift already ends off the design (tests/test_shared_sliders.py), the
+    # shared motion is not followed at all.
+    runs.clear()
+    monkeypatch.setattr(F, "_shift_keeps_design", lambda *a: False)
+    motion, _, tight, _, sliders = F._motion(s, {}, own_tight, [], strands, strands)
+    assert runs == [own_tight] and tight is own_tight and sliders == ()

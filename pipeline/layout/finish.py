@@ -131,6 +131,8 @@ def _motion(s, loose, tight, tracks, loose_strands, tight_strands):
         # the cells; there are no tracks and no rod motion to certify.
         motion, order_note = _passive_motion(loose, tight, loose_strands, tight_strands, s.certify), \
             "no tightening fixture: the string's ends are pulled"
+    elif shared is not None and not _shift_keeps_design(s, tight, shared[0], tight_strands, loose_strands):
+        shared = None
     elif shared is not None:
         trial_tight, trial_tracks, groups = shared
         try:
@@ -189,6 +191,38 @@ def _passive_motion(loose, tight, loose_strands, tight_strands, certify):
     la, ta = float(sum(p.length for p in lp)), float(sum(p.length for p in tp))
     return Motion(loose_paths=tuple(lp), tight_paths=tuple(tp), groups=(), group_of={}, finish_of={},
                   schedule=((0.0, la), (1.0, ta)), steps=0, tension=(), low_tension_rods=())
+
+
+def _shift_keeps_design(s, tight, trial, tight_strands, loose_strands) -> bool:
+    """Whether the tight string, carried as the shared sliders shift their rods from
+    ``tight`` to ``trial`` (steps of a quarter disc radius, each re-tautened as the motion's
+    are, :func:`pipeline.geom.follow.carry_curve`), ends as long as the design's string
+    solved at ``trial`` (:func:`_end_as_designed`'s test). When it does not, the string
+    wraps the shifted rods otherwise than the design, as the whole motion to ``trial`` then
+    leaves it too, and following that is spared (the Ruyi's: 26 s, then refused)."""
+    import math
+
+    from pipeline.geom.follow import CARRY_REACH, SAMPLE_MM, carry_curve
+    from pipeline.geom.taut.strings import taut_strings
+
+    ids = sorted(tight)
+    ends = [np.vstack([ls[:1], x, ls[-1:]]) for x, ls in zip(tight_strands, loose_strands)]
+    paths, found = s.certify(ends, [tight[i] for i in ids])
+    direct, _ = s.certify(ends, [trial[i] for i in ids])
+    if found is None or direct is None:
+        return True  # no design to compare with: the motion's own end decides
+    r = s.rods.disc_radius_mm
+    steps = max(1, int(math.ceil(max(float(np.hypot(*(trial[i] - tight[i]))) for i in ids) / (0.25 * r))))
+    before = [tight[i] for i in ids]
+    for n in range(1, steps + 1):
+        after = [tight[i] + n / steps * (trial[i] - tight[i]) for i in ids]
+        carried = [carry_curve(p.sample(SAMPLE_MM), before, after, reach=CARRY_REACH * r) for p in paths]
+        try:
+            paths = taut_strings(carried, after, r, warm=paths)
+        except (ValueError, RuntimeError):
+            return False
+        before = after
+    return all(abs(a.length - b.length) <= 1e-6 * max(1.0, b.length) for a, b in zip(paths, direct))
 
 
 def _shared_sliders(tracks, loose, tight, fixture, tolerance, disc_r):
