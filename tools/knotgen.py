@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # `python tools/knotgen.py` from the repository root
     sys.path.insert(0, str(ROOT))
 
+from pipeline.geom.polyline import cumulative_length  # noqa: E402
 from pipeline.geom.topology import plane_crossings  # noqa: E402
 from pipeline.params import Tolerance  # noqa: E402
 
@@ -111,8 +112,7 @@ def strands_mm(strands, size_mm) -> list:
     allpts = np.vstack([d[:, :2] for d in dense])
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     scale = 1.0 if size_mm is None else size_mm / float(np.max(hi - lo))
-    shift = lambda d: np.concatenate([lo, np.zeros(d.shape[1] - 2)])  # noqa: E731 (z stays where it is)
-    return [(d - shift(d)) * scale for d in dense]
+    return [(d - np.pad(lo, (0, d.shape[1] - 2))) * scale for d in dense]  # z is not moved, only scaled
 
 
 def sample_at(dense, s_mm) -> np.ndarray:
@@ -300,8 +300,7 @@ def _pass_heights(drawing: Drawing, dense, arcs) -> list:
         if d.shape[1] < 3:
             out.append(None)
             continue
-        z = sample_at(d, s)[:, 2]
-        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        z, cum = sample_at(d, s)[:, 2], cumulative_length(pts)
         out.append([float(np.interp(at, cum, z)) for at, _ in lst])
     return out
 

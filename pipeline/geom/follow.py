@@ -68,8 +68,7 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
     memo = OrderMemo()   # each step first tries the order that certified the step before
     for t in times:
         current = centres_at(t)
-        carried = [carry_curve(p.sample(SAMPLE_MM), previous, current, reach=CARRY_REACH * disc_radius_mm)
-                   for p in paths]
+        carried = carried_paths(paths, previous, current, disc_radius_mm)
         pts = np.asarray(current)
         gaps = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) + np.eye(len(pts)) * 1e9
         if gaps.min() < 2 * disc_radius_mm:
@@ -101,6 +100,13 @@ def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: f
         if on_step is not None:
             on_step(t, paths, current)
     return schedule, paths
+
+
+def carried_paths(paths, before, after, disc_radius_mm: float) -> list:
+    """The taut ``paths`` sampled and carried with the rods from ``before`` to ``after``
+    (:func:`carry_curve`, within ``CARRY_REACH`` disc radii of a moving rod): one step of
+    following, before its re-tautening (``taut_strings(carried, after, r, warm=paths)``)."""
+    return [carry_curve(p.sample(SAMPLE_MM), before, after, reach=CARRY_REACH * disc_radius_mm) for p in paths]
 
 
 def carry_curve(points, before, after, power: int = 4, reach: float | None = None) -> np.ndarray:

@@ -20,7 +20,7 @@ from pipeline.artifacts import Layout, LayoutRod
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen
 from pipeline.layout.loose import discs_overlap
-from pipeline.layout.motion import crossing_tracks, motion_report, slot_conflicts, tracks_and_backoff
+from pipeline.layout.motion import STEP_FRACTION, crossing_tracks, motion_report, slot_conflicts, tracks_and_backoff
 
 
 @dataclass(frozen=True)
@@ -155,12 +155,12 @@ def _motion(s, loose, tight, tracks, loose_strands, tight_strands):
 def _end_as_designed(s, motion, tight, tight_strands, loose_strands):
     """(the tight strands with the eyelet ends, their taut solve or None); raises
     KnotError when the motion ends in another configuration than that solve."""
-    tight_strands = [np.vstack([loose_s[:1], x, loose_s[-1:]]) for x, loose_s in zip(tight_strands, loose_strands)]
+    tight_strands = _with_eyelets(tight_strands, loose_strands)
     direct, _ = s.certify(tight_strands, [tight[i] for i in sorted(tight)])
     # The trace stops being a valid string shape for the tight rods when shared sliders
     # moved them off it, and then the motion's own (certified) end is the design.
     for got, want in zip(motion.tight_paths, direct or ()):
-        if abs(got.length - want.length) > 1e-6 * max(1.0, want.length):
+        if not _same_length(got, want):
             raise KnotError(f"the tightening motion ends in a different configuration than designed "
                             f"({got.length:.1f} mm of rope instead of {want.length:.1f} mm)", where="fixture",
                             fix="report this knot; try fixture.tight: reduce")
@@ -182,7 +182,7 @@ def _passive_motion(loose, tight, loose_strands, tight_strands, certify):
     from pipeline.layout.motion import Motion
 
     ids = sorted(loose)
-    ends = [np.vstack([ls[:1], s, ls[-1:]]) for s, ls in zip(tight_strands, loose_strands)]
+    ends = _with_eyelets(tight_strands, loose_strands)
     lp, lok = certify(loose_strands, [loose[i] for i in ids])
     tp, tok = certify(ends, [tight[i] for i in ids])
     if lok is None or tok is None:
@@ -202,27 +202,38 @@ def _shift_keeps_design(s, tight, trial, tight_strands, loose_strands) -> bool:
     leaves it too, and following that is spared (the Ruyi's: 26 s, then refused)."""
     import math
 
-    from pipeline.geom.follow import CARRY_REACH, SAMPLE_MM, carry_curve
+    from pipeline.geom.follow import carried_paths
     from pipeline.geom.taut.strings import taut_strings
 
     ids = sorted(tight)
-    ends = [np.vstack([ls[:1], x, ls[-1:]]) for x, ls in zip(tight_strands, loose_strands)]
+    ends = _with_eyelets(tight_strands, loose_strands)
     paths, found = s.certify(ends, [tight[i] for i in ids])
     direct, _ = s.certify(ends, [trial[i] for i in ids])
     if found is None or direct is None:
         return True  # no design to compare with: the motion's own end decides
     r = s.rods.disc_radius_mm
-    steps = max(1, int(math.ceil(max(float(np.hypot(*(trial[i] - tight[i]))) for i in ids) / (0.25 * r))))
+    longest = max(float(np.hypot(*(trial[i] - tight[i]))) for i in ids)
+    steps = max(1, int(math.ceil(longest / (STEP_FRACTION * r))))
     before = [tight[i] for i in ids]
     for n in range(1, steps + 1):
         after = [tight[i] + n / steps * (trial[i] - tight[i]) for i in ids]
-        carried = [carry_curve(p.sample(SAMPLE_MM), before, after, reach=CARRY_REACH * r) for p in paths]
         try:
-            paths = taut_strings(carried, after, r, warm=paths)
+            paths = taut_strings(carried_paths(paths, before, after, r), after, r, warm=paths)
         except (ValueError, RuntimeError):
             return False
         before = after
-    return all(abs(a.length - b.length) <= 1e-6 * max(1.0, b.length) for a, b in zip(paths, direct))
+    return all(_same_length(a, b) for a, b in zip(paths, direct))
+
+
+def _with_eyelets(strands, loose_strands) -> list:
+    """The tight ``strands`` with the loose strands' two ends, where the string runs through
+    its eyelets to the weights."""
+    return [np.vstack([ls[:1], x, ls[-1:]]) for x, ls in zip(strands, loose_strands)]
+
+
+def _same_length(got, want) -> bool:
+    """Whether taut path ``got`` is as long as ``want``, to 1e-6 relative (1e-6 mm below 1 mm)."""
+    return abs(got.length - want.length) <= 1e-6 * max(1.0, want.length)
 
 
 def _shared_sliders(tracks, loose, tight, fixture, tolerance, disc_r):

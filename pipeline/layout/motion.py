@@ -168,7 +168,6 @@ def tightening_groups(diagram, rods, stationary, rod_unit, moving):
     nearer end. A compound knot's host (:func:`pipeline.compound.host_labels`) is one
     more unit, as deep as its visit nearest an end: the Ruyi's unit 4 locks last.
     """
-
     atomic = [u for u in diagram.units if u.atomic]
     if len(atomic) < 2:
         return [(1.0, tuple(moving))]
