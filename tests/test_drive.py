@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import assert_drive_motion, built_manifest
-from pipeline.geom.mechanism import check as ck
+from pipeline.geom.mechanism import cam_plate, check as ck
 from pipeline.geom.mechanism import kinematics as kin
 from pipeline.geom.mechanism import synthesis as sy
 from pipeline.params import Fixture, Material, Tolerance
@@ -309,3 +309,40 @@ def test_the_seat_keeps_the_bottom_halves_clear_of_the_carriages_and_spacers_off
     assert len(squares) == 4 and all(q.distance(slot) >= 1.2 - 1e-9 for q in squares)
     with pytest.raises(ValueError):
         seat.spacers(arr, slot, 1.2, box(1000, 1000, 1001, 1001))  # no plate under the block
+
+
+def _slot_gap_every_pair(mech, th, table):
+    """The cam slots' least centreline distance measured on every pair of samples of
+    every pair of sliders on one shaft, the first pair in slider order at it."""
+    slots = {s.index: cam_plate.cam_slot(mech, s, th, table[s.index][1]) for s in mech.sliders}
+    best, who = math.inf, None
+    for i, a in enumerate(mech.sliders):
+        for b in mech.sliders[i + 1:]:
+            if a.shaft == b.shaft:
+                pa, pb = slots[a.index], slots[b.index]
+                d = float(np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1]).min())
+                if d < best:
+                    best, who = d, f"of sliders {a.index} and {b.index}"
+    return best, who
+
+
+@pytest.mark.parametrize("n, d_tight, stroke, crowded", [(3, 30.0, 25.0, {False, True}), (7, 40.0, 60.0, {True}),
+                                                          (12, 25.0, 80.0, {True})])
+def test_the_cam_slot_gap_is_every_pair_s_least_distance_where_it_fails(n, d_tight, stroke, crowded):
+    """The plate check measures only samples closer than the wall needs; where two slots
+    come that close it names the same distance and pair as measuring every pair of samples,
+    and it reports no gap where none does."""
+    need = 2 * (STACK.rod_r + STACK.clearance) + STACK.wall
+    sliders = _star(n, d_tight=d_tight, stroke=stroke, finish=[(1 + k % 3) / 3 for k in range(n)])
+    seen = set()
+    for mech in sy.cam_candidates(sliders, ()):
+        th = ck.thetas(mech)
+        table = ck.motion_table(mech, th)
+        _, gap, who = cam_plate.plates(mech, STACK, th, table, need)
+        best, pair = _slot_gap_every_pair(mech, th, table)
+        if best < need:
+            assert (gap, who) == (best, pair)
+        else:
+            assert (gap, who) == (math.inf, None)
+        seen.add(best < need)
+    assert seen == crowded  # the three slots fit on some plates; seven and twelve on none

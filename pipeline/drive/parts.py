@@ -17,7 +17,7 @@ Assembly frame: the layout's plan frame, z = 0 on the base plate's top.
 * **coupler** — a flat link, an eye for the rod's lower end and one for the crank pin.
 * **crank** — a disc on the shaft holding every crank pin at its radius and phase.
 * **cam plate** — a disc with one slot per slider (the pin's path seen from the
-  plate, :func:`pipeline.geom.mechanism.check.cam_slot`), one per shaft.
+  plate, :func:`pipeline.geom.mechanism.cam_plate.cam_slot`), one per shaft.
 * **motor mount** — a plate under the crank with the motor's bolt pattern, standing on
   columns screwed to the base plate; **legs** carry the plate above the table.
 """
@@ -316,7 +316,7 @@ def cam_parts(mech, stack, shaft_kind: str, th, table, bed):
     from shapely.geometry import LineString
     from shapely.ops import unary_union
 
-    from pipeline.geom.mechanism.check import cam_slot
+    from pipeline.geom.mechanism.cam_plate import cam_slot
 
     out, joints_all = [], []
     for k, shaft in enumerate(mech.shafts):

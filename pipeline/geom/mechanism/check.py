@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.geom.mechanism import kinematics as kin
+from pipeline.geom.mechanism import cam_plate, kinematics as kin
 from pipeline import fits
 from pipeline.geom.mechanism.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
 
@@ -194,8 +194,8 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
         more, plate = certificate(mech, stack, th, table, fixed)
         fails += more
     elif mech.kind == "cam":
-        size, slot_gap, slot_clash = _cam_plates(mech, stack, th, table)
         need = 2 * (stack.rod_r + stack.clearance) + stack.wall
+        size, slot_gap, slot_clash = cam_plate.plates(mech, stack, th, table, need)
         if slot_gap < need:
             fails.append(f"cam slots {slot_clash} come {slot_gap:.2f} mm apart centre to centre (need {need:.2f} mm)")
         if bed is not None and 2 * size > min(bed):
@@ -421,32 +421,3 @@ def crank_discs(mech, st):
         reach = max((s.crank_mm for s in mech.sliders if s.shaft == k), default=0.0)
         out.append((shaft, reach + st.pin_r + 2 * st.wall + 2.0))
     return out
-
-
-def cam_slot(mech, s, th, x):
-    """The slot's centreline in the plate's frame (steps, 2): the pin's path seen from
-    the plate, R(−sense·θ)·(X − O)."""
-    o = np.asarray(mech.shafts[s.shaft])
-    a = -mech.sense * np.radians(th)
-    rel = x - o[None, :]
-    return np.stack([np.cos(a) * rel[:, 0] - np.sin(a) * rel[:, 1], np.sin(a) * rel[:, 0] + np.cos(a) * rel[:, 1]],
-                    axis=1)
-
-
-def _cam_plates(mech, st, th, table):
-    """(largest plate radius mm, least slot-to-slot centreline distance mm, which pair)."""
-    slots = {s.index: cam_slot(mech, s, th, table[s.index][1]) for s in mech.sliders}
-    radius = max(float(np.max(np.hypot(*sl.T))) for sl in slots.values()) + st.rod_r + st.clearance + 2 * st.wall
-    best, who = math.inf, None
-    sliders = list(mech.sliders)
-    for i, a in enumerate(sliders):
-        for b in sliders[i + 1:]:
-            if a.shaft != b.shaft:
-                continue
-            pa, pb = slots[a.index], slots[b.index]
-            if np.hypot(*np.maximum(np.maximum(pa.min(0) - pb.max(0), pb.min(0) - pa.max(0)), 0.0)) >= best:
-                continue  # their boxes are farther apart than the closest pair so far: no closer pair here
-            d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1]).min()
-            if d < best:
-                best, who = float(d), f"of sliders {a.index} and {b.index}"
-    return radius, best, who
