@@ -46,6 +46,10 @@ RAMP_MARGIN = 0.3  # of a bridge at each end moves rigidly with its unit
 
 CARRY_STEP_SHARE = 0.25  # of the disc radius: carry_curve's safe step
 
+NORMAL_MOVE = "stationary rods moved along their contact normals"
+#: How a host knot's lengths were met: the rods held still for it move with the rest afterwards.
+NORMAL_MOVE_THEN_FREE = "rods moved along their contact normals, then tightened with the rest"
+
 
 def meet_constraints(knot, diagram, rods, tight, stationary, strands, certify, string_diameter_mm: float):
     """Move stationary rods (or stretch bridges) until every length constraint holds.
@@ -186,7 +190,7 @@ def _solve_one(con, diagram, rods, state, stationary, certify, length, measure):
             movers[rod] = np.array([math.cos(mid), math.sin(mid)])
     attempts = []
     if movers:
-        attempts.append(("stationary rods moved along their contact normals", _normal_move(tight, strands, movers, rods.disc_radius_mm)))
+        attempts.append((NORMAL_MOVE, _normal_move(tight, strands, movers, rods.disc_radius_mm)))
     attempts.append(("bridge stretched", _ramp_move(con, diagram, tight, strands, found[1], k)))
     reasons = []
     for how, move in attempts:

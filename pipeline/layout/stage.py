@@ -31,6 +31,7 @@ from dataclasses import replace
 from pipeline.artifacts import Layout
 from pipeline.compound import host_labels
 from pipeline.errors import KnotError
+from pipeline.layout.constraints import NORMAL_MOVE, NORMAL_MOVE_THEN_FREE
 from pipeline.layout.finish import Setting, finish
 from pipeline.layout.loose import LooseSetup
 from pipeline.layout.units import centred_on_rods, rod_units, unit_scalings
@@ -75,7 +76,8 @@ def layout(diagram, rods, knot, material, fixture, tolerance, printer, candidate
         # 0.2 mm apart at λ 5.84); the units tighten in turn instead, the deepest first
         # (thesis §4.4: contact pairs farther from the open ends first), and a unit's rods,
         # once tight, hold its lengths.
-        tight = replace(tight, stationary=set())
+        tight = replace(tight, stationary=set(), constraints=[
+            c[:5] + (NORMAL_MOVE_THEN_FREE if c[5] == NORMAL_MOVE else c[5],) for c in tight.constraints])
 
     # 2. loose, 3. occlusion removal: each arrangement candidate in turn
     units = unit_scalings(diagram, rods, frame, tight.strands)

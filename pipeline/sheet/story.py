@@ -93,7 +93,8 @@ def layout_section(ctx, st) -> list:
                    "Rods at their loose and tight positions, the loose and tight curves and the tracks.")]
     if lay.constraints:
         rows = [("from", "to", "target mm", "achieved mm", "error %", "how")]
-        rows += [(a, b, f"{t:g}", f"{x:.2f}", f"{e:.2f}", hw) for a, b, t, x, e, hw in lay.constraints]
+        rows += [(a, b, f"{t:g}", f"{x:.2f}", f"{round(e, 2) + 0.0:.2f}", hw)  # + 0.0: no "-0.00"
+                 for a, b, t, x, e, hw in lay.constraints]
         out += [_para("Constraints", st, "h2"), P.table(rows, [50, 50, 60, 65, 50, w - 275], st),
                 _para("Measured along the taut string with its passes stacked as they lie, the outer on the "
                       f"inner: {lay.stacking}.", st)]
