@@ -193,6 +193,27 @@ def tightening_groups(diagram, rods, stationary, rod_unit, moving):
     return [((g + 1) / len(groups), members) for g, members in enumerate(groups)]
 
 
+def motion_times(speeds, finish, step_mm: float) -> list:
+    """The motion's sample times: 0, then steps over each stretch between two groups'
+    finishes, as many as the fastest rod still moving there needs so that no rod moves
+    more than ``step_mm`` per step (and ``MIN_STEPS`` over the whole motion, pro rata).
+
+    ``speeds``: rod → mm per unit of t while it moves; ``finish``: rod → its group's t.
+    With one group this is the uniform grid of ``max(MIN_STEPS, ⌈longest / step⌉)``
+    steps. With G groups finishing at g/G, a rod of the first moves G times as fast as
+    over the whole motion; sizing every step by it made the steps grow with G (and the
+    motion with G², every step re-solving the whole string): a chain of 30 overhands'
+    15 groups took 15 × stroke / step steps, now stroke / step × (1 + 1/2 + … + 1/15).
+    """
+    ends = sorted({0.0, 1.0} | set(finish.values()))
+    times = {0.0}
+    for a, b in zip(ends, ends[1:]):
+        fastest = max((v for i, v in speeds.items() if finish[i] > a), default=0.0)
+        steps = max(int(math.ceil(MIN_STEPS * (b - a) - 1e-9)), int(math.ceil(fastest * (b - a) / step_mm)))
+        times |= set(np.linspace(a, b, steps + 1)[1:-1].round(12)) | {b}
+    return sorted(times)
+
+
 def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certify, material, fixture, rod_unit):
     """Sample the tightening motion and check it (module docstring)."""
 
@@ -201,10 +222,8 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     groups = tightening_groups(diagram, rods, stationary, rod_unit, moving)
     test = cell_test(diagram, material.string_diameter_mm)
     finish = {i: t for t, members in groups for i in members}
-    # The fastest rod sets the step: a group finishing at t_g moves 1/t_g as fast.
-    longest = max((np.hypot(*(tight[i] - loose[i])) / finish[i] for i in moving), default=0.0)
-    steps = max(MIN_STEPS, int(math.ceil(longest / (STEP_FRACTION * rods.disc_radius_mm))))
-    times = sorted(set(np.linspace(0.0, 1.0, steps + 1).round(12)) | {t for t, _ in groups})
+    speeds = {i: float(np.hypot(*(tight[i] - loose[i]))) / finish[i] for i in moving}
+    times = motion_times(speeds, finish, STEP_FRACTION * rods.disc_radius_mm)
 
     def centres_at(t):
         return [loose[i] + min(1.0, t / finish[i]) * (tight[i] - loose[i]) if i in finish else loose[i] for i in ids]
