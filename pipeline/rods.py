@@ -177,6 +177,7 @@ class _Design:
     def __init__(self, diagram, centre, scale, rod_r, disc_r, string_d, clearance):
         self.diagram = diagram
         self.cell_test = cell_test(diagram, string_d)
+        self.verdict = cell_test(diagram, string_d, straight=True)  # for holds(): the same answer, fewer samples
         self.rod_r, self.disc_r, self.clearance = rod_r, disc_r, clearance
         self.centre, self.scale = centre, scale
         self.strands = [(s.points - centre) * scale + centre for s in diagram.strands]
@@ -203,7 +204,7 @@ class _Design:
         return self._memo[ids]
 
     def holds(self, paths, memo=None, flips=None) -> bool:
-        return self.certified(paths, memo, flips) is not None
+        return self.verdict(paths, self.strands, memo=memo, flips=flips) is not None
 
     def certified(self, paths, memo=None, flips=None):
         """Certified sampled curves and their CodeCheck, or None (:func:`cell_test`, with its

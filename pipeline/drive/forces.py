@@ -85,7 +85,7 @@ def _follow(mech, layout, rods, diagram, material):
     def on_step(theta, paths, centres):
         forces.append((float(theta), string_forces(paths, ids, mu)))
 
-    test = cell_test(diagram, material.string_diameter_mm)
+    test = cell_test(diagram, material.string_diameter_mm, straight=True)  # a verdict per step
     schedule, _ = follow_motion(list(layout.loose_paths), centres_at, 0.0, steps, ids, rods.disc_radius_mm, test,
                                 what="input angle", on_step=on_step)
     return tuple(schedule), tuple(forces)

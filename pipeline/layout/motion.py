@@ -220,7 +220,7 @@ def motion_report(diagram, rods, loose, tight, stationary, loose_strands, certif
     ids = sorted(tight)
     moving = [i for i in ids if i not in stationary]
     groups = tightening_groups(diagram, rods, stationary, rod_unit, moving)
-    test = cell_test(diagram, material.string_diameter_mm)
+    test = cell_test(diagram, material.string_diameter_mm, straight=True)  # a verdict per step
     finish = {i: t for t, members in groups for i in members}
     speeds = {i: float(np.hypot(*(tight[i] - loose[i]))) / finish[i] for i in moving}
     times = motion_times(speeds, finish, STEP_FRACTION * rods.disc_radius_mm)

@@ -59,7 +59,7 @@ class OrderMemo:
 
 
 def certified_curves(paths, reference, expected_cells: int, min_area: float, strands=None, plain_too=False,
-                     memo: OrderMemo | None = None, flips=None):
+                     memo: OrderMemo | None = None, flips=None, straight: bool = False):
     """Sampled curves that certify the taut paths, with their CodeCheck; or None.
 
     Parameters
@@ -92,6 +92,10 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         there, so it cannot mend a code broken elsewhere (a trial that fails tries 1 +
         those flips instead of 1 + Σ(p! − 1): a chain of 10 overhands' 21 failing trials
         tried 385 orders).
+    straight : bool
+        Sample each tangent segment at its two ends only (:func:`lifted_samples`): the
+        same plane curves, and so the same verdict, for callers that use only whether it
+        certifies (the curves returned then have fewer samples).
 
     Returns
     -------
@@ -108,7 +112,7 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
     for order in orders:
         lift = {(k, piece): rank * PERTURB_MM for stack in order for rank, (k, piece) in enumerate(stack)}
         lifts = [{n: lift.get((k, n), 0.0) for n in range(len(p.pieces))} for k, p in enumerate(paths)]
-        sampled = [lifted_samples(p, SAMPLE_MM, lifts[k], owners=True) for k, p in enumerate(paths)]
+        sampled = [lifted_samples(p, SAMPLE_MM, lifts[k], owners=True, straight=straight) for k, p in enumerate(paths)]
         curves, owners = [c for c, _ in sampled], [o for _, o in sampled]
         pc = None
         if base is not None:
@@ -177,16 +181,16 @@ def _hinted_orders(paths, strands, shared, flips=None, memo=None):
                 yield tuple(first[:j]) + (perm,) + tuple(first[j + 1:])
 
 
-def cell_test(diagram, string_diameter_mm: float):
+def cell_test(diagram, string_diameter_mm: float, straight: bool = False):
     """The cell test of one knot: ``test(paths, strands=None, plain_too=False, memo=None, flips=None)`` →
     :func:`certified_curves` for its signed code, k − s + 1 cells and a collapse area of
-    one string cross-section (d²)."""
+    one string cross-section (d²); ``straight``: its segments sampled at their ends only."""
     reference = diagram.signed_code()
     expected = len(diagram.crossings) - len(diagram.strands) + 1
     min_area = string_diameter_mm ** 2
 
     def test(paths, strands=None, plain_too=False, memo=None, flips=None):
-        return certified_curves(paths, reference, expected, min_area, strands, plain_too, memo, flips)
+        return certified_curves(paths, reference, expected, min_area, strands, plain_too, memo, flips, straight)
 
     return test
 
@@ -197,9 +201,11 @@ def shared_passes(paths) -> list:
     return [by_disc[d] for d in sorted(by_disc)]
 
 
-def lifted_samples(path, spacing, lift, owners: bool = False):
+def lifted_samples(path, spacing, lift, owners: bool = False, straight: bool = False):
     """(k, 2) polyline of a TautPath with arc ``piece`` lifted to radius + ``lift[piece]``;
-    with ``owners``, also (k,) int: the piece each sample came from.
+    with ``owners``, also (k,) int: the piece each sample came from. Arcs are sampled every
+    ``spacing`` mm or less; tangent segments too, or with ``straight`` at their two ends
+    only (a segment's samples lie on it: the polyline is the same plane curve).
 
     The tangent segments' ends move out with their arcs, so a lifted pass stays a
     hair outside the pass below it and crosses it cleanly where it leaves the stack.
@@ -223,7 +229,7 @@ def lifted_samples(path, spacing, lift, owners: bool = False):
             rows.append((steps, piece.sweep, True, piece.centre[0], piece.centre[1], r, piece.start_angle))
         else:
             a, b = lifted_end(n - 1, piece.start), lifted_end(n + 1, piece.end)
-            steps = max(2, int(math.ceil(np.hypot(*(b - a)) / spacing)) + 1)
+            steps = 2 if straight else max(2, int(math.ceil(np.hypot(*(b - a)) / spacing)) + 1)
             d = b - a
             rows.append((steps, 1.0, False, a[0], a[1], d[0], d[1]))
     pts = _linspace_samples(rows)
