@@ -48,6 +48,7 @@ from pipeline.geom.taut.strings import taut_strings
 from pipeline.artifacts import LengthConstraint, Rod, RodSet, StationaryConstraint
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import frozen, polyline_distance, polyline_length
+from pipeline.geom.stack_order import PlanStrands
 from pipeline.geom.taut.certify import OrderMemo, cell_test
 
 SCALE_MARGIN = 1e-3  # discs strictly inside the inscribed circles
@@ -176,11 +177,10 @@ class _Design:
 
     def __init__(self, diagram, centre, scale, rod_r, disc_r, string_d, clearance):
         self.diagram = diagram
-        self.cell_test = cell_test(diagram, string_d)
-        self.verdict = cell_test(diagram, string_d, straight=True)  # for holds(): the same answer, fewer samples
+        self.cell_test, self.verdict = cell_test(diagram, string_d), cell_test(diagram, string_d, straight=True)
         self.rod_r, self.disc_r, self.clearance = rod_r, disc_r, clearance
         self.centre, self.scale = centre, scale
-        self.strands = [(s.points - centre) * scale + centre for s in diagram.strands]
+        self.strands = PlanStrands((s.points - centre) * scale + centre for s in diagram.strands)
         self.placed = [(np.asarray(c.inscribed_centre) - centre) * scale + centre for c in diagram.cells]
         self.centres = list(self.placed)
         self.cells = [c.index for c in diagram.cells]
@@ -203,7 +203,7 @@ class _Design:
             self.solves += len(self.strands)
         return self._memo[ids]
 
-    def holds(self, paths, memo=None, flips=None) -> bool:
+    def holds(self, paths, memo=None, flips=None) -> bool:  # the verdict alone: segments sampled at their ends
         return self.verdict(paths, self.strands, memo=memo, flips=flips) is not None
 
     def certified(self, paths, memo=None, flips=None):

@@ -16,7 +16,7 @@ from pipeline.layout.constraints import meet_constraints
 from pipeline.geom.taut.strings import taut_strings
 from pipeline.errors import KnotError
 from pipeline.geom.polyline import polyline_distance
-from pipeline.geom.stack_order import pass_order
+from pipeline.geom.stack_order import PlanStrands, pass_order
 from pipeline.geom.stacking import stacked_strands
 from pipeline.geom.taut.certify import certified_curves
 from pipeline.geom.topology import check_signed_code
@@ -242,6 +242,26 @@ def test_the_stacking_order_matters_on_the_cloverleaf(tmp_path):
         s0, s1 = sorted(unstacked[1].visit_s[k][d.strands[k].visits.index(x)] for x in (con.from_visit, con.to_visit))
         off.append(abs(s1 - s0 - con.length_mm) / con.length_mm)
     assert max(off) > 0.005
+
+
+def test_plan_strands_remember_their_views_and_give_the_same_order(tmp_path):
+    """The loose order from strands that keep their polar views (the rods stage's) is the
+    one from plain arrays, the first time and from the kept views; a moved rod gets a view
+    of its own."""
+    _, v = stage_values(tmp_path, "cloverleaf", "layout", ("diagram", "rods"))
+    lay = v["layout"]
+    paths, plain = list(lay.loose_paths), [np.asarray(s) for s in lay.loose_strands]
+    want = pass_order(paths, plain)
+    assert want  # the cloverleaf's bows share rods
+    kept = PlanStrands(plain)
+    assert pass_order(paths, kept) == want and kept.polar_memo
+    views = len(kept.polar_memo)
+    assert pass_order(paths, kept) == want and len(kept.polar_memo) == views
+    moved = [dataclasses.replace(p, pieces=tuple(
+        dataclasses.replace(pc, centre=(pc.centre[0] + 1e-3, pc.centre[1])) if hasattr(pc, "sweep") else pc
+        for pc in p.pieces)) for p in paths]
+    pass_order(moved, kept)
+    assert len(kept.polar_memo) > views
 
 
 def test_an_unreachable_constraint_is_a_user_error(tmp_path):

@@ -40,6 +40,19 @@ def shared_angle(a, b) -> tuple[float, float]:
 
 # -- the pass order ------------------------------------------------------------------
 
+class PlanStrands(tuple):
+    """Plan curves (a tuple of (n, 2) arrays, never changed) that remember their polar
+    views about rod centres (:meth:`_Views.polar`) from one :func:`pass_order` call to the
+    next. The rods stage asks for the loose order of the same strands among hundreds of
+    rod sets whose centres do not move: each view was computed again per call, 19 % of a
+    chain of 30 overhands' rods stage."""
+
+    def __new__(cls, curves):
+        out = super().__new__(cls, (np.asarray(c, dtype=float) for c in curves))
+        out.polar_memo = {}
+        return out
+
+
 class _Views:
     """What :func:`pass_order` needs of the paths and strands, each computed once per call:
     a strand's polar angles (unwrapped), radii and arc lengths about a rod, and a path's
@@ -57,9 +70,17 @@ class _Views:
         about ``centre`` (the arc lengths too: from the samples less the centre, as the
         per-pass computation took them, since (x₁ − c) − (x₀ − c) is not always x₁ − x₀)."""
         if (k, disc) not in self._polar:
-            p = np.asarray(self.strands[k], dtype=float) - np.asarray(centre, dtype=float)[None, :]
+            c = np.asarray(centre, dtype=float)
+            kept = getattr(self.strands, "polar_memo", None)
+            key = (k, c.tobytes())
+            if kept is not None and key in kept:
+                self._polar[(k, disc)] = kept[key]
+                return kept[key]
+            p = np.asarray(self.strands[k], dtype=float) - c[None, :]
             cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
             self._polar[(k, disc)] = (np.unwrap(np.arctan2(p[:, 1], p[:, 0])), np.hypot(p[:, 0], p[:, 1]), cum)
+            if kept is not None:
+                kept[key] = self._polar[(k, disc)]
         return self._polar[(k, disc)]
 
     def piece_angles(self, k, disc, centre) -> list:
