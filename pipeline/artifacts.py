@@ -880,7 +880,7 @@ class Drive:
     mech : pipeline.geom.mechanism.synthesis.Mechanism or None
         Shafts, input range (degrees), turning sense and per slider its track, group,
         layer and crank/coupler/cam numbers.
-    stack : pipeline.geom.mechanism.check.Stack or None
+    stack : pipeline.geom.mechanism.stack.Stack or None
         The parts' sizes and heights.
     report : DriveCheck or None
         The kinematic certificate as recorded (None: no drive).

@@ -346,3 +346,21 @@ def test_the_cam_slot_gap_is_every_pair_s_least_distance_where_it_fails(n, d_tig
             assert (gap, who) == (math.inf, None)
         seen.add(best < need)
     assert seen == crowded  # the three slots fit on some plates; seven and twelve on none
+
+
+@pytest.mark.parametrize("n, finish", [(3, None), (3, [0.5, 1.0, 1.0]), (7, [(1 + k % 3) / 3 for k in range(7)])])
+def test_a_screened_report_gives_the_first_failure_or_the_whole_report(n, finish):
+    """Screening (drive candidates) stops at the first failing check: the reason said is the
+    full report's first, and a candidate that passes gets the full report."""
+    sliders = _star(n, d_tight=30.0, stroke=25.0, finish=finish)
+    mechs = list(sy.cam_candidates(sliders, ())) + sy.linkage_candidates(sliders, STACK.arm_mm)
+    outcomes = set()
+    for mech in mechs:
+        full = ck.kinematic_report(mech, STACK, {}, bed=(210.0, 250.0))
+        screened = ck.kinematic_report(mech, STACK, {}, bed=(210.0, 250.0), screen=True)
+        if full["failures"]:
+            assert screened["failures"] == full["failures"][:len(screened["failures"])] and screened["failures"]
+        else:
+            assert screened == full
+        outcomes.add(bool(full["failures"]))
+    assert outcomes == ({True} if n == 7 else {True, False})

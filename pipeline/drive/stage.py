@@ -105,7 +105,7 @@ def _with_powered_rods(mech, stack, stationary, fixed, layout, bed):
     fixed = tuple(fixed) + tuple(powered.fixed_items(seats))
     why = powered.clash(fixed, mech, stack)
     if why is None:
-        report = ck.kinematic_report(mech, stack, stationary, fixed=fixed, bed=bed)
+        report = ck.kinematic_report(mech, stack, stationary, fixed=fixed, bed=bed, screen=True)
         why = report["failures"][0] if report["failures"] else None
     return fixed, why
 
@@ -169,9 +169,9 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
         if kind == "linkage" and not ck.is_stacked(mech):
             mech, report = _layer_order(mech, stack, stationary)
         elif kind == "linkage":
-            report = ck.kinematic_report(mech, stack, stationary)
+            report = ck.kinematic_report(mech, stack, stationary, screen=True)
         else:
-            report = ck.kinematic_report(mech, stack, stationary, bed=bed)
+            report = ck.kinematic_report(mech, stack, stationary, bed=bed, screen=True)
         if report["failures"]:
             last = report["failures"][0]
             continue
@@ -179,7 +179,7 @@ def _try(kind, sliders, stack, stationary, bed, layout, rods, diagram, material,
         if fixed is None:
             last = "no place for the motor mount's columns clear of the moving parts"
             continue
-        report = ck.kinematic_report(mech, stack, stationary, fixed=fixed, bed=bed)
+        report = ck.kinematic_report(mech, stack, stationary, fixed=fixed, bed=bed, screen=True)
         if report["failures"]:
             last = report["failures"][0]
             continue

@@ -20,74 +20,16 @@ The mechanism is simulated at ``STEP_DEG`` steps of the input, from its own numb
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from pipeline.geom.mechanism import cam_plate, kinematics as kin
-from pipeline import fits
+from pipeline.geom.mechanism.stack import ARM_MM, Stack, stack_of  # noqa: F401  (ck.Stack, ck.stack_of)
 from pipeline.geom.mechanism.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
 
 STEP_DEG = 1.0
 END_MM = 0.2
 HOLD_MM = 1e-6  # a slider "holds still" when it moves less than this after its finish
-ARM_MM = 30.0  # a linkage slider's arm under the plate: rod to coupler pin, outward along the track
-
-
-@dataclass(frozen=True)
-class Stack:
-    """Sizes and heights of the drive's parts (mm); z = 0 is the base plate's top.
-
-    Layers count down from 0 under the collars; a coupler (or the cam plate) in layer k
-    occupies [top(k) − link, top(k)].
-    """
-
-    rod_r: float
-    carriage_r: float
-    carriage_h: float
-    plate_t: float
-    collar_h: float
-    link_t: float
-    link_w: float
-    pin_r: float
-    arm_mm: float
-    gap: float
-    disc_t: float
-    clearance: float
-    wall: float
-    hole_comp: float = 0.0  # printer.hole_compensation_mm: added to every bought part's hole (pipeline.fits)
-
-    @property
-    def pitch(self) -> float:
-        return self.link_t + self.gap
-
-    def layer_top(self, k: int) -> float:
-        return -self.plate_t - self.collar_h - self.gap - k * self.pitch
-
-    def disc_top(self, layers: int) -> float:
-        return self.layer_top(max(layers, 1) - 1) - self.link_t - self.gap
-
-    # A stacked linkage (one slider per shaft) gives each slider a level of its own: its
-    # coupler on top, its crank disc under it; the shafts of higher levels pass down
-    # through the lower ones and the arm pins of lower levels pass through the higher.
-    @property
-    def level_pitch(self) -> float:
-        return self.link_t + self.disc_t + 2 * self.gap
-
-    def level_top(self, k: int) -> float:
-        return -self.plate_t - self.collar_h - self.gap - k * self.level_pitch
-
-    def level_disc_top(self, k: int) -> float:
-        return self.level_top(k) - self.link_t - self.gap
-
-
-def stack_of(fixture, tolerance, printer=None) -> Stack:
-    rod_d = float(fixture.rod_diameter_mm)
-    return Stack(rod_r=rod_d / 2, carriage_r=float(fixture.slider_carriage_mm) / 2,
-                 carriage_h=float(fixture.slider_height_mm), plate_t=float(fixture.base_thickness_mm),
-                 collar_h=4.0, link_t=5.0, link_w=rod_d + 4 * tolerance.min_wall_mm + 2 * tolerance.clearance_mm,
-                 pin_r=float(fixture.crank_pin_diameter_mm) / 2, arm_mm=ARM_MM, gap=1.0, disc_t=6.0,
-                 clearance=tolerance.clearance_mm, wall=tolerance.min_wall_mm, hole_comp=fits.compensation(printer))
 
 
 def thetas(mech, step_deg: float = STEP_DEG) -> np.ndarray:
@@ -128,7 +70,8 @@ def crank_pins(mech, s, th):
     return kin.crank_pin(shaft, s.crank_mm, psi)
 
 
-def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_deg: float = STEP_DEG) -> dict:
+def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_deg: float = STEP_DEG,
+                     screen: bool = False) -> dict:
     """Simulate ``mech`` at ``STEP_DEG`` steps and measure every check (module docstring).
 
     Parameters
@@ -144,6 +87,11 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
     step_deg : float
         The simulation step; the certificate is ``STEP_DEG``, coarser steps only screen
         candidates.
+    screen : bool
+        Stop at the first check that fails, with only ``failures`` in the report: for
+        choosing among candidates, which says only the first reason (the same one). A
+        chain of 60 overhands' 20-odd turning plates each failed their group order and
+        then still measured every clearance and slot pair.
 
     Returns
     -------
@@ -161,32 +109,23 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
         fails.append(f"a slider ends {end:.3f} mm from its tight position (limit {END_MM} mm)")
     if worst_step > HOLD_MM:
         fails.append(f"a slider moves back by {worst_step:.3f} mm during the motion (not monotone)")
-    # order: each slider is at its tight position at its group's angle and holds still from
-    # there on, and no slider of a later group is there yet
-    hold, order_ok = 0.0, True
-    if mech.kind != "passive":
-        at = {}
-        for s in mech.sliders:
-            sv, _ = table[s.index]
-            k = int(np.argmin(np.abs(th - s.finish_deg)))
-            at[s.index] = k
-            if abs(float(sv[k])) > END_MM:
-                order_ok = False
-            hold = max(hold, float(np.ptp(sv[k:])))
-        for s in mech.sliders:
-            for o in mech.sliders:
-                if o.finish_t > s.finish_t and abs(float(table[o.index][0][at[s.index]])) <= END_MM:
-                    order_ok = False
-        if hold > HOLD_MM:
-            order_ok = False
-        if not order_ok:
-            fails.append("the sliders do not finish in the layout's group order")
+    if screen and fails:
+        return {"failures": fails}
+    hold, order_ok = _order(mech, th, table)
+    if not order_ok:
+        fails.append("the sliders do not finish in the layout's group order")
+    if screen and fails:
+        return {"failures": fails}
     pressure = _pressure(mech, th, table)
     if pressure > PRESSURE_LIMIT_DEG:
         fails.append(f"pressure angle {pressure:.1f}° (limit {PRESSURE_LIMIT_DEG:g}°)")
+        if screen:
+            return {"failures": fails}
     gap, clash = _clearances(mech, stack, th, table, stationary, fixed)
     if gap < stack.clearance:
         fails.append(f"{clash} come {gap:.2f} mm close (need {stack.clearance:g} mm)")
+        if screen:
+            return {"failures": fails}
     size, plate = None, {}
     if mech.kind == "cam" and mech.slide:
         from pipeline.geom.mechanism.slide_check import certificate
@@ -204,6 +143,28 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
     return {"end_error_mm": end, "monotone": worst_step, "hold_mm": hold, "order_ok": order_ok,
             "pressure_deg": pressure, "clearance_mm": gap, "clash": clash, "cam_radius_mm": size,
             "steps": len(th), **plate, "failures": fails}
+
+
+def _order(mech, th, table):
+    """(hold mm, order kept): each slider is at its tight position at its group's angle
+    and holds still from there on (``hold``: the most any moves after), and no slider of
+    a later group is there yet. Passive sliders keep no order: (0, True)."""
+    hold, order_ok = 0.0, True
+    if mech.kind == "passive":
+        return hold, order_ok
+    at = {}
+    for s in mech.sliders:
+        sv, _ = table[s.index]
+        k = int(np.argmin(np.abs(th - s.finish_deg)))
+        at[s.index] = k
+        if abs(float(sv[k])) > END_MM:
+            order_ok = False
+        hold = max(hold, float(np.ptp(sv[k:])))
+    for s in mech.sliders:
+        for o in mech.sliders:
+            if o.finish_t > s.finish_t and abs(float(table[o.index][0][at[s.index]])) <= END_MM:
+                order_ok = False
+    return hold, order_ok and hold <= HOLD_MM
 
 
 def _pressure(mech, th, table) -> float:
