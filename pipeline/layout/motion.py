@@ -201,9 +201,10 @@ def motion_times(speeds, finish, step_mm: float) -> list:
     ``speeds``: rod → mm per unit of t while it moves; ``finish``: rod → its group's t.
     With one group this is the uniform grid of ``max(MIN_STEPS, ⌈longest / step⌉)``
     steps. With G groups finishing at g/G, a rod of the first moves G times as fast as
-    over the whole motion; sizing every step by it made the steps grow with G (and the
-    motion with G², every step re-solving the whole string): a chain of 30 overhands'
-    15 groups took 15 × stroke / step steps, now stroke / step × (1 + 1/2 + … + 1/15).
+    over the whole motion, and sizing every step by it kept the steps that small long
+    after it stopped: the Ruyi's three groups took 528 steps, now 312. (A chain of
+    overhands gains nothing: its outer units' strokes grow with their depth, so the
+    fastest rod still moving is about as fast in every stretch.)
     """
     ends = sorted({0.0, 1.0} | set(finish.values()))
     times = {0.0}

@@ -94,8 +94,9 @@ def certified_curves(paths, reference, expected_cells: int, min_area: float, str
         tried 385 orders).
     straight : bool
         Sample each tangent segment at its two ends only (:func:`lifted_samples`): the
-        same plane curves, and so the same verdict, for callers that use only whether it
-        certifies (the curves returned then have fewer samples).
+        same plane curves, so the same crossings and cells (tests/test_straight_samples.py
+        checks the verdicts agree on every configuration of two knots' rods and layout),
+        for callers that use only whether it certifies; the curves returned are coarser.
 
     Returns
     -------
