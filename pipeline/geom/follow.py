@@ -21,6 +21,8 @@ SAMPLE_MM = 0.5
 # Following carries only the samples within this many disc radii of a rod that moves
 # (carry_curve's ``reach``): a step moves a rod by at most a quarter radius.
 CARRY_REACH = 6.0
+INFLUENCE = 3.0  # carrying weighs the rods within this many reaches of a point (_carried_nearby)
+NEARBY_RODS = 64  # ... when there are more rods than this (the Ruyi's 25: every rod is cheaper)
 
 
 def follow_motion(paths, centres_at, start: float, times, ids, disc_radius_mm: float, test, *, what: str, on_step=None):
@@ -120,8 +122,8 @@ def carry_curve(points, before, after, power: int = 4, reach: float | None = Non
     where a rod can only push the string, never pass through it. The curve's two ends
     stay where they are: they run through eyelets to their weights.
 
-    ``reach`` (mm): only the points within it of a rod that moves are moved (each as
-    without it); the rest stay. At a seam between a moved point and a still one, the
+    ``reach`` (mm): only the points within it of a rod that moves are moved (each by the
+    rods near it, :func:`_carried_nearby`); the rest stay. At a seam between a moved point and a still one, the
     moved point went at most the largest rod step, and every moving rod is farther than
     ``reach`` from the still point, so with ``reach`` well above a step plus a sample
     the seam's sliver meets no moving rod; a still rod near the seam keeps the points
@@ -148,7 +150,32 @@ def carry_curve(points, before, after, power: int = 4, reach: float | None = Non
     out = pts.copy()
     idx = np.flatnonzero(near)
     if len(idx):
-        out[idx] = _carried(pts[idx], b, d, power, keep_ends=False)
+        many = len(b) > NEARBY_RODS   # a tile loop costs more than weighing a few rods
+        out[idx] = _carried_nearby(pts[idx], b, d, power, float(reach)) if many else \
+            _carried(pts[idx], b, d, power, keep_ends=False)
+    return out
+
+
+def _carried_nearby(pts, b, d, power: int, reach: float) -> np.ndarray:
+    """:func:`_carried` of ``pts`` by the rods near them only: the points in square tiles
+    of side ``reach``, each tile by the rods within ``INFLUENCE × reach`` of it (every rod
+    that near a point, and some farther). A rod beyond weighs at most (1/INFLUENCE)⁴ =
+    1/81 of one within ``reach`` (every point carried has a moving rod that near), and
+    its displacement is at most a step: the carried point moves by a small share of a
+    step otherwise, and still with the rods around it. Weighing every rod cost
+    points × rods, 22 % of a chain of 60 overhands' layout and 44 % of its drive."""
+    span = reach * INFLUENCE
+    lo0 = pts.min(axis=0)
+    key = np.floor((pts - lo0) / reach).astype(np.int64)
+    tiles, which = np.unique(key, axis=0, return_inverse=True)
+    order = np.argsort(which.reshape(-1), kind="stable")
+    bounds = np.searchsorted(which.reshape(-1)[order], np.arange(len(tiles) + 1))
+    out = np.empty_like(pts)
+    for t in range(len(tiles)):
+        sel = order[bounds[t]:bounds[t + 1]]
+        lo, hi = lo0 + tiles[t] * reach - span, lo0 + (tiles[t] + 1) * reach + span
+        rods = np.flatnonzero((b[:, 0] >= lo[0]) & (b[:, 0] <= hi[0]) & (b[:, 1] >= lo[1]) & (b[:, 1] <= hi[1]))
+        out[sel] = _carried(pts[sel], b[rods], d[rods], power, keep_ends=False)
     return out
 
 
