@@ -50,6 +50,10 @@ def plates(mech, st, th, table, need: float):
         i, j = pairs[other, 0], pairs[other, 1]
         d = np.hypot(pts[i, 0] - pts[j, 0], pts[i, 1] - pts[j, 1])
         lo, hi = np.minimum(a[other], b[other]), np.maximum(a[other], b[other])
+        below = d < need   # the pairs found a hair beyond need (the search radius's margin) are not gaps
+        if not np.any(below):
+            continue
+        d, lo, hi = d[below], lo[below], hi[below]
         at = np.lexsort((hi, lo, d))[0]   # the least distance, then the first pair in slider order
         if d[at] < best or (d[at] == best and (int(lo[at]), int(hi[at])) < who_rank):
             best, who_rank = float(d[at]), (int(lo[at]), int(hi[at]))
