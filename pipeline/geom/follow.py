@@ -123,15 +123,15 @@ def carry_curve(points, before, after, power: int = 4, reach: float | None = Non
     stay where they are: they run through eyelets to their weights.
 
     ``reach`` (mm): only the points within it of a rod that moves are moved (each by the
-    rods near it, :func:`_carried_nearby`); the rest stay. At a seam between a moved point and a still one, the
-    moved point went at most the largest rod step, and every moving rod is farther than
-    ``reach`` from the still point, so with ``reach`` well above a step plus a sample
-    the seam's sliver meets no moving rod; a still rod near the seam keeps the points
-    near it almost where they were anyway, by its own weight. :func:`follow_motion`
-    gives it (its carried curve only fixes the homotopy class and the stacking order
-    searched first, not a float it returns): a step of a long chain's motion moves one
-    unit's rods, and carrying every sample by every rod was O(samples × rods), 25 s of a
-    chain of 30 overhands' layout (142 s).
+    rods near it, :func:`_carried_nearby`); the rest stay. At a seam between a moved point
+    and a still one, the moved point went at most the largest rod step, and every moving
+    rod is farther than ``reach`` from the still point, so with ``reach`` well above a step
+    plus a sample the seam's sliver meets no moving rod; a still rod near the seam keeps
+    the points near it almost where they were anyway, by its own weight.
+    :func:`follow_motion` gives it (its carried curve only fixes the homotopy class and
+    the stacking order searched first, not a float it returns): a step of a long chain's
+    motion moves one unit's rods, and carrying every sample by every rod was
+    O(samples × rods), 25 s of a chain of 30 overhands' layout (142 s).
     """
     pts = np.asarray(points, dtype=np.float64)
     b = np.asarray(before, dtype=np.float64).reshape(-1, 2)

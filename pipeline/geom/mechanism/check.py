@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from pipeline.geom.mechanism import cam_plate, kinematics as kin
-from pipeline.geom.mechanism.stack import ARM_MM, Stack, stack_of  # noqa: F401  (ck.Stack, ck.stack_of)
+from pipeline.geom.mechanism.stack import Stack, stack_of  # noqa: F401  (ck.stack_of, for the drive and tests)
 from pipeline.geom.mechanism.synthesis import PRESSURE_LIMIT_DEG, slider_s_at
 
 STEP_DEG = 1.0
@@ -119,13 +119,13 @@ def kinematic_report(mech, stack: Stack, stationary, fixed=(), bed=None, step_de
     pressure = _pressure(mech, th, table)
     if pressure > PRESSURE_LIMIT_DEG:
         fails.append(f"pressure angle {pressure:.1f}° (limit {PRESSURE_LIMIT_DEG:g}°)")
-        if screen:
-            return {"failures": fails}
+    if screen and fails:
+        return {"failures": fails}
     gap, clash = _clearances(mech, stack, th, table, stationary, fixed)
     if gap < stack.clearance:
         fails.append(f"{clash} come {gap:.2f} mm close (need {stack.clearance:g} mm)")
-        if screen:
-            return {"failures": fails}
+    if screen and fails:
+        return {"failures": fails}
     size, plate = None, {}
     if mech.kind == "cam" and mech.slide:
         from pipeline.geom.mechanism.slide_check import certificate
